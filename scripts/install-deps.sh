@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Installs exactly the Debian 12 packages lidvel builds, tests and runs with. Idempotent: it asks
+# apt only for what dpkg does not already report as installed, so a second run does nothing.
+set -euo pipefail
+
+PACKAGES=(
+  g++ cmake make pkg-config          # toolchain
+  libeigen3-dev                      # linear algebra, SE(3)
+  libceres-dev                       # reference (autodiff) formulation of the lidar cost
+  libopencv-dev                      # KLT, RANSAC, DNN, PNG I/O, drawing
+  libpcl-dev                         # PCD I/O, Euclidean clustering
+  libyaml-cpp-dev                    # scenario, dataset and config files
+  libcli11-dev                       # command line
+  libspdlog-dev libfmt-dev           # logging and formatting
+  nlohmann-json3-dev                 # run.json, metrics.json
+  libgtest-dev libgmock-dev          # unit and end-to-end tests
+  libbenchmark-dev                   # bench/
+  libtbb-dev                         # parallel loops
+  libnanoflann-dev                   # k-d trees (crispness, nearest neighbours)
+  libboost-dev                       # Boost.Geometry (rotated-box IoU)
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+if [ "$(id -u)" -ne 0 ]; then
+  SUDO=sudo
+else
+  SUDO=
+fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,42 @@
+#include "geometry/pose_stream.hpp"
+
+#include <algorithm>
+#include <fmt/format.h>
+
+#include "common/error.hpp"
+
+namespace lidvel {
+
+// Timestamps are printed with 9 decimals in the files; a query this close to the ends of the
+// stream is inside it, not an extrapolation.
+constexpr double kTimeEpsilon = 1e-9;
+
+PoseStream::PoseStream(std::vector<StampedPose> samples) : samples_(std::move(samples)) {
+  for (size_t i = 1; i < samples_.size(); ++i)
+    if (!(samples_[i].t > samples_[i - 1].t))
+      throw RangeError(fmt::format("pose stream: sample {} at t={:.9f} is not after sample {} at t={:.9f}",
+                                   i, samples_[i].t, i - 1, samples_[i - 1].t));
+}
+
+bool PoseStream::Covers(double t) const {
+  return !samples_.empty() && t >= samples_.front().t - kTimeEpsilon &&
+         t <= samples_.back().t + kTimeEpsilon;
+}
+
+Iso3 PoseStream::At(double t) const {
+  if (!Covers(t))
+    throw RangeError(samples_.empty()
+                         ? std::string("pose stream is empty")
+                         : fmt::format("pose requested at t={:.9f}, outside the pose stream [{:.9f}, {:.9f}]",
+                                       t, samples_.front().t, samples_.back().t));
+  if (samples_.size() == 1) return samples_.front().T;
+  auto it = std::upper_bound(samples_.begin(), samples_.end(), t,
+                             [](double v, const StampedPose& p) { return v < p.t; });
+  if (it == samples_.begin()) return samples_.front().T;
+  if (it == samples_.end()) return samples_.back().T;
+  const StampedPose& a = *(it - 1);
+  const StampedPose& b = *it;
+  return Interpolate(a.T, b.T, (t - a.t) / (b.t - a.t));
+}
+
+}  // namespace lidvel

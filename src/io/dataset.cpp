@@ -1,0 +1,271 @@
+#include "io/dataset.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/error.hpp"
+#include "io/csv.hpp"
+#include "io/pcd.hpp"
+#include "io/yaml_util.hpp"
+
+namespace lidvel::io {
+
+namespace {
+
+// Point times are float32 in the files: 0.1 s carries ~7e-9 s of rounding. A time this far past
+// the frame end is still an error; anything closer is rounding.
+constexpr double kFrameTimeSlack_s = 1e-6;
+
+std::string MatrixLine(const Iso3& T) {
+  double m[16];
+  PoseToRowMajor(T, m);
+  std::string s = "[";
+  for (int i = 0; i < 16; ++i) s += fmt::format("{}{:.9g}", i ? ", " : "", m[i]);
+  return s + "]";
+}
+
+}  // namespace
+
+std::string FrameName(int frame) { return fmt::format("{:06d}", frame); }
+
+std::string PosesCsv(const std::vector<StampedPose>& poses) {
+  std::string out = "t,x,y,z,qw,qx,qy,qz\n";
+  for (const StampedPose& p : poses) {
+    Eigen::Quaterniond q(p.T.linear());
+    if (q.w() < 0) q.coeffs() = -q.coeffs();
+    const Vec3 x = p.T.translation();
+    out += fmt::format("{:.9f},{:.6f},{:.6f},{:.6f},{:.9f},{:.9f},{:.9f},{:.9f}\n", p.t, x.x(), x.y(), x.z(), q.w(),
+                       q.x(), q.y(), q.z());
+  }
+  return out;
+}
+
+std::vector<StampedPose> ReadPosesCsv(const std::string& path) {
+  CsvReader csv(path, {"t", "x", "y", "z", "qw", "qx", "qy", "qz"});
+  std::vector<StampedPose> out;
+  while (csv.Next()) {
+    StampedPose p;
+    p.t = csv.Number("t");
+    Eigen::Quaterniond q(csv.Number("qw"), csv.Number("qx"), csv.Number("qy"), csv.Number("qz"));
+    if (std::abs(q.norm() - 1.0) > 1e-3)
+      throw InputError(path, csv.Where(), "qw", fmt::format("quaternion norm {:.6f} is not 1", q.norm()));
+    p.T = MakePose(Vec3(csv.Number("x"), csv.Number("y"), csv.Number("z")), q.normalized().toRotationMatrix());
+    if (!out.empty() && !(p.t > out.back().t))
+      throw InputError(path, csv.Where(), "t", fmt::format("time {:.9f} is not after the previous row's {:.9f}", p.t, out.back().t));
+    out.push_back(p);
+  }
+  if (out.empty()) throw InputError(path, "", "", "no poses");
+  return out;
+}
+
+std::vector<ObjectState> ReadObjectsCsv(const std::string& path) {
+  CsvReader csv(path, {"t", "id", "class", "x", "y", "z", "yaw", "l", "w", "h", "vx", "vy", "vz", "yaw_rate"});
+  std::vector<ObjectState> out;
+  while (csv.Next()) {
+    ObjectState o;
+    o.t = csv.Number("t");
+    o.id = static_cast<int>(csv.Integer("id"));
+    o.cls = csv.Text("class");
+    o.box.bottom_center = Vec3(csv.Number("x"), csv.Number("y"), csv.Number("z"));
+    o.box.yaw = csv.Number("yaw");
+    o.box.l = csv.Number("l");
+    o.box.w = csv.Number("w");
+    o.box.h = csv.Number("h");
+    o.velocity = Vec3(csv.Number("vx"), csv.Number("vy"), csv.Number("vz"));
+    o.yaw_rate = csv.Number("yaw_rate");
+    out.push_back(o);
+  }
+  return out;
+}
+
+Dataset Dataset::Open(const fs::path& dir) {
+  Dataset d;
+  d.dir_ = dir;
+  if (!fs::is_directory(dir)) throw InputError(dir.string(), "", "", "dataset directory does not exist");
+  const std::string yaml_path = (dir / "dataset.yaml").string();
+  const YAML::Node root = LoadYamlFile(yaml_path);
+  const YamlContext y(yaml_path);
+  y.CheckKeys(root, "", {"format_version", "name", "lidar", "frame_rate_hz", "T_B_L", "T_B_C", "camera"});
+  d.info_.format_version = static_cast<int>(y.Integer(root, "format_version", "", 1, true, 1, 1));
+  d.info_.name = y.Text(root, "name", "", "");
+  const YAML::Node lidar = y.Map(root, "lidar", "", true);
+  y.CheckKeys(lidar, "lidar", {"model"});
+  d.info_.lidar_model = y.Text(lidar, "model", "lidar", "", true);
+  d.info_.frame_rate_hz = y.Number(root, "frame_rate_hz", "", 10, true, 0.1, 1000);
+  d.info_.T_B_L = PoseFromRowMajor(y.Numbers(root, "T_B_L", "", 16, true).data());
+  if (root["T_B_C"]) d.info_.T_B_C = PoseFromRowMajor(y.Numbers(root, "T_B_C", "", 16, true).data());
+  if (const YAML::Node c = y.Map(root, "camera", "", false)) {
+    y.CheckKeys(c, "camera", {"width", "height", "fx", "fy", "cx", "cy"});
+    CameraIntrinsics K;
+    K.width = static_cast<int>(y.Integer(c, "width", "camera", 0, true, 1, 100000));
+    K.height = static_cast<int>(y.Integer(c, "height", "camera", 0, true, 1, 100000));
+    K.fx = y.Number(c, "fx", "camera", 0, true, 1e-6);
+    K.fy = y.Number(c, "fy", "camera", 0, true, 1e-6);
+    K.cx = y.Number(c, "cx", "camera", 0, true);
+    K.cy = y.Number(c, "cy", "camera", 0, true);
+    d.info_.camera = K;
+  }
+
+  const std::string frames_path = (dir / "frames.csv").string();
+  CsvReader csv(frames_path, {"frame", "t0", "t1", "lidar", "image"});
+  while (csv.Next()) {
+    FrameRecord f;
+    f.frame = static_cast<int>(csv.Integer("frame"));
+    f.t0 = csv.Number("t0");
+    f.t1 = csv.Number("t1");
+    f.lidar = csv.Text("lidar");
+    f.image = csv.Text("image");
+    if (!(f.t1 > f.t0)) throw InputError(frames_path, csv.Where(), "t1", "frame end must be after its start t0");
+    if (!d.frames_.empty() && f.t0 < d.frames_.back().t1 - kFrameTimeSlack_s)
+      throw InputError(frames_path, csv.Where(), "t0", "frame starts before the previous frame ends (out of order)");
+    if (f.lidar.empty()) throw InputError(frames_path, csv.Where(), "lidar", "empty path");
+    d.frames_.push_back(f);
+  }
+  if (d.frames_.empty()) throw InputError(frames_path, "", "", "no frames");
+  d.poses_ = PoseStream(ReadPosesCsv((dir / "poses.csv").string()));
+
+  if (fs::exists(dir / "gt" / "ego.csv")) d.gt_ego_ = PoseStream(ReadPosesCsv((dir / "gt" / "ego.csv").string()));
+  if (fs::exists(dir / "gt" / "objects.csv")) d.gt_objects_ = ReadObjectsCsv((dir / "gt" / "objects.csv").string());
+  return d;
+}
+
+PointCloud Dataset::LoadCloud(size_t i) const {
+  const FrameRecord& f = frames_.at(i);
+  const std::string path = (dir_ / f.lidar).string();
+  const std::string where = "frame " + std::to_string(f.frame);
+  std::vector<PcdColumn> cols;
+  try {
+    cols = ReadPcd(path);
+  } catch (const InputError& e) {
+    throw InputError(path, where, e.field(), std::string(e.what()).substr(path.size() + 2));
+  }
+  const PcdColumn* x = FindColumn(cols, "x");
+  const PcdColumn* yc = FindColumn(cols, "y");
+  const PcdColumn* z = FindColumn(cols, "z");
+  const PcdColumn* t = FindColumn(cols, "t");
+  const PcdColumn* in = FindColumn(cols, "intensity");
+  const PcdColumn* line = FindColumn(cols, "line");
+  for (auto [c, name] : {std::pair{x, "x"}, {yc, "y"}, {z, "z"}, {t, "t"}})
+    if (!c) throw InputError(path, where, name, "missing PCD field");
+  const double span = f.t1 - f.t0;
+  PointCloud cloud;
+  const size_t n = x->values.size();
+  cloud.reserve(n);
+  for (size_t k = 0; k < n; ++k) {
+    const Vec3 p(x->values[k], yc->values[k], z->values[k]);
+    if (!p.allFinite())
+      throw InputError(path, fmt::format("{}, point {}", where, k), !std::isfinite(p.x()) ? "x" : !std::isfinite(p.y()) ? "y" : "z",
+                       "non-finite coordinate");
+    const double tk = t->values[k];
+    if (!std::isfinite(tk) || tk < -kFrameTimeSlack_s || tk >= span + kFrameTimeSlack_s)
+      throw InputError(path, fmt::format("{}, point {}", where, k), "t",
+                       fmt::format("time {:.9f} s is outside the frame [0, {:.6f})", tk, span));
+    if (k > 0 && tk < cloud.t.back() - kFrameTimeSlack_s)
+      throw InputError(path, fmt::format("{}, point {}", where, k), "t",
+                       fmt::format("time {:.9f} s is before the previous point's {:.9f} s (out of order)", tk, cloud.t.back()));
+    cloud.push_back(p, in ? static_cast<float>(in->values[k]) : 0.0f, std::clamp(tk, 0.0, span),
+                    line ? static_cast<uint8_t>(line->values[k]) : 0);
+  }
+  return cloud;
+}
+
+cv::Mat Dataset::LoadImage(size_t i) const {
+  const FrameRecord& f = frames_.at(i);
+  if (f.image.empty()) return {};
+  const std::string path = (dir_ / f.image).string();
+  if (!fs::exists(path)) throw InputError(path, "frame " + std::to_string(f.frame), "image", "file does not exist");
+  cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
+  if (img.empty()) throw InputError(path, "frame " + std::to_string(f.frame), "image", "not a readable image (corrupt?)");
+  return img;
+}
+
+std::vector<int32_t> Dataset::LoadLabels(size_t i) const {
+  const FrameRecord& f = frames_.at(i);
+  const fs::path path = dir_ / "gt" / "labels" / (FrameName(f.frame) + ".bin");
+  if (!fs::exists(path)) return {};
+  std::ifstream in(path, std::ios::binary);
+  std::vector<int32_t> labels(fs::file_size(path) / sizeof(int32_t));
+  in.read(reinterpret_cast<char*>(labels.data()), static_cast<std::streamsize>(labels.size() * sizeof(int32_t)));
+  return labels;
+}
+
+DatasetWriter::DatasetWriter(const fs::path& dir, bool overwrite) : staged_(dir, overwrite) {
+  fs::create_directories(staged_.staging() / "lidar");
+}
+
+void DatasetWriter::WriteInfo(const DatasetInfo& info) {
+  std::string s = "format_version: 1\n";
+  if (!info.name.empty()) s += "name: " + info.name + "\n";
+  s += "lidar: {model: " + info.lidar_model + "}\n";
+  s += fmt::format("frame_rate_hz: {}\n", info.frame_rate_hz);
+  s += "T_B_L: " + MatrixLine(info.T_B_L) + "\n";
+  s += "T_B_C: " + MatrixLine(info.T_B_C) + "\n";
+  if (info.camera) {
+    const auto& K = *info.camera;
+    s += fmt::format("camera: {{width: {}, height: {}, fx: {}, fy: {}, cx: {}, cy: {}}}\n", K.width, K.height, K.fx,
+                     K.fy, K.cx, K.cy);
+  }
+  WriteTextAtomic(staged_.staging() / "dataset.yaml", s);
+}
+
+void DatasetWriter::WriteFrame(int frame, double t0, double t1, const PointCloud& c, const std::vector<int32_t>* labels,
+                               const cv::Mat* image) {
+  FrameRecord rec{frame, t0, t1, "lidar/" + FrameName(frame) + ".pcd", ""};
+  std::vector<PcdColumn> cols(6);
+  const char* names[6] = {"x", "y", "z", "intensity", "t", "line"};
+  for (int k = 0; k < 6; ++k) {
+    cols[k].name = names[k];
+    cols[k].values.resize(c.size());
+  }
+  cols[5].type = PcdType::kUint8;
+  for (size_t i = 0; i < c.size(); ++i) {
+    cols[0].values[i] = c.xyz[i].x();
+    cols[1].values[i] = c.xyz[i].y();
+    cols[2].values[i] = c.xyz[i].z();
+    cols[3].values[i] = c.intensity[i];
+    cols[4].values[i] = c.t[i];
+    cols[5].values[i] = c.line[i];
+  }
+  WritePcd((staged_.staging() / rec.lidar).string(), cols);
+  if (image && !image->empty()) {
+    fs::create_directories(staged_.staging() / "camera");
+    rec.image = "camera/" + FrameName(frame) + ".png";
+    const fs::path p = staged_.staging() / rec.image;
+    if (!cv::imwrite(p.string(), *image, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+      throw InputError(p.string(), "frame " + std::to_string(frame), "image", "PNG write failed");
+  }
+  if (labels) {
+    fs::create_directories(staged_.staging() / "gt" / "labels");
+    std::ofstream out(staged_.staging() / "gt" / "labels" / (FrameName(frame) + ".bin"), std::ios::binary);
+    out.write(reinterpret_cast<const char*>(labels->data()), static_cast<std::streamsize>(labels->size() * sizeof(int32_t)));
+  }
+  frames_.push_back(rec);
+}
+
+void DatasetWriter::WritePoses(const std::vector<StampedPose>& poses) {
+  WriteTextAtomic(staged_.staging() / "poses.csv", PosesCsv(poses));
+}
+
+void DatasetWriter::WriteGroundTruth(const std::vector<StampedPose>& ego, const std::vector<ObjectState>& objects) {
+  fs::create_directories(staged_.staging() / "gt");
+  WriteTextAtomic(staged_.staging() / "gt" / "ego.csv", PosesCsv(ego));
+  std::string s = "t,id,class,x,y,z,yaw,l,w,h,vx,vy,vz,yaw_rate\n";
+  for (const ObjectState& o : objects) {
+    const Vec3& p = o.box.bottom_center;
+    s += fmt::format("{:.6f},{},{},{:.6f},{:.6f},{:.6f},{:.9f},{:.4f},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f},{:.9f}\n", o.t, o.id,
+                     o.cls, p.x(), p.y(), p.z(), o.box.yaw, o.box.l, o.box.w, o.box.h, o.velocity.x(), o.velocity.y(),
+                     o.velocity.z(), o.yaw_rate);
+  }
+  WriteTextAtomic(staged_.staging() / "gt" / "objects.csv", s);
+}
+
+void DatasetWriter::Commit() {
+  std::string s = "frame,t0,t1,lidar,image\n";
+  for (const FrameRecord& f : frames_) s += fmt::format("{},{:.9f},{:.9f},{},{}\n", f.frame, f.t0, f.t1, f.lidar, f.image);
+  WriteTextAtomic(staged_.staging() / "frames.csv", s);
+  staged_.Commit();
+}
+
+}  // namespace lidvel::io

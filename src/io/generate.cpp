@@ -1,0 +1,32 @@
+// Lives in io/ because it writes files; the simulation itself is sim/simulator.
+#include "sim/generate.hpp"
+
+#include "common/progress.hpp"
+#include "io/dataset.hpp"
+#include "sim/simulator.hpp"
+
+namespace lidvel::sim {
+
+void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options) {
+  io::DatasetWriter writer(out, options.overwrite);
+  const Simulator sim(scenario);
+  io::DatasetInfo info;
+  info.name = scenario.name;
+  info.lidar_model = scenario.lidar.model;
+  info.frame_rate_hz = scenario.frame_rate_hz;
+  info.T_B_L = sim.T_B_L();
+  info.T_B_C = sim.T_B_C();
+  if (scenario.camera) info.camera = scenario.camera->intrinsics;
+  writer.WriteInfo(info);
+  writer.WritePoses(sim.InsPoses());
+  writer.WriteGroundTruth(sim.TrueEgoPoses(), sim.GroundTruthObjects());
+  Progress progress("simulate " + scenario.name, static_cast<size_t>(sim.frame_count()), options.progress);
+  for (int k = 0; k < sim.frame_count(); ++k) {
+    const SimFrame f = sim.RenderFrame(k);
+    writer.WriteFrame(k, f.t0, f.t1, f.cloud, &f.labels, f.image.empty() ? nullptr : &f.image);
+    progress.Update(static_cast<size_t>(k + 1));
+  }
+  writer.Commit();
+}
+
+}  // namespace lidvel::sim

@@ -1,0 +1,174 @@
+#include "io/scenario_yaml.hpp"
+
+#include <fmt/format.h>
+#include <set>
+
+#include "io/yaml_util.hpp"
+#include "sim/scan_pattern.hpp"
+
+namespace lidvel::io {
+
+namespace {
+
+sim::Mount ParseMount(const YamlContext& y, const YAML::Node& parent, const std::string& path, sim::Mount m) {
+  const YAML::Node n = y.Map(parent, "mount", path, false);
+  if (!n) return m;
+  const std::string p = Join(path, "mount");
+  y.CheckKeys(n, p, {"xyz", "rpy_deg"});
+  m.xyz = y.Vector3(n, "xyz", p, m.xyz);
+  m.rpy_deg = y.Vector3(n, "rpy_deg", p, m.rpy_deg);
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(m.rpy_deg[i]) > 360) y.Fail(Join(p, "rpy_deg"), "angles must be within ±360 degrees");
+  return m;
+}
+
+sim::Motion ParseMotion(const YamlContext& y, const YAML::Node& n, const std::string& path, bool is_ego) {
+  sim::Motion m;
+  const YAML::Node start = y.Map(n, "start", path, !is_ego);
+  if (start) {
+    const std::string p = Join(path, "start");
+    y.CheckKeys(start, p, {"xyz", "yaw_deg"});
+    m.start_xyz = y.Vector3(start, "xyz", p, Vec3::Zero(), !is_ego);
+    m.start_yaw_deg = y.Number(start, "yaw_deg", p, 0, false, -360, 360);
+  }
+  m.speed_mps = y.Number(n, "speed_mps", path, 0, false, 0, 70);
+  m.accel_mps2 = y.Number(n, "accel_mps2", path, 0, false, -10, 10);
+  m.yaw_rate_dps = y.Number(n, "yaw_rate_dps", path, 0, false, -90, 90);
+  return m;
+}
+
+sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
+  sim::Scenario s;
+  y.CheckKeys(root, "", {"name", "seed", "duration_s", "frame_rate_hz", "lidar", "camera", "ins", "ego", "objects", "static"});
+  s.name = y.Text(root, "name", "", "", true);
+  if (s.name.empty()) y.Fail("name", "must not be empty");
+  s.seed = static_cast<uint64_t>(y.Integer(root, "seed", "", 0, false, 0));
+  s.duration_s = y.Number(root, "duration_s", "", 5.0, false, 0.1, 600);
+  s.frame_rate_hz = y.Number(root, "frame_rate_hz", "", 10.0, false, 1, 50);
+
+  if (const YAML::Node l = y.Map(root, "lidar", "", false)) {
+    y.CheckKeys(l, "lidar", {"model", "range_noise_m", "angle_noise_deg", "dropout", "max_range_m", "mount"});
+    s.lidar.model = y.Text(l, "model", "lidar", s.lidar.model);
+    const auto& models = sim::ScanPatternModels();
+    if (std::find(models.begin(), models.end(), s.lidar.model) == models.end())
+      y.Fail("lidar.model", "unknown model '" + s.lidar.model + "' (known: livox_horizon, livox_avia, velodyne_hdl64)");
+    s.lidar.range_noise_m = y.Number(l, "range_noise_m", "lidar", s.lidar.range_noise_m, false, 0, 1);
+    s.lidar.angle_noise_deg = y.Number(l, "angle_noise_deg", "lidar", s.lidar.angle_noise_deg, false, 0, 2);
+    s.lidar.dropout = y.Number(l, "dropout", "lidar", s.lidar.dropout, false, 0, 0.95);
+    s.lidar.max_range_m = y.Number(l, "max_range_m", "lidar", s.lidar.max_range_m, false, 1, 1000);
+    s.lidar.mount = ParseMount(y, l, "lidar", s.lidar.mount);
+  }
+  if (const YAML::Node c = y.Map(root, "camera", "", false)) {
+    y.CheckKeys(c, "camera", {"width", "height", "fx", "fy", "cx", "cy", "noise_std", "mount"});
+    sim::CameraSpec cam;
+    auto& K = cam.intrinsics;
+    K.width = static_cast<int>(y.Integer(c, "width", "camera", K.width, false, 16, 8192));
+    K.height = static_cast<int>(y.Integer(c, "height", "camera", K.height, false, 16, 8192));
+    K.fx = y.Number(c, "fx", "camera", K.fx, false, 1, 1e5);
+    K.fy = y.Number(c, "fy", "camera", K.fy, false, 1, 1e5);
+    K.cx = y.Number(c, "cx", "camera", K.cx, false, 0, K.width);
+    K.cy = y.Number(c, "cy", "camera", K.cy, false, 0, K.height);
+    cam.noise_std = y.Number(c, "noise_std", "camera", cam.noise_std, false, 0, 50);
+    cam.mount = ParseMount(y, c, "camera", cam.mount);
+    s.camera = cam;
+  }
+  if (const YAML::Node n = y.Map(root, "ins", "", false)) {
+    y.CheckKeys(n, "ins", {"rate_hz", "position_noise_m", "rotation_noise_deg"});
+    s.ins.rate_hz = y.Number(n, "rate_hz", "ins", s.ins.rate_hz, false, 10, 2000);
+    s.ins.position_noise_m = y.Number(n, "position_noise_m", "ins", s.ins.position_noise_m, false, 0, 1);
+    s.ins.rotation_noise_deg = y.Number(n, "rotation_noise_deg", "ins", s.ins.rotation_noise_deg, false, 0, 5);
+  }
+  if (const YAML::Node e = y.Map(root, "ego", "", false)) {
+    y.CheckKeys(e, "ego", {"start", "speed_mps", "accel_mps2", "yaw_rate_dps"});
+    s.ego = ParseMotion(y, e, "ego", true);
+  }
+  if (const YAML::Node objs = root["objects"]) {
+    if (!objs.IsSequence()) y.Fail("objects", "expected a list");
+    std::set<int> ids;
+    for (size_t i = 0; i < objs.size(); ++i) {
+      const std::string p = "objects[" + std::to_string(i) + "]";
+      const YAML::Node o = objs[i];
+      y.CheckKeys(o, p, {"id", "class", "size", "start", "speed_mps", "accel_mps2", "yaw_rate_dps"});
+      sim::ObjectSpec spec;
+      spec.id = static_cast<int>(y.Integer(o, "id", p, 0, true, 1, 1000000));
+      if (!ids.insert(spec.id).second) y.Fail(Join(p, "id"), "duplicate object id " + std::to_string(spec.id));
+      spec.cls = y.Text(o, "class", p, "car");
+      if (spec.cls != "car" && spec.cls != "truck" && spec.cls != "cyclist" && spec.cls != "pedestrian")
+        y.Fail(Join(p, "class"), "unknown class '" + spec.cls + "' (known: car, truck, cyclist, pedestrian)");
+      spec.size = y.Vector3(o, "size", p, spec.size, true);
+      for (int k = 0; k < 3; ++k)
+        if (spec.size[k] < 0.1 || spec.size[k] > 30) y.Fail(Join(p, "size"), "each size must be within [0.1, 30] m");
+      spec.motion = ParseMotion(y, o, p, false);
+      s.objects.push_back(spec);
+    }
+  }
+  if (const YAML::Node st = y.Map(root, "static", "", false)) {
+    y.CheckKeys(st, "static", {"random_boxes", "area"});
+    s.statics.random_boxes = static_cast<int>(y.Integer(st, "random_boxes", "static", 0, false, 0, 2000));
+    const auto a = y.Numbers(st, "area", "static", 4);
+    if (!a.empty()) {
+      if (a[1] <= a[0] || a[3] <= a[2]) y.Fail("static.area", "expected [xmin, xmax, ymin, ymax] with min < max");
+      for (int k = 0; k < 4; ++k) s.statics.area[k] = a[k];
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+sim::Scenario LoadScenario(const std::string& path) {
+  const YamlContext y(path);
+  return Parse(LoadYamlFile(path), y);
+}
+
+sim::Scenario ParseScenario(const std::string& text, const std::string& name) {
+  const YamlContext y(name);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(name, "line " + std::to_string(e.mark.line + 1), "", "YAML syntax error: " + e.msg);
+  }
+  return Parse(root, y);
+}
+
+}  // namespace lidvel::io
+
+namespace lidvel::io {
+
+namespace {
+std::string V3(const Vec3& v) { return fmt::format("[{:.17g}, {:.17g}, {:.17g}]", v.x(), v.y(), v.z()); }
+std::string MountYaml(const sim::Mount& m) { return "mount: {xyz: " + V3(m.xyz) + ", rpy_deg: " + V3(m.rpy_deg) + "}"; }
+std::string MotionYaml(const sim::Motion& m) {
+  return fmt::format("start: {{xyz: {}, yaw_deg: {:.17g}}}, speed_mps: {:.17g}, accel_mps2: {:.17g}, yaw_rate_dps: {:.17g}",
+                     V3(m.start_xyz), m.start_yaw_deg, m.speed_mps, m.accel_mps2, m.yaw_rate_dps);
+}
+}  // namespace
+
+std::string ScenarioToYaml(const sim::Scenario& s) {
+  std::string y = fmt::format("name: {}\nseed: {}\nduration_s: {:.17g}\nframe_rate_hz: {:.17g}\n", s.name, s.seed,
+                              s.duration_s, s.frame_rate_hz);
+  const auto& l = s.lidar;
+  y += fmt::format("lidar: {{model: {}, range_noise_m: {:.17g}, angle_noise_deg: {:.17g}, dropout: {:.17g}, "
+                   "max_range_m: {:.17g}, {}}}\n",
+                   l.model, l.range_noise_m, l.angle_noise_deg, l.dropout, l.max_range_m, MountYaml(l.mount));
+  if (s.camera) {
+    const auto& K = s.camera->intrinsics;
+    y += fmt::format("camera: {{width: {}, height: {}, fx: {:.17g}, fy: {:.17g}, cx: {:.17g}, cy: {:.17g}, "
+                     "noise_std: {:.17g}, {}}}\n",
+                     K.width, K.height, K.fx, K.fy, K.cx, K.cy, s.camera->noise_std, MountYaml(s.camera->mount));
+  }
+  y += fmt::format("ins: {{rate_hz: {:.17g}, position_noise_m: {:.17g}, rotation_noise_deg: {:.17g}}}\n", s.ins.rate_hz,
+                   s.ins.position_noise_m, s.ins.rotation_noise_deg);
+  y += "ego: {" + MotionYaml(s.ego) + "}\n";
+  if (!s.objects.empty()) {
+    y += "objects:\n";
+    for (const auto& o : s.objects)
+      y += fmt::format("  - {{id: {}, class: {}, size: {}, {}}}\n", o.id, o.cls, V3(o.size), MotionYaml(o.motion));
+  }
+  y += fmt::format("static: {{random_boxes: {}, area: [{:.17g}, {:.17g}, {:.17g}, {:.17g}]}}\n", s.statics.random_boxes,
+                   s.statics.area[0], s.statics.area[1], s.statics.area[2], s.statics.area[3]);
+  return y;
+}
+
+}  // namespace lidvel::io

@@ -1,0 +1,16 @@
+#pragma once
+// Simulates a whole scenario into a dataset directory (the `simulate` command).
+#include <filesystem>
+
+#include "sim/scenario.hpp"
+
+namespace lidvel::sim {
+
+struct GenerateOptions {
+  bool overwrite = false;
+  bool progress = true;
+};
+
+void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options = {});
+
+}  // namespace lidvel::sim

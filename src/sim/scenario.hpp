@@ -1,0 +1,76 @@
+#pragma once
+// A simulated drive (SPEC §6 scenario YAML): sensors, ego motion, moving objects, static clutter.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/point_cloud.hpp"
+#include "geometry/so3.hpp"
+
+namespace lidvel::sim {
+
+struct Mount {
+  Vec3 xyz = Vec3::Zero();
+  Vec3 rpy_deg = Vec3::Zero();
+  Iso3 T() const { return MakePose(xyz, RotationFromRpyDeg(rpy_deg.x(), rpy_deg.y(), rpy_deg.z())); }
+};
+
+struct LidarSpec {
+  std::string model = "livox_horizon";   // livox_horizon | livox_avia | velodyne_hdl64
+  double range_noise_m = 0.02;
+  double angle_noise_deg = 0.05;
+  double dropout = 0.0;
+  double max_range_m = 130.0;
+  Mount mount{Vec3(0, 0, 1.8), Vec3::Zero()};
+};
+
+struct CameraSpec {
+  CameraIntrinsics intrinsics{1520, 568, 968.3, 965.0, 813.1, 287.3};
+  double noise_std = 2.0;                 // grey levels, per channel
+  Mount mount{Vec3(0.1, 0, 1.7), Vec3(-90, 0, -90)};
+};
+
+struct InsSpec {
+  double rate_hz = 200;
+  double position_noise_m = 0.01;
+  double rotation_noise_deg = 0.02;
+};
+
+// Planar motion with constant acceleration and yaw rate; the speed never goes below zero.
+struct Motion {
+  Vec3 start_xyz = Vec3::Zero();
+  double start_yaw_deg = 0;
+  double speed_mps = 0;
+  double accel_mps2 = 0;
+  double yaw_rate_dps = 0;
+};
+
+struct ObjectSpec {
+  int id = 0;
+  std::string cls = "car";                // car | truck | cyclist | pedestrian
+  Vec3 size = Vec3(4.5, 1.8, 1.5);        // l w h of the whole shape
+  Motion motion;
+};
+
+struct StaticSpec {
+  int random_boxes = 0;
+  double area[4] = {-10, 80, -40, 40};    // xmin xmax ymin ymax, world frame
+};
+
+struct Scenario {
+  std::string name;
+  uint64_t seed = 0;
+  double duration_s = 5.0;
+  double frame_rate_hz = 10.0;
+  LidarSpec lidar;
+  std::optional<CameraSpec> camera;
+  InsSpec ins;
+  Motion ego;
+  std::vector<ObjectSpec> objects;
+  StaticSpec statics;
+
+  int frame_count() const;
+};
+
+}  // namespace lidvel::sim
