@@ -112,6 +112,19 @@ double Texture(uint64_t seed, double u, double v, double cell) {
 
 }  // namespace
 
+double World::SurfaceDistance(const Snapshot& snap, int body, const Vec3& p_world) const {
+  if (body < 0) return std::abs(p_world.z());
+  const Vec3 q = snap.T_body_world[body] * p_world;
+  double best = std::numeric_limits<double>::infinity();
+  for (const Part& part : bodies[body].shape.parts) {
+    const Vec3 d = (q - part.center).cwiseAbs() - part.half;
+    // Outside: Euclidean distance to the box; inside: distance to the nearest face.
+    const double dist = d.maxCoeff() > 0 ? d.cwiseMax(0.0).norm() : -d.maxCoeff();
+    best = std::min(best, dist);
+  }
+  return best;
+}
+
 std::optional<Hit> World::Cast(const Snapshot& snap, const Vec3& origin, const Vec3& dir, double max_range,
                                const std::vector<int>* candidates, bool shade) const {
   std::optional<Hit> best;

@@ -62,6 +62,9 @@ class World {
   Snapshot At(double t) const;
   // Nearest hit of the ray origin + s dir (|dir| = 1), s in (0, max_range]; `candidates` limits
   // the bodies tested (empty: all).
+  // Distance from a world point to the surface of body `body` (-1: the ground plane) at the
+  // snapshot's instant — the truth the simulator's returns are checked against.
+  double SurfaceDistance(const Snapshot& snap, int body, const Vec3& p_world) const;
   std::optional<Hit> Cast(const Snapshot& snap, const Vec3& origin, const Vec3& dir, double max_range,
                           const std::vector<int>* candidates = nullptr, bool shade = false) const;
 };
