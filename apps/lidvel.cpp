@@ -4,7 +4,11 @@
 #include <spdlog/spdlog.h>
 
 #include "common/error.hpp"
+#include "io/eval_run.hpp"
+#include "io/files.hpp"
+#include "io/run_dataset.hpp"
 #include "io/scenario_yaml.hpp"
+#include "pipeline/options.hpp"
 #include "sim/generate.hpp"
 
 using namespace lidvel;
@@ -22,12 +26,54 @@ int main(int argc, char** argv) {
   simulate->add_option("-o,--output", sim_out, "dataset directory to write")->required();
   simulate->add_flag("--overwrite", overwrite, "replace an existing output directory");
 
+  std::string dataset, run_out, config;
+  pipeline::PipelineOptions options;
+  io::RunSettings settings;
+  auto* run = app.add_subcommand("run", "run the pipeline on a dataset directory");
+  run->add_option("dataset", dataset, "dataset directory (SPEC §6)")->required();
+  run->add_option("-o,--output", run_out, "run output directory to write")->required();
+  run->add_option("--config", config, "YAML file of options (see README; printed into run.json)");
+  run->add_option("--method", options.method, "velocity method")->check(CLI::IsMember({"none", "centroid", "lidar"}));
+  run->add_option("--detector", options.detector, "detector")->check(CLI::IsMember({"oracle", "cluster"}));
+  run->add_option("--max-frames", settings.max_frames, "process only the first N frames");
+  run->add_flag("--strict", settings.strict, "stop at the first bad frame instead of skipping it");
+  run->add_flag("--overwrite", settings.overwrite, "replace an existing output directory");
+
+  std::string eval_dataset, eval_json;
+  std::vector<std::string> eval_runs;
+  auto* evalc = app.add_subcommand("eval", "score run outputs against a simulated dataset's ground truth");
+  evalc->add_option("dataset", eval_dataset, "simulated dataset directory")->required();
+  evalc->add_option("runs", eval_runs, "run output directories")->required();
+  evalc->add_option("-o,--output", eval_json, "metrics.json path (default: metrics.json in the first run directory)");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*simulate) {
       const sim::Scenario sc = io::LoadScenario(scenario_path);
       sim::GenerateDataset(sc, sim_out, {overwrite, !quiet});
       std::printf("dataset written to %s\n", sim_out.c_str());
+    } else if (*run) {
+      if (!config.empty()) {
+        // The config first, then the explicit command-line choices on top.
+        const std::string method = options.method, detector = options.detector;
+        const bool method_given = run->count("--method") > 0, detector_given = run->count("--detector") > 0;
+        pipeline::LoadOptionsYaml(options, config);
+        if (method_given) options.method = method;
+        if (detector_given) options.detector = detector;
+      }
+      settings.progress = !quiet;
+      const io::RunSummary s = io::RunDataset(dataset, run_out, options, settings);
+      std::printf("run written to %s: %d frames processed, %d skipped, %.1f ms per frame\n", run_out.c_str(),
+                  s.frames_processed, s.frames_skipped, s.mean_frame_ms);
+      if (s.frames_skipped > 0) std::printf("skipped frames and their errors are listed in %s/run.json\n", run_out.c_str());
+    } else if (*evalc) {
+      std::vector<io::RunEvaluation> evals;
+      for (const std::string& r : eval_runs) evals.push_back(io::EvaluateRun(eval_dataset, r));
+      const std::string path = eval_json.empty() ? (std::filesystem::path(eval_runs.front()) / "metrics.json").string() : eval_json;
+      io::WriteTextAtomic(path, io::MetricsJson(evals).dump(2) + "\n");
+      io::WriteTextAtomic(std::filesystem::path(path).parent_path() / "records.csv", io::RecordsCsv(evals));
+      std::printf("%s", io::MetricsTable(evals).c_str());
+      std::printf("metrics written to %s\n", path.c_str());
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lidvel: error: %s\n", e.what());

@@ -1,0 +1,30 @@
+#pragma once
+// The model-free detector (default): ground removal by a RANSAC plane, Euclidean clustering,
+// an oriented box per cluster (minimum-area rectangle of the footprint). Smeared objects come
+// out as longer boxes; the tracker and the velocity stage handle the rest.
+#include "detect/detector.hpp"
+
+namespace lidvel::detect {
+
+struct ClusterOptions {
+  double max_range_m = 60.0;         // beyond, returns are too sparse to cluster reliably
+  double ground_threshold_m = 0.25;  // points this close above the ground plane are ground
+  double max_height_m = 4.0;         // above the ground: drop (trees, signs, building tops)
+  double cluster_tolerance_m = 0.6;  // Euclidean clustering neighbour distance
+  int min_points = 15;
+  int max_points = 30000;
+  // Box gates: what is bigger than a truck or a pole is not an object we track.
+  double max_length_m = 13.0, max_width_m = 3.5, min_height_m = 0.5, max_box_height_m = 4.3;
+};
+
+class ClusterDetector final : public Detector {
+ public:
+  explicit ClusterDetector(ClusterOptions options) : options_(options) {}
+  std::vector<Detection> Detect(const FrameContext& frame) override;
+  std::string name() const override { return "cluster"; }
+
+ private:
+  ClusterOptions options_;
+};
+
+}  // namespace lidvel::detect

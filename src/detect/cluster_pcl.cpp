@@ -1,0 +1,102 @@
+// One of the two translation units that include PCL (the other is io/pcd.cpp).
+#include <opencv2/imgproc.hpp>
+#include <pcl/ModelCoefficients.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include "detect/cluster.hpp"
+
+namespace lidvel::detect {
+
+std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
+  const PointCloud& in = *f.points_world;
+  const Vec3 s = f.sensor_world;
+  // Candidates for the ground: points below the sensor within range.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr low(new pcl::PointCloud<pcl::PointXYZ>);
+  for (const Vec3& p : in.xyz)
+    if ((p - s).head<2>().norm() < options_.max_range_m && p.z() < s.z() - 1.0)
+      low->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
+  // Ground plane: RANSAC, normal within 15° of vertical; fallback to the lowest returns' level.
+  Eigen::Vector4d plane(0, 0, 1, -(s.z() - 1.8));
+  if (low->size() > 50) {
+    pcl::SACSegmentation<pcl::PointXYZ> seg;
+    seg.setOptimizeCoefficients(true);
+    seg.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
+    seg.setAxis(Eigen::Vector3f::UnitZ());
+    seg.setEpsAngle(15.0 * kDegToRad);
+    seg.setMethodType(pcl::SAC_RANSAC);
+    seg.setDistanceThreshold(0.1);
+    seg.setMaxIterations(100);
+    pcl::ModelCoefficients coeffs;
+    pcl::PointIndices inliers;
+    seg.setInputCloud(low);
+    seg.segment(inliers, coeffs);
+    if (coeffs.values.size() == 4 && inliers.indices.size() > 30) {
+      plane = Eigen::Vector4d(coeffs.values[0], coeffs.values[1], coeffs.values[2], coeffs.values[3]);
+      if (plane.z() < 0) plane = -plane;
+      plane /= plane.head<3>().norm();
+    }
+  }
+  auto height = [&](const Vec3& p) { return plane.head<3>().dot(p) + plane.w(); };
+  pcl::PointCloud<pcl::PointXYZ>::Ptr obj(new pcl::PointCloud<pcl::PointXYZ>);
+  std::vector<size_t> back;
+  for (size_t i = 0; i < in.size(); ++i) {
+    const Vec3& p = in.xyz[i];
+    const double hgt = height(p);
+    if ((p - s).head<2>().norm() > options_.max_range_m || hgt < options_.ground_threshold_m || hgt > options_.max_height_m)
+      continue;
+    obj->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
+    back.push_back(i);
+  }
+  std::vector<Detection> out;
+  if (obj->size() < static_cast<size_t>(options_.min_points)) return out;
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+  tree->setInputCloud(obj);
+  std::vector<pcl::PointIndices> clusters;
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(options_.cluster_tolerance_m);
+  ec.setMinClusterSize(options_.min_points);
+  ec.setMaxClusterSize(options_.max_points);
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(obj);
+  ec.extract(clusters);
+
+  for (const pcl::PointIndices& c : clusters) {
+    std::vector<cv::Point2f> xy;
+    double z_top = -1e9, ground = 0;
+    for (int k : c.indices) {
+      const Vec3& p = in.xyz[back[static_cast<size_t>(k)]];
+      xy.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+      z_top = std::max(z_top, height(p));
+    }
+    const cv::RotatedRect r = cv::minAreaRect(xy);
+    double l = r.size.width, w = r.size.height, yaw = r.angle * kDegToRad;
+    if (w > l) {
+      std::swap(l, w);
+      yaw += 0.5 * 3.141592653589793;
+    }
+    const double h = z_top;
+    if (l > options_.max_length_m || w > options_.max_width_m || h < options_.min_height_m || h > options_.max_box_height_m)
+      continue;
+    if (l < 1.0 && w < 1.0 && h > 2.2) continue;  // a pole, not a pedestrian
+    const Vec3 c2(r.center.x, r.center.y, 0);
+    ground = -(plane.x() * c2.x() + plane.y() * c2.y() + plane.w()) / plane.z();
+    Detection d;
+    d.t = 0.5 * (f.t0 + f.t1);
+    d.box.bottom_center = Vec3(c2.x(), c2.y(), ground);
+    d.box.yaw = WrapAngle(yaw);
+    d.box.l = std::max(l, 0.3);
+    d.box.w = std::max(w, 0.3);
+    d.box.h = h;
+    d.cls = l > 6.0 ? "truck" : l > 2.6 ? "car" : l > 1.2 ? "cyclist" : "pedestrian";
+    d.score = std::min(0.95, 0.5 + 0.001 * static_cast<double>(c.indices.size()));
+    out.push_back(d);
+  }
+  return out;
+}
+
+}  // namespace lidvel::detect

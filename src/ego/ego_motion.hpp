@@ -1,0 +1,20 @@
+#pragma once
+// Ego-motion undistortion (SPEC §3.1): every point to the world with the vehicle pose at its own
+// time, P_i = T_W_B(t_i) T_B_L p'_i.
+#include "geometry/point_cloud.hpp"
+#include "geometry/pose_stream.hpp"
+
+namespace lidvel::ego {
+
+struct EgoOptions {
+  // per_point: T_W_B(t_i) interpolated between the bracketing INS samples.
+  // frame_constant_velocity: the paper's model, one constant velocity between T_W_B(t0), T_W_B(t1).
+  enum class Model { kPerPoint, kFrameConstantVelocity } model = Model::kPerPoint;
+};
+
+// Points of `cloud_lidar` (t relative to t0) to the world frame. Throws RangeError (naming the
+// time) when the pose stream does not cover [t0, t1].
+PointCloud ToWorld(const PointCloud& cloud_lidar, double t0, double t1, const PoseStream& T_W_B, const Iso3& T_B_L,
+                   const EgoOptions& options = {});
+
+}  // namespace lidvel::ego

@@ -1,0 +1,250 @@
+#include "io/eval_run.hpp"
+
+#include <fmt/format.h>
+#include <fstream>
+#include <set>
+
+#include "common/error.hpp"
+#include "ego/ego_motion.hpp"
+#include "geometry/trajectories.hpp"
+#include "io/dataset.hpp"
+#include "io/run_output.hpp"
+
+namespace lidvel::io {
+
+namespace {
+
+Iso3 ObjectPose(const Box3& b) { return MakePose(b.bottom_center, Eigen::AngleAxisd(b.yaw, Vec3::UnitZ()).toRotationMatrix()); }
+
+nlohmann::json ReadJson(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) throw InputError(p.string(), "", "", "cannot open file");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    throw InputError(p.string(), "", "", std::string("not valid JSON: ") + e.what());
+  }
+}
+
+}  // namespace
+
+RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, const EvalOptions& o) {
+  const Dataset ds = Dataset::Open(dataset_dir);
+  if (ds.gt_objects().empty() || ds.gt_ego().empty())
+    throw InputError((dataset_dir / "gt").string(), "", "", "no ground truth: eval needs a simulated dataset");
+  const nlohmann::json run = ReadJson(run_dir / "run.json");
+  RunEvaluation ev;
+  ev.scenario = ds.info().name.empty() ? dataset_dir.filename().string() : ds.info().name;
+  ev.method = run["options"]["method"].get<std::string>();
+  ev.timing = run["time_per_stage"];
+  const std::string reference = run["options"]["undistort"]["reference"].get<std::string>();
+  const double cam_offset = run["options"]["undistort"]["camera_time_offset_s"].get<double>();
+  const std::string ego_model = run["options"]["ego"]["model"].get<std::string>();
+  ego::EgoOptions ego_opts;
+  if (ego_model == "frame_constant_velocity") ego_opts.model = ego::EgoOptions::Model::kFrameConstantVelocity;
+
+  const Trajectories truth(ds.gt_objects());
+  std::map<int, std::vector<TrackRow>> tracks_by_frame;
+  for (const TrackRow& r : ReadTracksCsv((run_dir / "tracks.csv").string())) tracks_by_frame[r.frame].push_back(r);
+
+  struct PerObject {
+    eval::ObjectSummary summary;
+    std::vector<std::vector<Vec3>> raw, corrected, truth_corr, track_aligned;
+    int last_track = -1;
+  };
+  std::map<int, PerObject> objects;
+  const double frame_dt = 1.0 / ds.info().frame_rate_hz;
+
+  for (size_t k = 0; k < ds.frames().size(); ++k) {
+    const FrameRecord& f = ds.frames()[k];
+    const fs::path cloud_path = run_dir / "clouds" / (FrameName(f.frame) + ".pcd");
+    if (!fs::exists(cloud_path)) continue;  // skipped by the run
+    const double t_ref = reference == "frame_end" ? f.t1 : reference == "camera" ? f.t0 + cam_offset : f.t0;
+    const PointCloud raw = ego::ToWorld(ds.LoadCloud(k), f.t0, f.t1, ds.poses(), ds.info().T_B_L, ego_opts);
+    const std::vector<int32_t> labels = ds.LoadLabels(k);
+    if (labels.size() != raw.size())
+      throw InputError((dataset_dir / "gt" / "labels" / (FrameName(f.frame) + ".bin")).string(), "frame " + std::to_string(f.frame),
+                       "", "label count differs from the frame's point count");
+    const CorrectedCloud cc = ReadCorrectedCloud(cloud_path.string());
+    std::vector<Vec3> corrected(raw.size());
+    std::vector<int32_t> point_track(raw.size(), -1);
+    for (size_t i = 0; i < cc.xyz.size(); ++i) {
+      if (cc.index[i] >= raw.size()) throw InputError(cloud_path.string(), "point " + std::to_string(i), "index", "out of range");
+      corrected[cc.index[i]] = cc.xyz[i];
+      point_track[cc.index[i]] = cc.track[i];
+    }
+    const Vec3 sensor = (ds.gt_ego().At(f.t0) * ds.info().T_B_L).translation();
+    std::map<int, std::vector<int>> by_object;
+    for (size_t i = 0; i < labels.size(); ++i)
+      if (labels[i] > 0) by_object[labels[i]].push_back(static_cast<int>(i));
+    const auto& frame_tracks = tracks_by_frame[f.frame];
+    std::set<int> matched_tracks;
+    for (const auto& [id, idx] : by_object) {
+      if (static_cast<int>(idx.size()) < o.min_object_points) continue;
+      const auto gt_ref = truth.At(id, t_ref);
+      if (!gt_ref) continue;
+      PerObject& po = objects[id];
+      po.summary.scenario = ev.scenario;
+      po.summary.gt_id = id;
+      po.summary.cls = gt_ref->cls;
+      ++po.summary.frames_visible;
+      ++ev.tracking.gt_object_frames;
+      // The track holding most of the object's returns.
+      std::map<int, int> votes;
+      for (int i : idx)
+        if (point_track[i] >= 0) ++votes[point_track[i]];
+      int best = -1, best_votes = 0;
+      for (const auto& [t, v] : votes)
+        if (v > best_votes && !matched_tracks.count(t)) best = t, best_votes = v;
+      const TrackRow* tr = nullptr;
+      for (const auto& row : frame_tracks)
+        if (row.track_id == best) tr = &row;
+      if (!tr || best_votes < o.match_fraction * idx.size()) {
+        ++ev.tracking.misses;
+        continue;
+      }
+      matched_tracks.insert(best);
+      ++ev.tracking.matched;
+      ++po.summary.frames_tracked;
+      if (po.last_track >= 0 && po.last_track != best) {
+        ++po.summary.id_switches;
+        ++ev.tracking.id_switches;
+      }
+      po.last_track = best;
+
+      const Iso3 T_ref = ObjectPose(gt_ref->box);
+      const Iso3 T_ref_inv = T_ref.inverse();
+      const Iso3 T_track_inv = ObjectPose(tr->box).inverse();
+      std::vector<Vec3> raw_o, corr_o, truth_o, track_o, corr_w, truth_w;
+      double mpe = 0, mpe_raw = 0;
+      for (int i : idx) {
+        const auto gt_i = truth.At(id, f.t0 + raw.t[i]);
+        if (!gt_i) continue;
+        // Where this surface point was at t_ref: carried with the object's true rigid motion.
+        const Vec3 p_true = T_ref * (ObjectPose(gt_i->box).inverse() * raw.xyz[i]);
+        mpe += (corrected[i] - p_true).norm();
+        mpe_raw += (raw.xyz[i] - p_true).norm();
+        raw_o.push_back(T_ref_inv * raw.xyz[i]);
+        corr_o.push_back(T_ref_inv * corrected[i]);
+        truth_o.push_back(T_ref_inv * p_true);
+        track_o.push_back(T_track_inv * corrected[i]);
+        corr_w.push_back(corrected[i]);
+        truth_w.push_back(p_true);
+      }
+      if (corr_w.empty()) continue;
+      eval::ObjectFrameRecord rec;
+      rec.scenario = ev.scenario;
+      rec.frame = f.frame;
+      rec.gt_id = id;
+      rec.cls = gt_ref->cls;
+      rec.track_id = best;
+      const Vec3 centre = gt_ref->box.center();
+      rec.range_m = (centre - sensor).norm();
+      rec.radial = (centre - sensor).normalized();
+      rec.v_est = tr->velocity;
+      rec.v_gt = gt_ref->velocity;
+      rec.covariance = tr->covariance;
+      rec.iou = Iou3d(tr->box, gt_ref->box);
+      rec.points = static_cast<int>(corr_w.size());
+      rec.mpe = mpe / corr_w.size();
+      rec.mpe_raw = mpe_raw / corr_w.size();
+      rec.cde = eval::Chamfer(corr_w, truth_w);
+      ev.records.push_back(rec);
+      po.summary.distance_est_m += tr->velocity.norm() * frame_dt;
+      po.summary.distance_gt_m += gt_ref->velocity.norm() * frame_dt;
+      po.raw.push_back(raw_o);
+      po.corrected.push_back(corr_o);
+      po.truth_corr.push_back(truth_o);
+      po.track_aligned.push_back(track_o);
+    }
+    for (const auto& row : frame_tracks)
+      if (row.corrected && !matched_tracks.count(row.track_id)) ++ev.tracking.false_positives;
+  }
+  for (auto& [id, po] : objects) {
+    po.summary.crisp_raw = eval::WindowedCrispness(po.raw, o.crispness);
+    po.summary.crisp_corrected = eval::WindowedCrispness(po.corrected, o.crispness);
+    po.summary.crisp_truth = eval::WindowedCrispness(po.truth_corr, o.crispness);
+    po.summary.crisp_track_aligned = eval::WindowedCrispness(po.track_aligned, o.crispness);
+    ev.objects.push_back(po.summary);
+  }
+  return ev;
+}
+
+namespace {
+
+nlohmann::ordered_json SummaryJson(const eval::Summary& s) {
+  return {{"n", s.n},          {"v_rmse", s.v_rmse},   {"v_median", s.v_median}, {"v_rmse_radial", s.v_rmse_radial},
+          {"v_rmse_tangential", s.v_rmse_tangential}, {"mpe", s.mpe},         {"mpe_raw", s.mpe_raw},
+          {"cde", s.cde},      {"nees", s.nees},       {"iou", s.iou}};
+}
+
+nlohmann::ordered_json CrispJson(const eval::CrispSummary& c) {
+  return {{"objects", c.n},          {"crisp_raw", c.raw},        {"crisp_corrected", c.corrected},
+          {"crisp_truth", c.truth},  {"crisp_track_aligned", c.track_aligned}, {"integrated_distance_error", c.distance_error}};
+}
+
+}  // namespace
+
+nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, const EvalOptions& o) {
+  nlohmann::ordered_json j;
+  std::map<std::string, std::vector<const RunEvaluation*>> by_method;
+  for (const auto& e : evals) by_method[e.method].push_back(&e);
+  for (const auto& [method, list] : by_method) {
+    nlohmann::ordered_json m;
+    std::vector<eval::ObjectFrameRecord> all;
+    std::vector<eval::ObjectSummary> objs;
+    eval::TrackingCounts tc;
+    for (const RunEvaluation* e : list) {
+      nlohmann::ordered_json sj;
+      sj["all"] = SummaryJson(eval::Summarize(e->records));
+      sj["cars_within_40m"] = SummaryJson(eval::Summarize(e->records, [&](const auto& r) { return r.cls == "car" && r.range_m <= o.near_range_m; }));
+      sj["objects"] = CrispJson(eval::SummarizeObjects(e->objects));
+      sj["tracking"] = {{"gt_object_frames", e->tracking.gt_object_frames}, {"misses", e->tracking.misses},
+                        {"false_positives", e->tracking.false_positives}, {"id_switches", e->tracking.id_switches},
+                        {"mota", e->tracking.mota()}};
+      sj["time_per_stage"] = e->timing;
+      m["scenarios"][e->scenario] = sj;
+      all.insert(all.end(), e->records.begin(), e->records.end());
+      objs.insert(objs.end(), e->objects.begin(), e->objects.end());
+      tc.gt_object_frames += e->tracking.gt_object_frames;
+      tc.misses += e->tracking.misses;
+      tc.false_positives += e->tracking.false_positives;
+      tc.id_switches += e->tracking.id_switches;
+    }
+    m["total"]["all"] = SummaryJson(eval::Summarize(all));
+    m["total"]["cars_within_40m"] = SummaryJson(eval::Summarize(all, [&](const auto& r) { return r.cls == "car" && r.range_m <= o.near_range_m; }));
+    m["total"]["objects"] = CrispJson(eval::SummarizeObjects(objs));
+    m["total"]["tracking"] = {{"gt_object_frames", tc.gt_object_frames}, {"misses", tc.misses},
+                              {"false_positives", tc.false_positives}, {"id_switches", tc.id_switches}, {"mota", tc.mota()}};
+    j[method] = m;
+  }
+  return j;
+}
+
+std::string RecordsCsv(const std::vector<RunEvaluation>& evals) {
+  std::string s = "scenario,method,frame,gt_id,class,track_id,range_m,vx,vy,vz,gt_vx,gt_vy,gt_vz,err,err_radial,err_tangential,nees,iou,mpe,mpe_raw,cde,points\n";
+  for (const auto& e : evals)
+    for (const auto& r : e.records)
+      s += fmt::format("{},{},{},{},{},{},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.4f},{:.4f},{:.4f},{}\n",
+                       r.scenario, e.method, r.frame, r.gt_id, r.cls, r.track_id, r.range_m, r.v_est.x(), r.v_est.y(), r.v_est.z(),
+                       r.v_gt.x(), r.v_gt.y(), r.v_gt.z(), r.error().norm(), r.radial_error(), r.tangential_error(), r.nees(),
+                       r.iou, r.mpe, r.mpe_raw, r.cde, r.points);
+  return s;
+}
+
+std::string MetricsTable(const std::vector<RunEvaluation>& evals, const EvalOptions& o) {
+  std::string s = fmt::format("{:<22} {:<9} {:>5} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7} {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>4}\n",
+                              "scenario", "method", "n", "v_rmse", "v_med", "v_rad", "v_tan", "MPE_cm", "raw_cm",
+                              "CDE_cm", "NEES", "c_raw", "c_cor", "c_tru", "dist%", "IoU", "IDSW");
+  for (const auto& e : evals) {
+    const auto sm = eval::Summarize(e.records);
+    const auto c = eval::SummarizeObjects(e.objects);
+    s += fmt::format("{:<22} {:<9} {:>5} {:>8.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>8.2f} {:>8.2f} {:>7.2f} {:>6.2f} {:>6.3f} {:>6.3f} {:>6.3f} {:>6.2f} {:>5.2f} {:>4}\n",
+                     e.scenario.substr(0, 22), e.method, sm.n, sm.v_rmse, sm.v_median, sm.v_rmse_radial, sm.v_rmse_tangential,
+                     100 * sm.mpe, 100 * sm.mpe_raw, 100 * sm.cde, sm.nees, c.raw, c.corrected, c.truth,
+                     100 * c.distance_error, sm.iou, e.tracking.id_switches);
+  }
+  return s;
+}
+
+}  // namespace lidvel::io

@@ -1,0 +1,38 @@
+#pragma once
+// The `eval` command's loading half: a simulated dataset and one run output, matched frame by
+// frame into the records of eval/metrics.
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "eval/crispness.hpp"
+#include "eval/metrics.hpp"
+
+namespace lidvel::io {
+
+struct EvalOptions {
+  int min_object_points = 10;       // a ground-truth object with fewer returns is not visible
+  double match_fraction = 0.3;      // share of an object's returns a track must hold to match it
+  double near_range_m = 40.0;       // the "within 40 m" subsets
+  eval::CrispnessOptions crispness;
+};
+
+struct RunEvaluation {
+  std::string scenario, method;
+  std::vector<eval::ObjectFrameRecord> records;
+  std::vector<eval::ObjectSummary> objects;
+  eval::TrackingCounts tracking;
+  nlohmann::json timing;            // run.json's time_per_stage
+};
+
+RunEvaluation EvaluateRun(const std::filesystem::path& dataset, const std::filesystem::path& run, const EvalOptions& o = {});
+
+// metrics.json for a set of evaluations (grouped by method, then scenario) and a printed table.
+nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, const EvalOptions& o = {});
+// One row per matched (object, frame): the raw material of every summary.
+std::string RecordsCsv(const std::vector<RunEvaluation>& evals);
+std::string MetricsTable(const std::vector<RunEvaluation>& evals, const EvalOptions& o = {});
+
+}  // namespace lidvel::io

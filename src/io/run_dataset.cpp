@@ -1,0 +1,87 @@
+#include "io/run_dataset.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "common/error.hpp"
+#include "common/progress.hpp"
+#include "io/dataset.hpp"
+#include "io/run_output.hpp"
+#include "pipeline/pipeline.hpp"
+
+namespace lidvel::io {
+
+RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pipeline::PipelineOptions& options,
+                      const RunSettings& settings) {
+  const Dataset ds = Dataset::Open(dataset_dir);
+  pipeline::ValidateOptions(options);
+  StagedDirectory staged(out, settings.overwrite);
+  fs::create_directories(staged.staging() / "clouds");
+  pipeline::Pipeline pipe(options, ds.info().T_B_L, &ds.poses(), pipeline::MakeDetector(options, &ds.gt_objects()));
+
+  std::string tracks = TracksCsvHeader();
+  std::map<std::string, std::vector<double>> stage_ms;
+  std::vector<double> frame_ms;
+  nlohmann::ordered_json skipped = nlohmann::ordered_json::array();
+  RunSummary summary;
+  const size_t n = settings.max_frames >= 0 ? std::min<size_t>(ds.frames().size(), settings.max_frames) : ds.frames().size();
+  Progress progress("run " + options.method, n, settings.progress);
+  for (size_t k = 0; k < n; ++k) {
+    const FrameRecord& f = ds.frames()[k];
+    try {
+      const PointCloud cloud = ds.LoadCloud(k);
+      if (cloud.empty()) throw InputError((ds.dir() / f.lidar).string(), "frame " + std::to_string(f.frame), "", "empty frame");
+      if (!ds.poses().Covers(f.t0, f.t1))
+        throw InputError((ds.dir() / "poses.csv").string(), "frame " + std::to_string(f.frame), "t",
+                         fmt::format("poses do not cover the frame [{:.6f}, {:.6f}] (poses span [{:.6f}, {:.6f}])", f.t0,
+                                     f.t1, ds.poses().begin_time(), ds.poses().end_time()));
+      const auto t_start = std::chrono::steady_clock::now();
+      pipeline::FrameInput in{f.frame, f.t0, f.t1, &cloud, nullptr};
+      const pipeline::FrameResult r = pipe.Process(in);
+      frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
+      for (const auto& [stage, ms] : r.stage_ms) stage_ms[stage].push_back(ms);
+      tracks += TracksCsvRows(r);
+      WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r);
+      ++summary.frames_processed;
+    } catch (const InputError& e) {
+      if (settings.strict) throw;
+      spdlog::warn("skipping frame {}: {}", f.frame, e.what());
+      skipped.push_back({{"frame", f.frame}, {"error", e.what()}});
+      ++summary.frames_skipped;
+    }
+    progress.Update(k + 1);
+  }
+  if (summary.frames_processed == 0)
+    throw InputError(dataset_dir.string(), "", "", fmt::format("no frame could be processed ({} skipped)", summary.frames_skipped));
+  WriteTextAtomic(staged.staging() / "tracks.csv", tracks);
+
+  auto stats = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    double mean = 0;
+    for (double x : v) mean += x;
+    mean /= static_cast<double>(v.size());
+    return nlohmann::ordered_json{{"mean_ms", mean},
+                                  {"median_ms", v[v.size() / 2]},
+                                  {"p95_ms", v[std::min(v.size() - 1, static_cast<size_t>(0.95 * v.size()))]}};
+  };
+  nlohmann::ordered_json j;
+  j["tool"] = "lidvel";
+  j["version"] = LIDVEL_VERSION;
+  j["dataset"] = fs::absolute(dataset_dir).string();
+  j["options"] = nlohmann::ordered_json::parse(pipeline::OptionsJson(options));
+  j["frames"] = {{"total", ds.frames().size()}, {"processed", summary.frames_processed}, {"skipped", summary.frames_skipped}};
+  j["skipped"] = skipped;
+  nlohmann::ordered_json timing;
+  for (const auto& [stage, v] : stage_ms) timing[stage] = stats(v);
+  timing["frame"] = stats(frame_ms);
+  j["time_per_stage"] = timing;
+  summary.mean_frame_ms = timing["frame"]["mean_ms"].get<double>();
+  WriteTextAtomic(staged.staging() / "run.json", j.dump(2) + "\n");
+  staged.Commit();
+  return summary;
+}
+
+}  // namespace lidvel::io

@@ -1,0 +1,103 @@
+#include "io/run_output.hpp"
+
+#include <fmt/format.h>
+
+#include "common/error.hpp"
+#include "io/csv.hpp"
+#include "io/pcd.hpp"
+
+namespace lidvel::io {
+
+std::string TracksCsvHeader() {
+  return "frame,t,track_id,class,x,y,z,yaw,l,w,h,vx,vy,vz,cxx,cxy,cxz,cyy,cyz,czz,"
+         "refit_x,refit_y,refit_z,refit_l,refit_w,refit_h,corrected\n";
+}
+
+std::string TracksCsvRows(const pipeline::FrameResult& r) {
+  std::string s;
+  for (const auto& t : r.tracks) {
+    const Vec3& p = t.box.bottom_center;
+    const Mat3& C = t.velocity_covariance;
+    const Vec3& q = t.refit.bottom_center;
+    s += fmt::format(
+        "{},{:.9f},{},{},{:.4f},{:.4f},{:.4f},{:.6f},{:.3f},{:.3f},{:.3f},{:.5f},{:.5f},{:.5f},{:.6e},{:.6e},{:.6e},{:.6e},"
+        "{:.6e},{:.6e},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.3f},{}\n",
+        r.frame, r.t_ref, t.track_id, t.cls, p.x(), p.y(), p.z(), t.box.yaw, t.box.l, t.box.w, t.box.h, t.velocity.x(),
+        t.velocity.y(), t.velocity.z(), C(0, 0), C(0, 1), C(0, 2), C(1, 1), C(1, 2), C(2, 2), q.x(), q.y(), q.z(), t.refit.l,
+        t.refit.w, t.refit.h, t.corrected ? 1 : 0);
+  }
+  return s;
+}
+
+std::vector<TrackRow> ReadTracksCsv(const std::string& path) {
+  CsvReader csv(path, {"frame", "t", "track_id", "class", "x", "y", "z", "yaw", "l", "w", "h", "vx", "vy", "vz", "cxx",
+                       "cxy", "cxz", "cyy", "cyz", "czz"});
+  std::vector<TrackRow> out;
+  while (csv.Next()) {
+    TrackRow r;
+    r.frame = static_cast<int>(csv.Integer("frame"));
+    r.t = csv.Number("t");
+    r.track_id = static_cast<int>(csv.Integer("track_id"));
+    r.cls = csv.Text("class");
+    r.box.bottom_center = Vec3(csv.Number("x"), csv.Number("y"), csv.Number("z"));
+    r.box.yaw = csv.Number("yaw");
+    r.box.l = csv.Number("l");
+    r.box.w = csv.Number("w");
+    r.box.h = csv.Number("h");
+    r.velocity = Vec3(csv.Number("vx"), csv.Number("vy"), csv.Number("vz"));
+    r.covariance << csv.Number("cxx"), csv.Number("cxy"), csv.Number("cxz"), csv.Number("cxy"), csv.Number("cyy"),
+        csv.Number("cyz"), csv.Number("cxz"), csv.Number("cyz"), csv.Number("czz");
+    r.refit = r.box;
+    try {
+      r.refit.bottom_center = Vec3(csv.Number("refit_x"), csv.Number("refit_y"), csv.Number("refit_z"));
+      r.refit.l = csv.Number("refit_l");
+      r.refit.w = csv.Number("refit_w");
+      r.refit.h = csv.Number("refit_h");
+      r.corrected = csv.Integer("corrected") != 0;
+    } catch (const InputError&) {
+      // Files of other tools without lidvel's extra columns.
+      r.corrected = r.velocity.head<2>().norm() > 0;
+    }
+    out.push_back(r);
+  }
+  return out;
+}
+
+void WriteCorrectedCloud(const std::string& path, const pipeline::FrameResult& r) {
+  const PointCloud& c = r.corrected_world;
+  std::vector<PcdColumn> cols = {{"x", PcdType::kFloat32, {}},  {"y", PcdType::kFloat32, {}},
+                                 {"z", PcdType::kFloat32, {}},  {"intensity", PcdType::kFloat32, {}},
+                                 {"t", PcdType::kFloat32, {}},  {"index", PcdType::kUint32, {}},
+                                 {"track", PcdType::kInt32, {}}};
+  for (auto& col : cols) col.values.resize(c.size());
+  for (size_t i = 0; i < c.size(); ++i) {
+    cols[0].values[i] = c.xyz[i].x();
+    cols[1].values[i] = c.xyz[i].y();
+    cols[2].values[i] = c.xyz[i].z();
+    cols[3].values[i] = c.intensity[i];
+    cols[4].values[i] = c.t[i];
+    cols[5].values[i] = static_cast<double>(i);
+    cols[6].values[i] = r.point_track[i];
+  }
+  WritePcd(path, cols);
+}
+
+CorrectedCloud ReadCorrectedCloud(const std::string& path) {
+  const auto cols = ReadPcd(path);
+  const PcdColumn* x = FindColumn(cols, "x");
+  const PcdColumn* y = FindColumn(cols, "y");
+  const PcdColumn* z = FindColumn(cols, "z");
+  const PcdColumn* idx = FindColumn(cols, "index");
+  const PcdColumn* trk = FindColumn(cols, "track");
+  for (auto [c, n] : {std::pair{x, "x"}, {y, "y"}, {z, "z"}, {idx, "index"}, {trk, "track"}})
+    if (!c) throw InputError(path, "", n, "missing PCD field");
+  CorrectedCloud out;
+  for (size_t i = 0; i < x->values.size(); ++i) {
+    out.xyz.emplace_back(x->values[i], y->values[i], z->values[i]);
+    out.index.push_back(static_cast<uint32_t>(idx->values[i]));
+    out.track.push_back(static_cast<int32_t>(trk->values[i]));
+  }
+  return out;
+}
+
+}  // namespace lidvel::io

@@ -1,0 +1,35 @@
+#pragma once
+// The run output directory (SPEC §6): tracks.csv, clouds/NNNNNN.pcd, run.json.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "pipeline/pipeline.hpp"
+
+namespace lidvel::io {
+
+struct TrackRow {
+  int frame = 0;
+  double t = 0;
+  int track_id = 0;
+  std::string cls;
+  Box3 box;
+  Vec3 velocity = Vec3::Zero();
+  Mat3 covariance = Mat3::Zero();
+  Box3 refit;
+  bool corrected = false;
+};
+
+std::string TracksCsvHeader();
+std::string TracksCsvRows(const pipeline::FrameResult& r);
+std::vector<TrackRow> ReadTracksCsv(const std::string& path);
+
+struct CorrectedCloud {
+  std::vector<Vec3> xyz;
+  std::vector<uint32_t> index;
+  std::vector<int32_t> track;
+};
+void WriteCorrectedCloud(const std::string& path, const pipeline::FrameResult& r);
+CorrectedCloud ReadCorrectedCloud(const std::string& path);
+
+}  // namespace lidvel::io

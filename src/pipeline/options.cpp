@@ -1,0 +1,211 @@
+#include "pipeline/options.hpp"
+
+#include <fmt/format.h>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "io/yaml_util.hpp"
+
+namespace lidvel::pipeline {
+
+namespace {
+
+OptionRef Num(const std::string& name, double& v) {
+  OptionRef r{name, OptionRef::Kind::kNumber};
+  r.get_number = [&v] { return v; };
+  r.set_number = [&v](double x) { v = x; };
+  return r;
+}
+
+OptionRef Int(const std::string& name, int& v) {
+  OptionRef r{name, OptionRef::Kind::kInteger};
+  r.get_number = [&v] { return static_cast<double>(v); };
+  r.set_number = [&v](double x) { v = static_cast<int>(x); };
+  return r;
+}
+
+OptionRef Seed(const std::string& name, uint64_t& v) {
+  OptionRef r{name, OptionRef::Kind::kInteger};
+  r.get_number = [&v] { return static_cast<double>(v); };
+  r.set_number = [&v](double x) { v = static_cast<uint64_t>(x); };
+  return r;
+}
+
+OptionRef Text(const std::string& name, std::string& v, std::vector<std::string> choices) {
+  OptionRef r{name, OptionRef::Kind::kChoice};
+  r.choices = choices;
+  r.get_text = [&v] { return v; };
+  r.set_text = [&v, choices, name](const std::string& x) {
+    if (std::find(choices.begin(), choices.end(), x) == choices.end())
+      throw std::invalid_argument(fmt::format("option '{}': '{}' is not one of {}", name, x, fmt::join(choices, ", ")));
+    v = x;
+  };
+  return r;
+}
+
+template <typename E>
+OptionRef Choice(const std::string& name, E& v, const std::vector<std::pair<std::string, E>>& table) {
+  OptionRef r{name, OptionRef::Kind::kChoice};
+  for (const auto& [s, e] : table) r.choices.push_back(s);
+  r.get_text = [&v, table] {
+    for (const auto& [s, e] : table)
+      if (e == v) return s;
+    return std::string("?");
+  };
+  r.set_text = [&v, table, name, choices = r.choices](const std::string& x) {
+    for (const auto& [s, e] : table)
+      if (s == x) {
+        v = e;
+        return;
+      }
+    throw std::invalid_argument(fmt::format("option '{}': '{}' is not one of {}", name, x, fmt::join(choices, ", ")));
+  };
+  return r;
+}
+
+}  // namespace
+
+std::vector<OptionRef> ListOptions(PipelineOptions& o) {
+  using velocity::Cost;
+  using velocity::Loss;
+  using Ref = undistort::UndistortOptions::Reference;
+  using Model = ego::EgoOptions::Model;
+  return {
+      Text("method", o.method, {"none", "centroid", "lidar"}),
+      Text("detector", o.detector, {"oracle", "cluster"}),
+      Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps),
+      Choice<Model>("ego.model", o.ego.model, {{"per_point", Model::kPerPoint}, {"frame_constant_velocity", Model::kFrameConstantVelocity}}),
+      Num("oracle.center_sigma_m", o.oracle.center_sigma_m),
+      Num("oracle.size_sigma_m", o.oracle.size_sigma_m),
+      Num("oracle.heading_sigma_deg", o.oracle.heading_sigma_deg),
+      Num("oracle.miss_rate", o.oracle.miss_rate),
+      Num("oracle.false_alarms_per_frame", o.oracle.false_alarms_per_frame),
+      Int("oracle.min_points", o.oracle.min_points),
+      Seed("oracle.seed", o.oracle.seed),
+      Num("cluster.max_range_m", o.cluster.max_range_m),
+      Num("cluster.ground_threshold_m", o.cluster.ground_threshold_m),
+      Num("cluster.max_height_m", o.cluster.max_height_m),
+      Num("cluster.cluster_tolerance_m", o.cluster.cluster_tolerance_m),
+      Int("cluster.min_points", o.cluster.min_points),
+      Int("cluster.max_points", o.cluster.max_points),
+      Num("cluster.max_length_m", o.cluster.max_length_m),
+      Num("cluster.max_width_m", o.cluster.max_width_m),
+      Num("cluster.min_height_m", o.cluster.min_height_m),
+      Num("cluster.max_box_height_m", o.cluster.max_box_height_m),
+      Num("extract.margin_m", o.extract.margin_m),
+      Num("extract.margin_no_velocity_m", o.extract.margin_no_velocity_m),
+      Num("extract.ground_clearance_m", o.extract.ground_clearance_m),
+      Choice<Cost>("lidar.cost", o.lidar.cost, {{"variance", Cost::kVariance}, {"planar", Cost::kPlanar}}),
+      Num("lidar.voxel_size_m", o.lidar.voxel_size_m),
+      Num("lidar.coarse_voxel_size_m", o.lidar.coarse_voxel_size_m),
+      Num("lidar.global_weight", o.lidar.global_weight),
+      Int("lidar.passes", o.lidar.passes),
+      Choice<Loss>("lidar.loss", o.lidar.loss, {{"none", Loss::kNone}, {"huber", Loss::kHuber}, {"cauchy", Loss::kCauchy}}),
+      Num("lidar.loss_scale_m", o.lidar.loss_scale_m),
+      Num("lidar.planar_loss_scale_m", o.lidar.planar_loss_scale_m),
+      Num("lidar.min_plane_extent_m", o.lidar.min_plane_extent_m),
+      Num("lidar.prior_sigma_mps", o.lidar.prior_sigma_mps),
+      Num("lidar.vertical_prior_sigma_mps", o.lidar.vertical_prior_sigma_mps),
+      Num("lidar.range_noise_m", o.lidar.range_noise_m),
+      Num("lidar.planarity_ratio", o.lidar.planarity_ratio),
+      Int("lidar.min_points", o.lidar.min_points),
+      Int("lidar.min_voxel_points", o.lidar.min_voxel_points),
+      Int("lidar.min_plane_points", o.lidar.min_plane_points),
+      Num("lidar.min_time_span_s", o.lidar.min_time_span_s),
+      Num("lidar.covariance_inflation", o.lidar.covariance_inflation),
+      Num("lidar.search_max_speed_mps", o.lidar.search_max_speed_mps),
+      Num("lidar.search_voxel_m", o.lidar.search_voxel_m),
+      Num("tracker.iou_threshold", o.tracker.iou_threshold),
+      Num("tracker.gate_distance_m", o.tracker.gate_distance_m),
+      Int("tracker.min_hits", o.tracker.min_hits),
+      Int("tracker.max_age", o.tracker.max_age),
+      Num("tracker.kalman.accel_sigma_mps2", o.tracker.kalman.accel_sigma_mps2),
+      Num("tracker.kalman.yaw_rate_sigma_radps", o.tracker.kalman.yaw_rate_sigma_radps),
+      Num("tracker.kalman.size_sigma_mps", o.tracker.kalman.size_sigma_mps),
+      Num("tracker.kalman.box_center_sigma_m", o.tracker.kalman.box_center_sigma_m),
+      Num("tracker.kalman.box_yaw_sigma_deg", o.tracker.kalman.box_yaw_sigma_deg),
+      Num("tracker.kalman.box_size_sigma_m", o.tracker.kalman.box_size_sigma_m),
+      Num("tracker.kalman.score_sigma", o.tracker.kalman.score_sigma),
+      Num("tracker.kalman.init_velocity_sigma_mps", o.tracker.kalman.init_velocity_sigma_mps),
+      Choice<Ref>("undistort.reference", o.undistort.reference,
+                  {{"frame_start", Ref::kFrameStart}, {"frame_end", Ref::kFrameEnd}, {"camera", Ref::kCamera}}),
+      Num("undistort.camera_time_offset_s", o.undistort.camera_time_offset_s),
+      Num("undistort.moving_speed_mps", o.undistort.moving_speed_mps),
+  };
+}
+
+void LoadOptionsYaml(PipelineOptions& o, const std::string& path) {
+  const YAML::Node root = io::LoadYamlFile(path);
+  auto opts = ListOptions(o);
+  std::map<std::string, OptionRef*> by_name;
+  for (OptionRef& r : opts) by_name[r.name] = &r;
+  std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& n, const std::string& prefix) {
+    if (!n.IsMap()) throw InputError(path, "", prefix.empty() ? "<root>" : prefix, "expected a mapping");
+    for (const auto& kv : n) {
+      const std::string key = io::Join(prefix, kv.first.as<std::string>());
+      if (kv.second.IsMap()) {
+        walk(kv.second, key);
+        continue;
+      }
+      const auto it = by_name.find(key);
+      if (it == by_name.end()) throw InputError(path, "", key, "unknown option");
+      OptionRef& r = *it->second;
+      try {
+        if (r.kind == OptionRef::Kind::kChoice || r.kind == OptionRef::Kind::kText) {
+          r.set_text(kv.second.as<std::string>());
+        } else {
+          const double v = kv.second.as<double>();
+          if (r.kind == OptionRef::Kind::kInteger && v != std::floor(v))
+            throw InputError(path, "", key, "expected an integer");
+          r.set_number(v);
+        }
+      } catch (const YAML::Exception&) {
+        throw InputError(path, "", key, "expected a number");
+      } catch (const std::invalid_argument& e) {
+        throw InputError(path, "", key, e.what());
+      }
+    }
+  };
+  walk(root, "");
+  try {
+    ValidateOptions(o);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path, "", "", e.what());
+  }
+}
+
+std::string OptionsJson(const PipelineOptions& const_o) {
+  PipelineOptions o = const_o;
+  nlohmann::ordered_json j;
+  for (const OptionRef& r : ListOptions(o)) {
+    nlohmann::ordered_json::json_pointer ptr("/" + [&] {
+      std::string s = r.name;
+      std::replace(s.begin(), s.end(), '.', '/');
+      return s;
+    }());
+    if (r.kind == OptionRef::Kind::kChoice || r.kind == OptionRef::Kind::kText) j[ptr] = r.get_text();
+    else if (r.kind == OptionRef::Kind::kInteger) j[ptr] = static_cast<long long>(r.get_number());
+    else j[ptr] = r.get_number();
+  }
+  return j.dump(2);
+}
+
+void ValidateOptions(const PipelineOptions& o) {
+  auto positive = [](const char* name, double v) {
+    if (!(v > 0)) throw std::invalid_argument(fmt::format("option '{}' must be > 0 (is {})", name, v));
+  };
+  positive("lidar.voxel_size_m", o.lidar.voxel_size_m);
+  positive("lidar.coarse_voxel_size_m", o.lidar.coarse_voxel_size_m);
+  positive("lidar.loss_scale_m", o.lidar.loss_scale_m);
+  positive("lidar.planar_loss_scale_m", o.lidar.planar_loss_scale_m);
+  positive("lidar.covariance_inflation", o.lidar.covariance_inflation);
+  positive("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps);
+  if (o.lidar.passes < 1) throw std::invalid_argument("option 'lidar.passes' must be >= 1");
+  if (o.lidar.global_weight < 0) throw std::invalid_argument("option 'lidar.global_weight' must be >= 0");
+  if (o.tracker.min_hits < 1) throw std::invalid_argument("option 'tracker.min_hits' must be >= 1");
+  if (o.tracker.max_age < 0) throw std::invalid_argument("option 'tracker.max_age' must be >= 0");
+  if (o.oracle.miss_rate < 0 || o.oracle.miss_rate > 1) throw std::invalid_argument("option 'oracle.miss_rate' must be in [0, 1]");
+}
+
+}  // namespace lidvel::pipeline

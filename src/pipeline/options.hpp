@@ -1,0 +1,48 @@
+#pragma once
+// Every option of every stage, with its default, in one place (STYLE). The same visitor loads
+// them from a YAML config (unknown keys are errors) and prints them into run.json.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "detect/cluster.hpp"
+#include "detect/extract.hpp"
+#include "detect/oracle.hpp"
+#include "ego/ego_motion.hpp"
+#include "track/tracker.hpp"
+#include "undistort/undistort.hpp"
+#include "velocity/lidar_velocity.hpp"
+
+namespace lidvel::pipeline {
+
+struct PipelineOptions {
+  std::string method = "lidar";      // none | centroid | lidar
+  std::string detector = "oracle";   // oracle | cluster
+  double centroid_velocity_sigma_mps = 1.5;  // measurement noise of the centroid-difference velocity
+  ego::EgoOptions ego;
+  detect::OracleOptions oracle;
+  detect::ClusterOptions cluster;
+  detect::ExtractOptions extract;
+  velocity::LidarVelocityOptions lidar;
+  track::TrackerOptions tracker;
+  undistort::UndistortOptions undistort;
+};
+
+// One option: its dotted name and typed accessors. Enumerations are strings with a fixed choice.
+struct OptionRef {
+  std::string name;
+  enum class Kind { kNumber, kInteger, kText, kChoice } kind;
+  std::function<double()> get_number;
+  std::function<void(double)> set_number;
+  std::function<std::string()> get_text;
+  std::function<void(const std::string&)> set_text;  // throws std::invalid_argument on a bad choice
+  std::vector<std::string> choices;
+};
+
+std::vector<OptionRef> ListOptions(PipelineOptions& o);
+// Applies a YAML file of nested keys (e.g. lidar: {voxel_size_m: 0.4}); InputError on unknown keys.
+void LoadOptionsYaml(PipelineOptions& o, const std::string& path);
+std::string OptionsJson(const PipelineOptions& o);  // nested JSON object text
+void ValidateOptions(const PipelineOptions& o);     // std::invalid_argument naming the option
+
+}  // namespace lidvel::pipeline

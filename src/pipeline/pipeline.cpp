@@ -1,0 +1,178 @@
+#include "pipeline/pipeline.hpp"
+
+#include <chrono>
+#include <stdexcept>
+
+#include "detect/cluster.hpp"
+#include "detect/extract.hpp"
+#include "detect/oracle.hpp"
+#include "ego/ego_motion.hpp"
+#include "undistort/undistort.hpp"
+#include "velocity/lidar_velocity.hpp"
+
+namespace lidvel::pipeline {
+
+namespace {
+
+class StageTimer {
+ public:
+  explicit StageTimer(std::map<std::string, double>& out) : out_(out), t_(std::chrono::steady_clock::now()) {}
+  void Lap(const std::string& stage) {
+    const auto now = std::chrono::steady_clock::now();
+    out_[stage] += std::chrono::duration<double, std::milli>(now - t_).count();
+    t_ = now;
+  }
+
+ private:
+  std::map<std::string, double>& out_;
+  std::chrono::steady_clock::time_point t_;
+};
+
+}  // namespace
+
+std::unique_ptr<detect::Detector> MakeDetector(const PipelineOptions& o, const std::vector<ObjectState>* truth) {
+  if (o.detector == "oracle") {
+    if (!truth || truth->empty())
+      throw std::invalid_argument("the oracle detector needs ground truth (gt/objects.csv); use --detector cluster");
+    return std::make_unique<detect::OracleDetector>(Trajectories(*truth), o.oracle);
+  }
+  if (o.detector == "cluster") return std::make_unique<detect::ClusterDetector>(o.cluster);
+  throw std::invalid_argument("unknown detector '" + o.detector + "' (known: oracle, cluster)");
+}
+
+Pipeline::Pipeline(PipelineOptions options, Iso3 T_B_L, const PoseStream* poses, std::unique_ptr<detect::Detector> detector)
+    : o_(std::move(options)), T_B_L_(T_B_L), poses_(poses), detector_(std::move(detector)), tracker_(o_.tracker) {
+  ValidateOptions(o_);
+}
+
+FrameResult Pipeline::Process(const FrameInput& in) {
+  FrameResult r;
+  r.frame = in.frame;
+  r.t0 = in.t0;
+  r.t1 = in.t1;
+  r.t_ref = undistort::ReferenceTime(o_.undistort, in.t0, in.t1);
+  StageTimer timer(r.stage_ms);
+
+  // 1. Ego-motion undistortion.
+  r.corrected_world = ego::ToWorld(*in.cloud_lidar, in.t0, in.t1, *poses_, T_B_L_, o_.ego);
+  const PointCloud world = r.corrected_world;
+  timer.Lap("ego");
+
+  // 2. Detection, association with the predicted tracks, object points.
+  detect::FrameContext ctx;
+  ctx.frame = in.frame;
+  ctx.t0 = in.t0;
+  ctx.t1 = in.t1;
+  ctx.points_world = &world;
+  ctx.sensor_world = (poses_->At(in.t0) * T_B_L_).translation();
+  ctx.image = in.image;
+  const std::vector<detect::Detection> dets = detector_->Detect(ctx);
+  timer.Lap("detect");
+  const double t_meas = 0.5 * (in.t0 + in.t1);
+  tracker_.Predict(t_meas);
+  const std::vector<int> assoc = tracker_.Associate(dets);
+  std::vector<detect::ObjectQuery> queries(dets.size());
+  for (size_t d = 0; d < dets.size(); ++d) {
+    queries[d].box = dets[d].box;
+    queries[d].t_box = dets[d].t;
+    if (assoc[d] >= 0) {
+      const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
+      if (tr.hits >= 2) {
+        queries[d].velocity = tr.kf.velocity();
+      } else if (t_meas > tr.last_update_t) {
+        // The second sighting: the box displacement is the first velocity guess (σ ≈ √2 σ_box / dt).
+        Vec3 v = (dets[d].box.bottom_center - tr.kf.box().bottom_center) / (t_meas - tr.last_update_t);
+        v.z() = 0;
+        queries[d].velocity = v;
+      }
+    }
+  }
+  const auto object_points = detect::ExtractObjectPoints(world, in.t0, queries, o_.extract);
+  timer.Lap("associate");
+
+  // 3. A velocity measurement per detection.
+  std::vector<track::BoxMeasurement> meas(dets.size());
+  std::vector<Vec3> centroids(dets.size(), Vec3::Zero());
+  for (size_t d = 0; d < dets.size(); ++d) {
+    meas[d].box = dets[d].box;
+    meas[d].score = dets[d].score;
+    const auto& idx = object_points[d];
+    for (int i : idx) centroids[d] += world.xyz[i];
+    if (!idx.empty()) centroids[d] /= static_cast<double>(idx.size());
+    // A newborn track has no velocity guess yet: its first measurement comes at its second sighting.
+    if (o_.method == "lidar" && queries[d].velocity) {
+      std::vector<Vec3> P;
+      std::vector<double> dt;
+      P.reserve(idx.size());
+      dt.reserve(idx.size());
+      for (int i : idx) {
+        P.push_back(world.xyz[i]);
+        dt.push_back(world.t[i]);
+      }
+      const velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(P, dt, o_.lidar, queries[d].velocity);
+      if (lv.valid) {
+        meas[d].velocity = lv.v;
+        meas[d].velocity_covariance = lv.covariance;
+      }
+    } else if (o_.method == "centroid" && assoc[d] >= 0 && !idx.empty()) {
+      const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
+      if (tr.last_centroid && in.t0 > tr.last_centroid_t) {
+        meas[d].velocity = (centroids[d] - *tr.last_centroid) / (in.t0 - tr.last_centroid_t);
+        meas[d].velocity_covariance = Mat3::Identity() * o_.centroid_velocity_sigma_mps * o_.centroid_velocity_sigma_mps;
+      }
+    }
+  }
+  timer.Lap("velocity");
+
+  // 4. Tracking.
+  std::vector<int> track_of_det = assoc;
+  std::vector<int> ids_before;
+  for (const auto& t : tracker_.tracks()) ids_before.push_back(t.id);
+  std::vector<int> det_track_id(dets.size(), -1);
+  for (size_t d = 0; d < dets.size(); ++d)
+    if (assoc[d] >= 0) det_track_id[d] = ids_before[static_cast<size_t>(assoc[d])];
+  const std::vector<int> born = tracker_.Update(assoc, meas, dets);
+  {
+    size_t b = 0;
+    for (size_t d = 0; d < dets.size(); ++d)
+      if (assoc[d] < 0) det_track_id[d] = tracker_.tracks()[static_cast<size_t>(born[b++])].id;
+  }
+  ++frames_seen_;
+  timer.Lap("track");
+
+  // 5. Object undistortion with the tracked velocity, box re-fit.
+  r.point_track.assign(world.size(), -1);
+  for (size_t d = 0; d < dets.size(); ++d) {
+    track::Track* tr = nullptr;
+    for (auto& t : tracker_.tracks())
+      if (t.id == det_track_id[d]) tr = &t;
+    if (!tr) continue;
+    if (!object_points[d].empty()) {
+      tr->last_centroid = centroids[d];
+      tr->last_centroid_t = in.t0;
+    }
+    if (!tracker_.Reportable(*tr)) continue;
+    TrackReport rep;
+    rep.track_id = tr->id;
+    rep.cls = tr->cls;
+    rep.velocity = o_.method == "none" ? Vec3::Zero() : tr->kf.velocity();
+    rep.velocity_covariance = tr->kf.velocity_covariance();
+    rep.box = tr->kf.box();
+    rep.box.bottom_center -= (t_meas - r.t_ref) * rep.velocity;
+    rep.points = static_cast<int>(object_points[d].size());
+    rep.velocity_measured = meas[d].velocity.has_value();
+    rep.corrected = o_.method != "none" && rep.velocity.head<2>().norm() >= o_.undistort.moving_speed_mps;
+    if (rep.corrected) undistort::UndistortPoints(r.corrected_world, object_points[d], in.t0, r.t_ref, rep.velocity);
+    std::vector<Vec3> pts;
+    for (int i : object_points[d]) {
+      r.point_track[static_cast<size_t>(i)] = rep.track_id;
+      pts.push_back(r.corrected_world.xyz[i]);
+    }
+    rep.refit = undistort::RefitBox(rep.box, pts);
+    r.tracks.push_back(rep);
+  }
+  timer.Lap("undistort");
+  return r;
+}
+
+}  // namespace lidvel::pipeline

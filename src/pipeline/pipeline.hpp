@@ -1,0 +1,62 @@
+#pragma once
+// One frame through SPEC §3: ego undistortion → detection and association → velocity → Kalman
+// tracking → object undistortion and box re-fit. The class exposes one verb, Process().
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "detect/detector.hpp"
+#include "geometry/pose_stream.hpp"
+#include "pipeline/options.hpp"
+#include "track/tracker.hpp"
+
+namespace lidvel::pipeline {
+
+struct TrackReport {
+  int track_id = 0;
+  std::string cls;
+  Box3 box;                       // KF state moved to the reference time
+  Box3 refit;                     // re-fitted on the corrected points
+  Vec3 velocity = Vec3::Zero();
+  Mat3 velocity_covariance = Mat3::Zero();
+  int points = 0;
+  bool corrected = false;         // moving: its points were undistorted
+  bool velocity_measured = false; // the velocity stage gave a measurement this frame
+};
+
+struct FrameResult {
+  int frame = 0;
+  double t0 = 0, t1 = 0, t_ref = 0;
+  PointCloud corrected_world;     // every point, world frame; moving objects' at t_ref
+  std::vector<int32_t> point_track;   // track id per point, −1 static
+  std::vector<TrackReport> tracks;
+  std::map<std::string, double> stage_ms;
+};
+
+struct FrameInput {
+  int frame = 0;
+  double t0 = 0, t1 = 0;
+  const PointCloud* cloud_lidar = nullptr;
+  const cv::Mat* image = nullptr;
+};
+
+class Pipeline {
+ public:
+  Pipeline(PipelineOptions options, Iso3 T_B_L, const PoseStream* poses, std::unique_ptr<detect::Detector> detector);
+  FrameResult Process(const FrameInput& in);   // throws RangeError when the poses miss the frame
+  const PipelineOptions& options() const { return o_; }
+
+ private:
+  PipelineOptions o_;
+  Iso3 T_B_L_;
+  const PoseStream* poses_;
+  std::unique_ptr<detect::Detector> detector_;
+  track::Tracker tracker_;
+  int frames_seen_ = 0;
+};
+
+// The detector named by the options; `truth` is needed by the oracle only.
+std::unique_ptr<detect::Detector> MakeDetector(const PipelineOptions& o, const std::vector<ObjectState>* truth);
+
+}  // namespace lidvel::pipeline

@@ -1,0 +1,94 @@
+#include "track/kalman.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <numbers>
+
+namespace lidvel::track {
+
+KalmanBox::KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& o) : t_(t), o_(o) {
+  x_.setZero();
+  x_.segment<3>(0) = m.box.bottom_center;
+  x_(3) = m.box.yaw;
+  x_(4) = m.box.l;
+  x_(5) = m.box.w;
+  x_(6) = m.box.h;
+  x_(7) = m.score;
+  P_.setZero();
+  P_.diagonal().segment<3>(0).setConstant(o.box_center_sigma_m * o.box_center_sigma_m);
+  P_(3, 3) = std::pow(o.box_yaw_sigma_deg * std::numbers::pi / 180, 2);
+  P_.diagonal().segment<3>(4).setConstant(o.box_size_sigma_m * o.box_size_sigma_m);
+  P_(7, 7) = o.score_sigma * o.score_sigma;
+  if (m.velocity) {
+    x_.segment<3>(8) = *m.velocity;
+    P_.block<3, 3>(8, 8) = m.velocity_covariance;
+  } else {
+    P_.block<3, 3>(8, 8) = Mat3::Identity() * o.init_velocity_sigma_mps * o.init_velocity_sigma_mps;
+  }
+}
+
+void KalmanBox::Predict(double t) {
+  const double dt = t - t_;
+  t_ = t;
+  if (dt == 0) return;
+  StateCov F = StateCov::Identity();
+  F.block<3, 3>(0, 8) = Mat3::Identity() * dt;
+  x_ = F * x_;
+  x_(3) = WrapAngle(x_(3));
+  // Discrete white-acceleration noise, per axis [dt⁴/4 dt³/2; dt³/2 dt²] σ_a².
+  const double adt = std::abs(dt), qa = o_.accel_sigma_mps2 * o_.accel_sigma_mps2;
+  StateCov Q = StateCov::Zero();
+  for (int k = 0; k < 3; ++k) {
+    Q(k, k) = qa * adt * adt * adt * adt / 4;
+    Q(k, 8 + k) = Q(8 + k, k) = qa * adt * adt * adt / 2 * (dt > 0 ? 1 : -1);
+    Q(8 + k, 8 + k) = qa * adt * adt;
+  }
+  Q(3, 3) = o_.yaw_rate_sigma_radps * o_.yaw_rate_sigma_radps * adt;
+  for (int k = 4; k < 7; ++k) Q(k, k) = o_.size_sigma_mps * o_.size_sigma_mps * adt;
+  P_ = F * P_ * F.transpose() + Q;
+}
+
+void KalmanBox::Update(BoxMeasurement m) {
+  // Heading flip: a box reported facing backwards is the same box; keep within ±90° of the state.
+  double dyaw = WrapAngle(m.box.yaw - x_(3));
+  if (std::abs(dyaw) > std::numbers::pi / 2) dyaw = WrapAngle(dyaw + std::numbers::pi);
+  const int dim = m.velocity ? 11 : 8;
+  Eigen::VectorXd z(dim), h(dim);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, 11), R = Eigen::MatrixXd::Zero(dim, dim);
+  for (int k = 0; k < 8; ++k) H(k, k) = 1;
+  z.head<3>() = m.box.bottom_center;
+  z(3) = x_(3) + dyaw;
+  z(4) = m.box.l;
+  z(5) = m.box.w;
+  z(6) = m.box.h;
+  z(7) = m.score;
+  R.diagonal().head<3>().setConstant(o_.box_center_sigma_m * o_.box_center_sigma_m);
+  R(3, 3) = std::pow(o_.box_yaw_sigma_deg * std::numbers::pi / 180, 2);
+  R.diagonal().segment<3>(4).setConstant(o_.box_size_sigma_m * o_.box_size_sigma_m);
+  R(7, 7) = o_.score_sigma * o_.score_sigma;
+  if (m.velocity) {
+    for (int k = 0; k < 3; ++k) H(8 + k, 8 + k) = 1;
+    z.tail<3>() = *m.velocity;
+    R.bottomRightCorner<3, 3>() = m.velocity_covariance;
+  }
+  h = H * x_;
+  const Eigen::MatrixXd S = H * P_ * H.transpose() + R;
+  const Eigen::MatrixXd K = P_ * H.transpose() * S.ldlt().solve(Eigen::MatrixXd::Identity(dim, dim));
+  x_ += K * (z - h);
+  x_(3) = WrapAngle(x_(3));
+  // Joseph form: stays symmetric positive definite with the small velocity covariances.
+  const StateCov IKH = StateCov::Identity() - K * H;
+  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
+}
+
+Box3 KalmanBox::box() const {
+  Box3 b;
+  b.bottom_center = x_.segment<3>(0);
+  b.yaw = x_(3);
+  b.l = x_(4);
+  b.w = x_(5);
+  b.h = x_(6);
+  return b;
+}
+
+}  // namespace lidvel::track

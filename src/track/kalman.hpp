@@ -1,0 +1,52 @@
+#pragma once
+// The per-object Kalman filter in the style of AB3DMOT (SPEC §3.6): state
+// (x, y, z, θ, l, w, h, s, vx, vy, vz) — box bottom centre, heading, size, detection score,
+// velocity — constant velocity over the real dt between measurement times.
+#include <Eigen/Core>
+#include <optional>
+
+#include "geometry/box.hpp"
+
+namespace lidvel::track {
+
+using State = Eigen::Matrix<double, 11, 1>;
+using StateCov = Eigen::Matrix<double, 11, 11>;
+
+struct KalmanOptions {
+  double accel_sigma_mps2 = 1.5;        // white acceleration (process noise of the velocity)
+  double yaw_rate_sigma_radps = 0.3;    // heading random walk
+  double size_sigma_mps = 0.05;         // size random walk (m/√s)
+  double box_center_sigma_m = 0.15;     // measurement noise of a detected box centre
+  double box_yaw_sigma_deg = 4.0;
+  double box_size_sigma_m = 0.10;
+  double score_sigma = 0.2;
+  double init_velocity_sigma_mps = 10.0; // a new track without a velocity measurement
+};
+
+struct BoxMeasurement {
+  Box3 box;
+  double score = 1;
+  std::optional<Vec3> velocity;         // world frame
+  Mat3 velocity_covariance = Mat3::Identity();
+};
+
+class KalmanBox {
+ public:
+  KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& options);
+  void Predict(double t);                        // to absolute time t (dt = t − time())
+  void Update(BoxMeasurement m);                 // heading flip corrected against the state
+  double time() const { return t_; }
+  const State& x() const { return x_; }
+  const StateCov& P() const { return P_; }
+  Box3 box() const;
+  Vec3 velocity() const { return x_.segment<3>(8); }
+  Mat3 velocity_covariance() const { return P_.block<3, 3>(8, 8); }
+
+ private:
+  State x_;
+  StateCov P_;
+  double t_;
+  KalmanOptions o_;
+};
+
+}  // namespace lidvel::track

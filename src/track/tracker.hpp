@@ -1,0 +1,54 @@
+#pragma once
+// Multi-object tracking (SPEC §3.6): predicted boxes against detections by rotated-box 3D IoU,
+// Hungarian assignment with a gate, birth after min_hits, death after max_age misses.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "detect/detector.hpp"
+#include "track/kalman.hpp"
+
+namespace lidvel::track {
+
+struct TrackerOptions {
+  KalmanOptions kalman;
+  double iou_threshold = 0.01;     // below: no match by overlap (AB3DMOT's 3D-IoU gate)
+  double gate_distance_m = 2.5;    // fast or small objects may not overlap their prediction: centre gate
+  int min_hits = 3;                // a track is reported after this many updates (AB3DMOT)
+  int max_age = 2;                 // deleted after this many frames without a detection
+};
+
+struct Track {
+  int id = 0;
+  std::string cls;
+  KalmanBox kf;
+  int hits = 1;
+  int misses = 0;
+  bool updated = true;             // matched in the current frame
+  std::optional<Vec3> last_centroid;  // of its points, for the centroid method
+  double last_centroid_t = 0;
+  double last_update_t = 0;        // time of the last matched detection
+};
+
+class Tracker {
+ public:
+  explicit Tracker(TrackerOptions options) : o_(std::move(options)) {}
+
+  void Predict(double t);
+  // For each detection, the index of its track in tracks(), or -1.
+  std::vector<int> Associate(const std::vector<detect::Detection>& detections) const;
+  // Updates matched tracks, starts tracks for unmatched detections (returns their indices in
+  // tracks()), ages and deletes the rest.
+  std::vector<int> Update(const std::vector<int>& association, const std::vector<BoxMeasurement>& measurements,
+                          const std::vector<detect::Detection>& detections);
+  const std::vector<Track>& tracks() const { return tracks_; }
+  std::vector<Track>& tracks() { return tracks_; }
+  bool Reportable(const Track& t) const { return t.hits >= o_.min_hits; }
+
+ private:
+  TrackerOptions o_;
+  std::vector<Track> tracks_;
+  int next_id_ = 1;
+};
+
+}  // namespace lidvel::track

@@ -1,0 +1,49 @@
+#include "undistort/undistort.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace lidvel::undistort {
+
+double ReferenceTime(const UndistortOptions& o, double t0, double t1) {
+  switch (o.reference) {
+    case UndistortOptions::Reference::kFrameStart: return t0;
+    case UndistortOptions::Reference::kFrameEnd: return t1;
+    case UndistortOptions::Reference::kCamera: return t0 + o.camera_time_offset_s;
+  }
+  return t0;
+}
+
+void UndistortPoints(PointCloud& c, const std::vector<int>& idx, double t0, double t_ref, const Vec3& v) {
+  for (int i : idx) c.xyz[i] -= (t0 + c.t[i] - t_ref) * v;
+}
+
+Box3 RefitBox(const Box3& prior, const std::vector<Vec3>& points) {
+  if (points.empty()) return prior;
+  Vec3 lo = Vec3::Constant(1e18), hi = Vec3::Constant(-1e18);
+  for (const Vec3& p : points) {
+    const Vec3 q = prior.ToLocal(p);
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  const double half[2] = {0.5 * prior.l, 0.5 * prior.w};
+  Vec3 shift = Vec3::Zero();
+  Box3 out = prior;
+  for (int k = 0; k < 2; ++k) {
+    if (hi[k] - lo[k] >= 2 * half[k]) {
+      shift[k] = 0.5 * (hi[k] + lo[k]);
+    } else if (hi[k] > half[k]) {
+      shift[k] = hi[k] - half[k];
+    } else if (lo[k] < -half[k]) {
+      shift[k] = lo[k] + half[k];
+    }
+  }
+  out.l = std::max(prior.l, hi.x() - lo.x());
+  out.w = std::max(prior.w, hi.y() - lo.y());
+  const double c = std::cos(prior.yaw), s = std::sin(prior.yaw);
+  out.bottom_center += Vec3(c * shift.x() - s * shift.y(), s * shift.x() + c * shift.y(), 0);
+  out.h = std::max(prior.h, hi.z());
+  return out;
+}
+
+}  // namespace lidvel::undistort

@@ -1,0 +1,27 @@
+#pragma once
+// Object undistortion (SPEC §3.7): P_is = P_i − (t_i − t_ref) v for each point of a tracked moving
+// object (translation only, as in the paper), then the box re-fitted on the crisp points.
+#include <vector>
+
+#include "geometry/box.hpp"
+#include "geometry/point_cloud.hpp"
+
+namespace lidvel::undistort {
+
+struct UndistortOptions {
+  // frame_start: t0 (default); frame_end: t1; camera: t0 + camera_time_offset_s (the exposure).
+  enum class Reference { kFrameStart, kFrameEnd, kCamera } reference = Reference::kFrameStart;
+  double camera_time_offset_s = 0.0;
+  double moving_speed_mps = 0.5;   // slower tracks are treated as static: no correction
+};
+
+double ReferenceTime(const UndistortOptions& o, double t0, double t1);
+
+// Moves the points `indices` of `cloud_world` (t relative to t0) to the reference time.
+void UndistortPoints(PointCloud& cloud_world, const std::vector<int>& indices, double t0, double t_ref, const Vec3& v);
+
+// The box of `prior` (heading, size) slid so that it holds the corrected points: along each axis,
+// the smallest shift that puts the points' extent inside the box (a visible face stays on its face).
+Box3 RefitBox(const Box3& prior, const std::vector<Vec3>& points);
+
+}  // namespace lidvel::undistort

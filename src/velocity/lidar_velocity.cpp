@@ -1,0 +1,297 @@
+#include "velocity/lidar_velocity.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+namespace lidvel::velocity {
+
+namespace {
+
+uint64_t VoxelKey(const Vec3& p, double h) {
+  // 21 bits a coordinate: ±1e6 voxels, ±500 km at 0.5 m.
+  constexpr int64_t kOffset = 1 << 20;
+  const auto q = [&](double x) { return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / h)) + kOffset) & 0x1FFFFF; };
+  return (q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z());
+}
+
+std::vector<std::vector<int>> Voxelise(const std::vector<Vec3>& q, double h, int min_points) {
+  std::vector<std::pair<uint64_t, int>> keyed(q.size());
+  for (size_t i = 0; i < q.size(); ++i) keyed[i] = {VoxelKey(q[i], h), static_cast<int>(i)};
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<std::vector<int>> out;
+  for (size_t a = 0; a < keyed.size();) {
+    size_t b = a;
+    while (b < keyed.size() && keyed[b].first == keyed[a].first) ++b;
+    if (static_cast<int>(b - a) >= min_points) {
+      out.emplace_back();
+      for (size_t k = a; k < b; ++k) out.back().push_back(keyed[k].second);
+    }
+    a = b;
+  }
+  return out;
+}
+
+double RobustWeight(Loss loss, double r, double k) {
+  switch (loss) {
+    case Loss::kNone: return 1.0;
+    case Loss::kHuber: return r <= k ? 1.0 : k / r;
+    case Loss::kCauchy: return 1.0 / (1.0 + (r / k) * (r / k));
+  }
+  return 1.0;
+}
+
+struct SetMeans {
+  double W = 0, t = 0;
+  Vec3 P = Vec3::Zero();
+};
+
+SetMeans Means(const std::vector<int>& set, const std::vector<Vec3>& P, const std::vector<double>& dt,
+               const std::vector<double>& w) {
+  SetMeans m;
+  for (int i : set) {
+    m.W += w[i];
+    m.t += w[i] * dt[i];
+    m.P += w[i] * P[i];
+  }
+  if (m.W > 0) {
+    m.t /= m.W;
+    m.P /= m.W;
+  }
+  return m;
+}
+
+}  // namespace
+
+PointSets VoxelSets(const std::vector<Vec3>& points, double h, double global_weight, int min_points) {
+  PointSets s;
+  s.sets = Voxelise(points, h, min_points);
+  s.set_weight.assign(s.sets.size(), 1.0);
+  if (global_weight > 0) {
+    s.sets.emplace_back(points.size());
+    for (size_t i = 0; i < points.size(); ++i) s.sets.back()[i] = static_cast<int>(i);
+    s.set_weight.push_back(global_weight);
+  }
+  return s;
+}
+
+Vec3 SolveVarianceClosedForm(const std::vector<Vec3>& P, const std::vector<double>& dt, const PointSets& S,
+                             const std::vector<double>& w) {
+  // ∂E/∂v = 0  ⇔  [Σ_S ω_S Σ_i w_i δt_i²] v = Σ_S ω_S Σ_i w_i δt_i δP_i, δ relative to the set's weighted means.
+  double a = 0;
+  Vec3 b = Vec3::Zero();
+  for (size_t s = 0; s < S.sets.size(); ++s) {
+    const SetMeans m = Means(S.sets[s], P, dt, w);
+    for (int i : S.sets[s]) {
+      const double d = dt[i] - m.t;
+      a += S.set_weight[s] * w[i] * d * d;
+      b += S.set_weight[s] * w[i] * d * (P[i] - m.P);
+    }
+  }
+  return a > 0 ? Vec3(b / a) : Vec3::Zero();
+}
+
+double VarianceCost(const std::vector<Vec3>& P, const std::vector<double>& dt, const PointSets& S,
+                    const std::vector<double>& w, const Vec3& v) {
+  double e = 0;
+  for (size_t s = 0; s < S.sets.size(); ++s) {
+    const SetMeans m = Means(S.sets[s], P, dt, w);
+    for (int i : S.sets[s]) e += S.set_weight[s] * w[i] * ((P[i] - m.P) - (dt[i] - m.t) * v).squaredNorm();
+  }
+  return e;
+}
+
+namespace {
+
+// One pass of the paper's variance cost (closed form) and its sandwich covariance.
+struct VariancePass {
+  Vec3 v = Vec3::Zero();
+  Mat3 covariance = Mat3::Identity();
+  std::vector<double> residual;   // per point, the largest over its sets
+  double rms = 0;
+};
+
+VariancePass SolveVariancePass(const std::vector<Vec3>& P, const std::vector<double>& dt, const PointSets& S,
+                               const std::vector<double>& w) {
+  const size_t n = P.size();
+  VariancePass out;
+  out.v = SolveVarianceClosedForm(P, dt, S, w);
+  // JᵀJ = a I for the isotropic cost; the meat Σ g_i g_iᵀ carries the per-direction residuals.
+  double a = 0, sq = 0, sw = 0;
+  std::vector<Vec3> g(n, Vec3::Zero());
+  out.residual.assign(n, 0.0);
+  for (size_t s = 0; s < S.sets.size(); ++s) {
+    const SetMeans m = Means(S.sets[s], P, dt, w);
+    for (int i : S.sets[s]) {
+      const double d = dt[i] - m.t;
+      const Vec3 r = (P[i] - m.P) - d * out.v;
+      a += S.set_weight[s] * w[i] * d * d;
+      g[i] += S.set_weight[s] * w[i] * d * r;
+      out.residual[i] = std::max(out.residual[i], r.norm());
+      sq += w[i] * r.squaredNorm();
+      sw += w[i];
+    }
+  }
+  Mat3 meat = Mat3::Zero();
+  for (const Vec3& gi : g) meat += gi * gi.transpose();
+  out.covariance = meat / (a * a);
+  out.rms = sw > 0 ? std::sqrt(sq / sw) : 0.0;
+  return out;
+}
+
+}  // namespace
+
+Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt, double vmax, double h) {
+  std::vector<uint64_t> keys(P.size());
+  auto occupied = [&](const Vec3& v) {
+    for (size_t i = 0; i < P.size(); ++i) keys[i] = VoxelKey(P[i] - dt[i] * v, h);
+    std::sort(keys.begin(), keys.end());
+    return static_cast<double>(std::unique(keys.begin(), keys.end()) - keys.begin());
+  };
+  Vec3 best = Vec3::Zero();
+  double best_score = occupied(best);
+  // Steps of 2, 0.5 and 0.125 m/s: each level searches ±2 steps of the level above around the best.
+  double step = 2.0, reach = vmax;
+  for (int level = 0; level < 3; ++level) {
+    const Vec3 centre = best;
+    const int k = static_cast<int>(std::ceil(reach / step));
+    for (int ix = -k; ix <= k; ++ix)
+      for (int iy = -k; iy <= k; ++iy) {
+        const Vec3 v = centre + Vec3(ix * step, iy * step, 0);
+        const double score = occupied(v);
+        // Ties go to the slower candidate: no evidence of motion is no motion.
+        if (score < best_score || (score == best_score && v.norm() < best.norm())) {
+          best_score = score;
+          best = v;
+        }
+      }
+    reach = 2 * step;
+    step /= 4;
+  }
+  return best;
+}
+
+LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt,
+                                    const LidarVelocityOptions& o, const std::optional<Vec3>& guess) {
+  LidarVelocity out;
+  const Vec3 v_init = guess.value_or(Vec3::Zero());
+  const size_t n = P.size();
+  out.points = static_cast<int>(n);
+  if (static_cast<int>(n) < o.min_points) {
+    out.reason = "too few points";
+    return out;
+  }
+  const auto [tmin, tmax] = std::minmax_element(dt.begin(), dt.end());
+  if (*tmax - *tmin < o.min_time_span_s) {
+    out.reason = "points span too short a time";
+    return out;
+  }
+  std::vector<double> w(n, 1.0);
+  std::vector<Vec3> q(n);
+  Vec3 v = v_init;
+  if (!guess && o.cost == Cost::kPlanar) v = SearchCrispestVelocity(P, dt, o.search_max_speed_mps, o.search_voxel_m);
+  const bool have_start = guess.has_value() || o.cost == Cost::kPlanar;
+
+  // The prior: weak around the guess horizontally, tight around zero vertically.
+  Mat3 prior_info = Mat3::Identity() / (o.prior_sigma_mps * o.prior_sigma_mps);
+  Vec3 v_prior = v;
+  if (o.vertical_prior_sigma_mps > 0) {
+    prior_info(2, 2) = 1.0 / (o.vertical_prior_sigma_mps * o.vertical_prior_sigma_mps);
+    v_prior.z() = 0;
+  }
+
+  for (int pass = 0; pass < o.passes; ++pass) {
+    const bool last = pass + 1 == o.passes;
+    for (size_t i = 0; i < n; ++i) q[i] = P[i] - dt[i] * v;
+    // Coarse to fine: voxels larger than the smear of a wrong start, halving down to the fine size.
+    const double h = std::max(o.voxel_size_m, o.coarse_voxel_size_m / static_cast<double>(1 << std::min(pass, 10)));
+    const PointSets sets = VoxelSets(q, h, o.global_weight, o.min_voxel_points);
+    out.voxels = static_cast<int>(sets.sets.size()) - (o.global_weight > 0 ? 1 : 0);
+    out.passes = pass + 1;
+
+    // The paper's cost — and the first, coarse pass of the planar cost, whose voxel normals are
+    // not yet meaningful on a smeared cloud.
+    if (o.cost == Cost::kVariance || (pass == 0 && !have_start)) {
+      VariancePass vp = SolveVariancePass(P, dt, sets, w);
+      if (o.cost == Cost::kPlanar) {
+        // Combine with the prior in information form (the vertical prior tames the scan
+        // pattern's vertical drift, which the isotropic variance cost reads as motion).
+        const Mat3 info = vp.covariance.inverse() + prior_info;
+        v = info.ldlt().solve(vp.covariance.inverse() * vp.v + prior_info * v_prior);
+      } else {
+        v = vp.v;
+        out.covariance = o.covariance_inflation * vp.covariance;
+        out.rms_residual_m = vp.rms;
+      }
+      if (!last)
+        for (size_t i = 0; i < n; ++i) w[i] = RobustWeight(o.loss, vp.residual[i], o.loss_scale_m);
+      continue;
+    }
+
+    // Point-to-plane passes: A v = b with A = Σ w δt² n nᵀ, b = Σ w δt n (n·δP).
+    Mat3 A = Mat3::Zero();
+    Vec3 b = Vec3::Zero();
+    struct Term { int i; double d; Vec3 dP; Vec3 normal; };
+    std::vector<Term> terms;
+    int planar = 0;
+    const size_t n_vox = sets.sets.size() - (o.global_weight > 0 ? 1 : 0);
+    for (size_t s = 0; s < n_vox; ++s) {
+      const auto& set = sets.sets[s];
+      if (static_cast<int>(set.size()) < o.min_plane_points) continue;
+      const SetMeans m = Means(set, P, dt, w);
+      if (m.W <= 0) continue;
+      const Vec3 qm = m.P - m.t * v;
+      Mat3 C = Mat3::Zero();
+      for (int i : set) C += w[i] * (q[i] - qm) * (q[i] - qm).transpose();
+      Eigen::SelfAdjointEigenSolver<Mat3> es(C / m.W);
+      const Vec3 ev = es.eigenvalues();
+      if (!(ev(0) < o.planarity_ratio * ev(1)) || ev(1) < o.min_plane_extent_m * o.min_plane_extent_m) continue;
+      ++planar;
+      const Vec3 nrm = es.eigenvectors().col(0);
+      for (int i : set) {
+        const double d = dt[i] - m.t;
+        const Vec3 dP = P[i] - m.P;
+        A += w[i] * d * d * nrm * nrm.transpose();
+        b += w[i] * d * nrm * nrm.dot(dP);
+        terms.push_back({i, d, dP, nrm});
+      }
+    }
+    out.planar_voxels = planar;
+    if (planar == 0) {
+      // Coarse voxels may straddle several faces; finer passes may still find planes.
+      if (!last) continue;
+      out.reason = "no planar surface on the object";
+      return out;
+    }
+    // σ̂² of the point-to-plane residuals at the current v, floored by the range noise.
+    auto residual_variance = [&](const Vec3& vel, std::vector<double>* per_point) {
+      double sq = 0, sw = 0;
+      if (per_point) per_point->assign(n, 0.0);
+      for (const Term& t : terms) {
+        const double r = t.normal.dot(t.dP - t.d * vel);
+        sq += w[t.i] * r * r;
+        sw += w[t.i];
+        if (per_point) (*per_point)[t.i] = std::max((*per_point)[t.i], std::abs(r));
+      }
+      const double dof = std::max(1.0, sw - 3.0);
+      return std::max(sq / dof, o.range_noise_m * o.range_noise_m);
+    };
+    const double s2 = residual_variance(v, nullptr);
+    const Mat3 info = A / s2 + prior_info;
+    v = info.ldlt().solve(b / s2 + prior_info * v_prior);
+    std::vector<double> res;
+    const double s2_new = residual_variance(v, &res);
+    const Mat3 info_new = A / s2_new + prior_info;
+    out.covariance = o.covariance_inflation * info_new.inverse();
+    out.rms_residual_m = std::sqrt(s2_new);
+    if (!last)
+      for (size_t i = 0; i < n; ++i) w[i] = res[i] > 0 ? RobustWeight(o.loss, res[i], o.planar_loss_scale_m) : 1.0;
+  }
+  out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
+  out.v = v;
+  out.valid = v.allFinite() && out.covariance.allFinite();
+  if (!out.valid) out.reason = "non-finite solution";
+  return out;
+}
+
+}  // namespace lidvel::velocity

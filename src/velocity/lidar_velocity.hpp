@@ -1,0 +1,92 @@
+#pragma once
+// Lidar velocity (SPEC §3.3): the velocity v that makes an object's points, each moved back by
+// Δt_i v, collapse onto one crisp surface.
+//
+// The paper's cost is the variance of the corrected points in every voxel plus that of the whole
+// object, E(v) = Σ_S ω_S Σ_{i∈S} w_i ‖(P_i − Δt_i v) − c_S(v)‖². It is quadratic in v, so each
+// pass is a linear solve; the corrected cloud is re-voxelised and the robust weights w_i updated
+// (IRLS) between passes. Its covariance is the sandwich (JᵀJ)⁻¹(Σ g_i g_iᵀ)(JᵀJ)⁻¹ — JᵀJ of an
+// isotropic cost is a multiple of I, the residuals are not: along a surface they hold where the
+// scan happened to hit, across it only range noise.
+//
+// The `planar` cost (beyond the paper) keeps only the part of each residual along its voxel's
+// surface normal, (n_Sᵀ((P_i − Δt_i v) − c_S))², so the along-surface scan pattern can no longer
+// masquerade as motion; a small multiple of the variance cost keeps every direction defined, and
+// the covariance σ̂²(JᵀJ)⁻¹ — directional, as JᵀJ = Σ δt² n nᵀ — then says which directions the
+// visible surfaces really constrain. A weak prior keeps unconstrained directions defined.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/so3.hpp"
+
+namespace lidvel::velocity {
+
+enum class Loss { kNone, kHuber, kCauchy };
+enum class Cost { kVariance, kPlanar };
+
+struct LidarVelocityOptions {
+  Cost cost = Cost::kPlanar;
+  double voxel_size_m = 0.5;         // the finest voxels, reached by halving from the coarse size
+  double coarse_voxel_size_m = 2.0;  // first pass: larger than the smear of a fast object
+  double global_weight = 1.0;        // ω of the whole-object set relative to each voxel
+  int passes = 5;
+  Loss loss = Loss::kHuber;
+  double loss_scale_m = 0.3;         // variance residuals (spread within a voxel)
+  double planar_loss_scale_m = 0.06; // point-to-plane residuals (≈ 3σ of the range noise)
+  double planarity_ratio = 0.15;     // voxel is planar when λ_min < ratio · λ_mid ...
+  double min_plane_extent_m = 0.05;  // ... and its second axis spans this much (a scan line is no plane)
+  // Prior on the velocity around the initial guess: horizontal σ (weak: it only keeps directions
+  // no visible surface constrains defined, and the covariance then says so) and vertical σ
+  // around 0 (objects on the ground; ≤ 0 disables the vertical prior).
+  double prior_sigma_mps = 5.0;
+  double vertical_prior_sigma_mps = 0.3;
+  double range_noise_m = 0.02;       // floor of the residual σ used for the planar covariance
+  int min_points = 20;               // fewer object points: no estimate
+  int min_voxel_points = 4;
+  int min_plane_points = 8;         // a voxel needs this many points for its normal
+  double min_time_span_s = 0.01;     // points spanning less time carry no velocity
+  // Scale on the covariance: the planar model ignores the error of the voxel normals and of the
+  // voxel partition; 4 brings the mean NEES of single-frame measurements near 3 on the simulator
+  // (README, "Covariance calibration").
+  double covariance_inflation = 4.0;
+  // Without a guess (a new track), the planar cost starts from a search over horizontal
+  // velocities for the one that leaves the fewest occupied small voxels (the crispest cloud).
+  double search_max_speed_mps = 30.0;
+  double search_voxel_m = 0.15;
+};
+
+struct LidarVelocity {
+  bool valid = false;
+  std::string reason;                // why not valid
+  Vec3 v = Vec3::Zero();             // world frame, m/s
+  Mat3 covariance = Mat3::Identity() * 1e4;
+  int points = 0, voxels = 0, planar_voxels = 0, passes = 0;
+  double rms_residual_m = 0;
+};
+
+// points_world: ego-undistorted object points; dt_s: t_i − t0 per point; guess: the track's
+// predicted velocity (without one, a coarse search finds the basin).
+LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& points_world, const std::vector<double>& dt_s,
+                                    const LidarVelocityOptions& options, const std::optional<Vec3>& guess = std::nullopt);
+
+// The horizontal velocity (v_z = 0) whose correction leaves the fewest occupied voxels of size
+// `voxel_m`: coarse-to-fine grid over |v_x|, |v_y| ≤ max_speed.
+Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt, double max_speed_mps, double voxel_m);
+
+// One solve of the paper's variance cost for a fixed partition into sets, with fixed per-point
+// weights: the closed form and the Ceres (autodiff) formulation of the same cost, the reference
+// the closed form is tested and benchmarked against.
+struct PointSets {
+  std::vector<std::vector<int>> sets;
+  std::vector<double> set_weight;
+};
+PointSets VoxelSets(const std::vector<Vec3>& points, double voxel_size_m, double global_weight, int min_points);
+Vec3 SolveVarianceClosedForm(const std::vector<Vec3>& P, const std::vector<double>& dt, const PointSets& sets,
+                             const std::vector<double>& w);
+Vec3 SolveVarianceCeres(const std::vector<Vec3>& P, const std::vector<double>& dt, const PointSets& sets,
+                        const std::vector<double>& w, const Vec3& v_init = Vec3::Zero());
+double VarianceCost(const std::vector<Vec3>& P, const std::vector<double>& dt, const PointSets& sets,
+                    const std::vector<double>& w, const Vec3& v);
+
+}  // namespace lidvel::velocity
