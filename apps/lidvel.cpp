@@ -8,6 +8,7 @@
 #include "io/files.hpp"
 #include "io/run_dataset.hpp"
 #include "io/scenario_yaml.hpp"
+#include "io/suite.hpp"
 #include "pipeline/options.hpp"
 #include "sim/generate.hpp"
 
@@ -46,6 +47,21 @@ int main(int argc, char** argv) {
   evalc->add_option("runs", eval_runs, "run output directories")->required();
   evalc->add_option("-o,--output", eval_json, "metrics.json path (default: metrics.json in the first run directory)");
 
+  std::string suite_name, suite_out, suite_config;
+  std::string suite_detector = "oracle";
+  bool suite_overwrite = false;
+  auto* suite = app.add_subcommand("suite", "simulate a scenario set, run every method, print the paper-style tables");
+  suite->add_option("suite", suite_name, "'library' (the embedded scenario library), one embedded scenario's name, or a directory of scenario YAMLs")->required();
+  suite->add_option("-o,--output", suite_out, "output directory")->required();
+  suite->add_option("--config", suite_config, "YAML file of options shared by every run");
+  suite->add_option("--detector", suite_detector, "detector of every run")->check(CLI::IsMember({"oracle", "cluster"}));
+  suite->add_flag("--overwrite", suite_overwrite, "replace an existing output directory");
+
+  std::string demo_out = "lidvel-demo";
+  bool demo_overwrite = true;
+  auto* demo = app.add_subcommand("demo", "the embedded default: simulate a Livox Horizon drive, run, evaluate, report");
+  demo->add_option("-o,--output", demo_out, "output directory (replaced)");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*simulate) {
@@ -74,6 +90,29 @@ int main(int argc, char** argv) {
       io::WriteTextAtomic(std::filesystem::path(path).parent_path() / "records.csv", io::RecordsCsv(evals));
       std::printf("%s", io::MetricsTable(evals).c_str());
       std::printf("metrics written to %s\n", path.c_str());
+    } else if (*suite || *demo) {
+      io::SuiteSettings ss;
+      ss.progress = !quiet;
+      std::vector<sim::Scenario> scenarios;
+      std::string out;
+      if (*suite) {
+        if (!suite_config.empty()) pipeline::LoadOptionsYaml(ss.base, suite_config);
+        for (auto& r : ss.runs) r.second = suite_detector;
+        ss.overwrite = suite_overwrite;
+        scenarios = io::ResolveSuite(suite_name);
+        out = suite_out;
+      } else {
+        ss.runs.push_back({"lidar", "cluster"});
+        ss.overwrite = demo_overwrite;
+        scenarios = io::ResolveSuite("demo");
+        out = demo_out;
+      }
+      const std::string report = io::RunSuite(scenarios, out, ss);
+      // The headline table: the first section of the report.
+      const size_t a = report.find("## "), b = report.find("## ", a + 3);
+      std::printf("%s", report.substr(a, b - a).c_str());
+      std::printf("report: %s/report.md\nmetrics: %s/metrics.json\nper-record errors: %s/records.csv\n", out.c_str(),
+                  out.c_str(), out.c_str());
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lidvel: error: %s\n", e.what());

@@ -14,4 +14,8 @@ objects:
      speed_mps: 8, accel_mps2: 0, yaw_rate_dps: 0}
   - {id: 2, class: car, size: [4.6, 1.85, 1.45], start: {xyz: [38, 22, 0], yaw_deg: -90},
      speed_mps: 10, accel_mps2: 0, yaw_rate_dps: 0}
+  - {id: 3, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [16, -14, 0], yaw_deg: 90},
+     speed_mps: 6, accel_mps2: 0, yaw_rate_dps: 0}
+  - {id: 4, class: car, size: [4.7, 1.9, 1.5], start: {xyz: [48, 30, 0], yaw_deg: -90},
+     speed_mps: 12, accel_mps2: 0, yaw_rate_dps: 0}
 static: {random_boxes: 20, area: [-10, 80, -40, 40]}

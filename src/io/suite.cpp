@@ -1,0 +1,122 @@
+#include "io/suite.hpp"
+
+#include <fmt/format.h>
+
+#include "common/error.hpp"
+#include "eval/metrics.hpp"
+#include "io/eval_run.hpp"
+#include "io/files.hpp"
+#include "io/run_dataset.hpp"
+#include "io/scenario_yaml.hpp"
+#include "sim/generate.hpp"
+#include "sim/library.hpp"
+
+namespace lidvel::io {
+
+std::vector<sim::Scenario> ResolveSuite(const std::string& name) {
+  std::vector<sim::Scenario> out;
+  if (fs::is_directory(name)) {
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(name))
+      if (e.path().extension() == ".yaml" || e.path().extension() == ".yml") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) out.push_back(LoadScenario(f.string()));
+    if (out.empty()) throw InputError(name, "", "", "no scenario YAML files in this directory");
+    return out;
+  }
+  std::string known;
+  for (const auto& [n, text] : sim::EmbeddedScenarios()) {
+    known += (known.empty() ? "" : ", ") + n;
+    if ((name == "library" && n != "demo") || n == name) out.push_back(ParseScenario(text, "<embedded " + n + ".yaml>"));
+  }
+  if (out.empty()) throw InputError(name, "", "suite", "neither a directory nor a known suite (library, " + known + ")");
+  return out;
+}
+
+namespace {
+
+std::string Label(const std::string& method, const std::string& detector) {
+  return detector == "oracle" ? method : method + "+" + detector;
+}
+
+std::string Row(const std::string& label, const eval::Summary& s, const eval::CrispSummary& c) {
+  return fmt::format("| {} | {} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.3f} | {:.3f} | {:.3f} | {:.3f} | {:.1f} | {:.2f} |\n",
+                     label, s.n, s.v_rmse, s.v_median, s.v_rmse_radial, s.v_rmse_tangential, 100 * s.mpe, 100 * s.mpe_raw,
+                     100 * s.cde, s.nees, c.raw, c.corrected, c.truth, c.track_aligned, 100 * c.distance_error, s.iou);
+}
+
+constexpr const char* kHeader =
+    "| method | n | v RMSE m/s | v median | radial RMSE | tangential RMSE | MPE cm | raw MPE cm | CDE cm | NEES | "
+    "crisp raw | crisp corrected | crisp truth | crisp track-aligned | distance err % | 3D IoU |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+
+}  // namespace
+
+std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const fs::path& out, const SuiteSettings& s) {
+  StagedDirectory staged(out, s.overwrite);
+  const fs::path root = staged.staging();
+  std::vector<RunEvaluation> evals;
+  for (const sim::Scenario& sc : scenarios) {
+    const fs::path ds = root / "datasets" / sc.name;
+    sim::GenerateDataset(sc, ds, {false, s.progress});
+    for (const auto& [m, det] : s.runs) {
+      pipeline::PipelineOptions o = s.base;
+      o.method = m;
+      o.detector = det;
+      const fs::path run = root / "runs" / sc.name / Label(m, det);
+      RunSettings rs;
+      rs.progress = s.progress;
+      RunDataset(ds, run, o, rs);
+      evals.push_back(EvaluateRun(ds, run));
+      evals.back().method = Label(m, det);
+    }
+  }
+  WriteTextAtomic(root / "metrics.json", MetricsJson(evals).dump(2) + "\n");
+  WriteTextAtomic(root / "records.csv", RecordsCsv(evals));
+
+  std::string report = "# lidvel suite report\n\nScenarios: ";
+  for (size_t i = 0; i < scenarios.size(); ++i) report += (i ? ", " : "") + scenarios[i].name;
+  report += fmt::format("; detector: oracle unless the method says +cluster.\n\nVelocity errors are over every matched (object, frame); MPE is the mean distance of "
+                        "each corrected point to where that surface point truly was at the reference time; crispness (σ = 5 cm) "
+                        "over windows of 10 frames of each object.\n\n");
+  auto section = [&](const std::string& title, const std::function<bool(const eval::ObjectFrameRecord&)>& keep,
+                     const std::function<bool(const std::string&)>& scen) {
+    report += "## " + title + "\n\n" + kHeader;
+    for (const auto& [method, det] : s.runs) {
+      const std::string m = Label(method, det);
+      std::vector<eval::ObjectFrameRecord> recs;
+      std::vector<eval::ObjectSummary> objs;
+      for (const auto& e : evals) {
+        if (e.method != m || !scen(e.scenario)) continue;
+        for (const auto& r : e.records)
+          if (!keep || keep(r)) recs.push_back(r);
+        objs.insert(objs.end(), e.objects.begin(), e.objects.end());
+      }
+      report += Row(m, eval::Summarize(recs), eval::SummarizeObjects(objs));
+    }
+    report += "\n";
+  };
+  section("All scenarios, all objects", nullptr, [](const std::string&) { return true; });
+  section("All scenarios, cars within 40 m", [](const auto& r) { return r.cls == "car" && r.range_m <= 40.0; },
+          [](const std::string&) { return true; });
+  for (const sim::Scenario& sc : scenarios) {
+    section(sc.name + ": all objects", nullptr, [&](const std::string& n) { return n == sc.name; });
+    section(sc.name + ": cars within 40 m", [](const auto& r) { return r.cls == "car" && r.range_m <= 40.0; },
+            [&](const std::string& n) { return n == sc.name; });
+  }
+  report += "## Tracking\n\n| scenario | method | visible object-frames | misses | false positives | ID switches | MOTA |\n|---|---|---|---|---|---|---|\n";
+  for (const auto& e : evals)
+    report += fmt::format("| {} | {} | {} | {} | {} | {} | {:.3f} |\n", e.scenario, e.method, e.tracking.gt_object_frames,
+                          e.tracking.misses, e.tracking.false_positives, e.tracking.id_switches, e.tracking.mota());
+  report += "\n## Time per stage (ms per frame, mean)\n\n| scenario | method | ego | detect | associate | velocity | track | undistort | frame |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& e : evals) {
+    auto ms = [&](const char* k) { return e.timing.contains(k) ? e.timing[k]["mean_ms"].get<double>() : 0.0; };
+    report += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", e.scenario, e.method, ms("ego"),
+                          ms("detect"), ms("associate"), ms("velocity"), ms("track"), ms("undistort"), ms("frame"));
+  }
+  WriteTextAtomic(root / "report.md", report);
+  staged.Commit();
+  return report;
+}
+
+}  // namespace lidvel::io

@@ -1,0 +1,26 @@
+#pragma once
+// `lidvel suite` and `lidvel demo`: simulate scenarios, run every method, evaluate, and write
+// the paper-style report.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "pipeline/options.hpp"
+#include "sim/scenario.hpp"
+
+namespace lidvel::io {
+
+struct SuiteSettings {
+  // (method, detector) of every run; each scenario is run once per entry.
+  std::vector<std::pair<std::string, std::string>> runs = {{"none", "oracle"}, {"centroid", "oracle"}, {"lidar", "oracle"}};
+  bool overwrite = false;
+  bool progress = true;
+  pipeline::PipelineOptions base;   // options shared by every run (--config)
+};
+
+// Scenarios of NAME (an embedded one, or "library" for all of them but the demo) or of a directory of YAMLs.
+std::vector<sim::Scenario> ResolveSuite(const std::string& name_or_dir);
+// Writes OUT/{datasets,runs}/, OUT/metrics.json, OUT/records.csv, OUT/report.md; returns the report text.
+std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const std::filesystem::path& out, const SuiteSettings& s);
+
+}  // namespace lidvel::io

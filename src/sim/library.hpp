@@ -1,0 +1,11 @@
+#pragma once
+// The scenario library of the repository (scenarios/*.yaml), compiled in.
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace lidvel::sim {
+
+const std::vector<std::pair<std::string, std::string>>& EmbeddedScenarios();
+
+}  // namespace lidvel::sim
