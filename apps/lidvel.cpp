@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/error.hpp"
+#include "io/bench.hpp"
 #include "io/eval_run.hpp"
 #include "io/files.hpp"
 #include "io/run_dataset.hpp"
@@ -62,6 +63,11 @@ int main(int argc, char** argv) {
   auto* demo = app.add_subcommand("demo", "the embedded default: simulate a Livox Horizon drive, run, evaluate, report");
   demo->add_option("-o,--output", demo_out, "output directory (replaced)");
 
+  std::string bench_dataset, bench_out = "lidvel-bench";
+  auto* bench = app.add_subcommand("bench", "time per stage (paper Table IV) and closed-form vs Ceres solver");
+  bench->add_option("--dataset", bench_dataset, "dataset to time (default: simulate the embedded demo drive)");
+  bench->add_option("-o,--output", bench_out, "work directory (runs, bench.md)");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*simulate) {
@@ -113,6 +119,11 @@ int main(int argc, char** argv) {
       std::printf("%s", report.substr(a, b - a).c_str());
       std::printf("report: %s/report.md\nmetrics: %s/metrics.json\nper-record errors: %s/records.csv\n", out.c_str(),
                   out.c_str(), out.c_str());
+    } else if (*bench) {
+      std::filesystem::create_directories(bench_out);
+      const std::string report = io::RunBench(bench_dataset, bench_out, !quiet);
+      io::WriteTextAtomic(std::filesystem::path(bench_out) / "bench.md", report);
+      std::printf("%s\nwritten to %s/bench.md\n", report.c_str(), bench_out.c_str());
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lidvel: error: %s\n", e.what());
