@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 namespace lidvel::velocity {
 
@@ -141,6 +142,48 @@ VariancePass SolveVariancePass(const std::vector<Vec3>& P, const std::vector<dou
 
 }  // namespace
 
+namespace {
+
+struct PlanarSet {
+  std::vector<int> idx;
+  Vec3 normal;
+};
+
+// Adaptive voxels: a voxel whose corrected points are planar is kept whole (a large flat patch
+// is the strongest constraint); a non-planar one is split in eight, down to `min_size`.
+void PartitionPlanar(const std::vector<Vec3>& q, const std::vector<double>& w, std::vector<int> idx, const Vec3& lo,
+                     double size, double min_size, const LidarVelocityOptions& o, std::vector<PlanarSet>& out) {
+  if (static_cast<int>(idx.size()) < o.min_plane_points) return;
+  double W = 0;
+  Vec3 mean = Vec3::Zero();
+  for (int i : idx) {
+    W += w[i];
+    mean += w[i] * q[i];
+  }
+  if (W <= 0) return;
+  mean /= W;
+  Mat3 C = Mat3::Zero();
+  for (int i : idx) C += w[i] * (q[i] - mean) * (q[i] - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Mat3> es(C / W);
+  const Vec3 ev = es.eigenvalues();
+  if (ev(0) < o.planarity_ratio * ev(1) && ev(1) >= o.min_plane_extent_m * o.min_plane_extent_m) {
+    out.push_back({std::move(idx), es.eigenvectors().col(0)});
+    return;
+  }
+  const double half = 0.5 * size;
+  if (half < min_size - 1e-9) return;
+  std::vector<int> child[8];
+  for (int i : idx) {
+    const Vec3 r = q[i] - lo;
+    const int c = (r.x() >= half ? 1 : 0) | (r.y() >= half ? 2 : 0) | (r.z() >= half ? 4 : 0);
+    child[c].push_back(i);
+  }
+  for (int c = 0; c < 8; ++c)
+    PartitionPlanar(q, w, std::move(child[c]), lo + half * Vec3(c & 1, (c >> 1) & 1, (c >> 2) & 1), half, min_size, o, out);
+}
+
+}  // namespace
+
 Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt, double vmax, double h) {
   std::vector<uint64_t> keys(P.size());
   auto occupied = [&](const Vec3& v) {
@@ -228,27 +271,26 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
       continue;
     }
 
-    // Point-to-plane passes: A v = b with A = Σ w δt² n nᵀ, b = Σ w δt n (n·δP).
+    // Point-to-plane passes: A v = b with A = Σ w δt² n nᵀ, b = Σ w δt n (n·δP), over the planar
+    // sets of an adaptive partition of the corrected cloud (root cells of the coarse size).
     Mat3 A = Mat3::Zero();
     Vec3 b = Vec3::Zero();
     struct Term { int i; double d; Vec3 dP; Vec3 normal; };
     std::vector<Term> terms;
-    int planar = 0;
-    const size_t n_vox = sets.sets.size() - (o.global_weight > 0 ? 1 : 0);
-    for (size_t s = 0; s < n_vox; ++s) {
-      const auto& set = sets.sets[s];
-      if (static_cast<int>(set.size()) < o.min_plane_points) continue;
-      const SetMeans m = Means(set, P, dt, w);
-      if (m.W <= 0) continue;
-      const Vec3 qm = m.P - m.t * v;
-      Mat3 C = Mat3::Zero();
-      for (int i : set) C += w[i] * (q[i] - qm) * (q[i] - qm).transpose();
-      Eigen::SelfAdjointEigenSolver<Mat3> es(C / m.W);
-      const Vec3 ev = es.eigenvalues();
-      if (!(ev(0) < o.planarity_ratio * ev(1)) || ev(1) < o.min_plane_extent_m * o.min_plane_extent_m) continue;
-      ++planar;
-      const Vec3 nrm = es.eigenvectors().col(0);
-      for (int i : set) {
+    std::vector<PlanarSet> planes;
+    {
+      std::map<uint64_t, std::vector<int>> roots;
+      for (size_t i = 0; i < n; ++i) roots[VoxelKey(q[i], o.coarse_voxel_size_m)].push_back(static_cast<int>(i));
+      for (auto& [key, idx] : roots) {
+        const Vec3 lo = (q[idx.front()] / o.coarse_voxel_size_m).array().floor().matrix() * o.coarse_voxel_size_m;
+        PartitionPlanar(q, w, std::move(idx), lo, o.coarse_voxel_size_m, o.voxel_size_m, o, planes);
+      }
+    }
+    const int planar = static_cast<int>(planes.size());
+    for (const PlanarSet& ps : planes) {
+      const SetMeans m = Means(ps.idx, P, dt, w);
+      const Vec3& nrm = ps.normal;
+      for (int i : ps.idx) {
         const double d = dt[i] - m.t;
         const Vec3 dP = P[i] - m.P;
         A += w[i] * d * d * nrm * nrm.transpose();

@@ -27,7 +27,7 @@ enum class Cost { kVariance, kPlanar };
 
 struct LidarVelocityOptions {
   Cost cost = Cost::kPlanar;
-  double voxel_size_m = 0.5;         // the finest voxels, reached by halving from the coarse size
+  double voxel_size_m = 0.25;        // the finest voxels (planar: smallest adaptive cell; variance: the grid after pass 1)
   double coarse_voxel_size_m = 2.0;  // first pass: larger than the smear of a fast object
   double global_weight = 1.0;        // ω of the whole-object set relative to each voxel
   int passes = 5;

@@ -1,0 +1,91 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/rng.hpp"
+#include "sim/synthetic.hpp"
+#include "velocity/lidar_velocity.hpp"
+
+using namespace lidvel;
+using namespace lidvel::velocity;
+
+TEST(VarianceCost, ClosedFormAndCeresReachTheSameMinimum) {
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    const Vec3 v_true(3.0 * seed - 7, 2.0 - seed, 0.1 * seed);
+    const auto obj = sim::MakeSyntheticObject(200, v_true, seed);
+    const PointSets sets = VoxelSets(obj.points, 0.5, 1.0, 4);
+    std::vector<double> w(obj.points.size());
+    for (size_t i = 0; i < w.size(); ++i) w[i] = 0.5 + 0.5 * std::cos(static_cast<double>(i));  // non-uniform IRLS weights
+    const Vec3 closed = SolveVarianceClosedForm(obj.points, obj.dt, sets, w);
+    const Vec3 ceres = SolveVarianceCeres(obj.points, obj.dt, sets, w);
+    EXPECT_LT((closed - ceres).norm(), 1e-6 * std::max(1.0, closed.norm())) << "seed " << seed;
+    // And it is the minimum: the cost rises in every direction.
+    const double e0 = VarianceCost(obj.points, obj.dt, sets, w, closed);
+    for (int k = 0; k < 3; ++k)
+      for (double s : {-1e-3, 1e-3}) EXPECT_GT(VarianceCost(obj.points, obj.dt, sets, w, closed + s * Vec3::Unit(k)), e0);
+  }
+}
+
+TEST(VarianceCost, HandSolvedTwoPointSet) {
+  // One set, two points: P = (0,0,0) at t = 0 and (1,2,0) at t = 0.1: v = ΔP/Δt = (10, 20, 0).
+  const std::vector<Vec3> P = {Vec3(0, 0, 0), Vec3(1, 2, 0)};
+  const std::vector<double> dt = {0.0, 0.1};
+  PointSets sets;
+  sets.sets = {{0, 1}};
+  sets.set_weight = {1.0};
+  EXPECT_TRUE(SolveVarianceClosedForm(P, dt, sets, {1.0, 1.0}).isApprox(Vec3(10, 20, 0), 1e-12));
+}
+
+TEST(PlanarEstimator, RecoversTheVelocityOfARigidObjectWithinTheNoise) {
+  LidarVelocityOptions o;
+  o.vertical_prior_sigma_mps = 0;  // this object may move vertically
+  double nees = 0;
+  int n = 0;
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    const Vec3 v_true(8.0 - seed, 0.5 * seed - 2, 0.2);
+    const auto obj = sim::MakeSyntheticObject(600, v_true, seed);
+    // Start 2 m/s off, as the box-difference guess of a second sighting can be.
+    const LidarVelocity r = EstimateLidarVelocity(obj.points, obj.dt, o, v_true + Vec3(1.5, -1.2, 0.3));
+    ASSERT_TRUE(r.valid) << r.reason;
+    const Vec3 e = r.v - v_true;
+    // 2 cm range noise over 0.1 s: σ ≈ 0.02 / sqrt(n · 0.1²/12) — 0.045 m/s for the ~250 points
+    // of the rear and side faces (x, y), 0.073 m/s for the ~90 of the roof (z). Bounds at ~4σ.
+    EXPECT_LT(std::abs(e.x()), 0.2) << "seed " << seed << " v " << r.v.transpose();
+    EXPECT_LT(std::abs(e.y()), 0.2) << "seed " << seed << " v " << r.v.transpose();
+    EXPECT_LT(std::abs(e.z()), 0.3) << "seed " << seed << " v " << r.v.transpose();
+    nees += e.dot(r.covariance.inverse() * e);
+    ++n;
+  }
+  // The covariance means something: not wildly over- or under-confident.
+  EXPECT_GT(nees / n, 0.1);
+  EXPECT_LT(nees / n, 9.0);
+}
+
+TEST(PlanarEstimator, CovarianceSaysWhichDirectionsTheSurfacesConstrain) {
+  // Only the rear face (normal x) is seen: x is measured, y lies along the surface.
+  const CounterRng rng(3, 1);
+  std::vector<Vec3> P;
+  std::vector<double> dt;
+  const Vec3 v(5, 2, 0);
+  for (int i = 0; i < 400; ++i) {
+    const double t = rng.Uniform(i, 0, 0, 0.1);
+    P.push_back(Vec3(20, rng.Uniform(i, 1, -0.9, 0.9), rng.Uniform(i, 2, 0.2, 1.5)) + t * v + Vec3(0.02 * rng.Normal(i, 3), 0, 0));
+    dt.push_back(t);
+  }
+  LidarVelocityOptions o;
+  const LidarVelocity r = EstimateLidarVelocity(P, dt, o, Vec3(4, 0, 0));
+  ASSERT_TRUE(r.valid) << r.reason;
+  EXPECT_NEAR(r.v.x(), 5.0, 0.2);
+  EXPECT_GT(r.covariance(1, 1), 100 * r.covariance(0, 0));
+}
+
+TEST(Estimators, RefuseTooFewPointsOrTooShortASpan) {
+  LidarVelocityOptions o;
+  const auto obj = sim::MakeSyntheticObject(10, Vec3(1, 0, 0), 1);
+  EXPECT_FALSE(EstimateLidarVelocity(obj.points, obj.dt, o).valid);
+  auto big = sim::MakeSyntheticObject(300, Vec3(1, 0, 0), 1);
+  for (double& t : big.dt) t *= 0.01;
+  const LidarVelocity r = EstimateLidarVelocity(big.points, big.dt, o);
+  EXPECT_FALSE(r.valid);
+  EXPECT_FALSE(r.reason.empty());
+}
