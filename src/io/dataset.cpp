@@ -96,7 +96,7 @@ Dataset Dataset::Open(const fs::path& dir) {
   d.info_.frame_rate_hz = y.Number(root, "frame_rate_hz", "", 10, true, 0.1, 1000);
   d.info_.T_B_L = PoseFromRowMajor(y.Numbers(root, "T_B_L", "", 16, true).data());
   if (root["T_B_C"]) d.info_.T_B_C = PoseFromRowMajor(y.Numbers(root, "T_B_C", "", 16, true).data());
-  if (const YAML::Node c = y.Map(root, "camera", "", false)) {
+  if (const YAML::Node c = y.Map(root, "camera", "", false); c.IsMap()) {
     y.CheckKeys(c, "camera", {"width", "height", "fx", "fy", "cx", "cy"});
     CameraIntrinsics K;
     K.width = static_cast<int>(y.Integer(c, "width", "camera", 0, true, 1, 100000));

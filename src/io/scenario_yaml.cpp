@@ -12,7 +12,7 @@ namespace {
 
 sim::Mount ParseMount(const YamlContext& y, const YAML::Node& parent, const std::string& path, sim::Mount m) {
   const YAML::Node n = y.Map(parent, "mount", path, false);
-  if (!n) return m;
+  if (!n.IsMap()) return m;
   const std::string p = Join(path, "mount");
   y.CheckKeys(n, p, {"xyz", "rpy_deg"});
   m.xyz = y.Vector3(n, "xyz", p, m.xyz);
@@ -25,7 +25,7 @@ sim::Mount ParseMount(const YamlContext& y, const YAML::Node& parent, const std:
 sim::Motion ParseMotion(const YamlContext& y, const YAML::Node& n, const std::string& path, bool is_ego) {
   sim::Motion m;
   const YAML::Node start = y.Map(n, "start", path, !is_ego);
-  if (start) {
+  if (start.IsMap()) {
     const std::string p = Join(path, "start");
     y.CheckKeys(start, p, {"xyz", "yaw_deg"});
     m.start_xyz = y.Vector3(start, "xyz", p, Vec3::Zero(), !is_ego);
@@ -46,7 +46,7 @@ sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
   s.duration_s = y.Number(root, "duration_s", "", 5.0, false, 0.1, 600);
   s.frame_rate_hz = y.Number(root, "frame_rate_hz", "", 10.0, false, 1, 50);
 
-  if (const YAML::Node l = y.Map(root, "lidar", "", false)) {
+  if (const YAML::Node l = y.Map(root, "lidar", "", false); l.IsMap()) {
     y.CheckKeys(l, "lidar", {"model", "range_noise_m", "angle_noise_deg", "dropout", "max_range_m", "mount"});
     s.lidar.model = y.Text(l, "model", "lidar", s.lidar.model);
     const auto& models = sim::ScanPatternModels();
@@ -58,7 +58,7 @@ sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
     s.lidar.max_range_m = y.Number(l, "max_range_m", "lidar", s.lidar.max_range_m, false, 1, 1000);
     s.lidar.mount = ParseMount(y, l, "lidar", s.lidar.mount);
   }
-  if (const YAML::Node c = y.Map(root, "camera", "", false)) {
+  if (const YAML::Node c = y.Map(root, "camera", "", false); c.IsMap()) {
     y.CheckKeys(c, "camera", {"width", "height", "fx", "fy", "cx", "cy", "noise_std", "mount"});
     sim::CameraSpec cam;
     auto& K = cam.intrinsics;
@@ -72,13 +72,13 @@ sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
     cam.mount = ParseMount(y, c, "camera", cam.mount);
     s.camera = cam;
   }
-  if (const YAML::Node n = y.Map(root, "ins", "", false)) {
+  if (const YAML::Node n = y.Map(root, "ins", "", false); n.IsMap()) {
     y.CheckKeys(n, "ins", {"rate_hz", "position_noise_m", "rotation_noise_deg"});
     s.ins.rate_hz = y.Number(n, "rate_hz", "ins", s.ins.rate_hz, false, 10, 2000);
     s.ins.position_noise_m = y.Number(n, "position_noise_m", "ins", s.ins.position_noise_m, false, 0, 1);
     s.ins.rotation_noise_deg = y.Number(n, "rotation_noise_deg", "ins", s.ins.rotation_noise_deg, false, 0, 5);
   }
-  if (const YAML::Node e = y.Map(root, "ego", "", false)) {
+  if (const YAML::Node e = y.Map(root, "ego", "", false); e.IsMap()) {
     y.CheckKeys(e, "ego", {"start", "speed_mps", "accel_mps2", "yaw_rate_dps"});
     s.ego = ParseMotion(y, e, "ego", true);
   }
@@ -102,7 +102,7 @@ sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
       s.objects.push_back(spec);
     }
   }
-  if (const YAML::Node st = y.Map(root, "static", "", false)) {
+  if (const YAML::Node st = y.Map(root, "static", "", false); st.IsMap()) {
     y.CheckKeys(st, "static", {"random_boxes", "area"});
     s.statics.random_boxes = static_cast<int>(y.Integer(st, "random_boxes", "static", 0, false, 0, 2000));
     const auto a = y.Numbers(st, "area", "static", 4);

@@ -36,7 +36,7 @@ void YamlContext::CheckKeys(const YAML::Node& map, const std::string& path,
 YAML::Node YamlContext::Map(const YAML::Node& parent, const std::string& key, const std::string& path,
                             bool required) const {
   const YAML::Node n = parent[key];
-  if (!n) {
+  if (!n || n.IsNull()) {
     if (required) Fail(Join(path, key), "missing required key");
     return YAML::Node();
   }
@@ -48,7 +48,7 @@ double YamlContext::Number(const YAML::Node& map, const std::string& key, const 
                            bool required, double lo, double hi) const {
   const YAML::Node n = map[key];
   const std::string name = Join(path, key);
-  if (!n) {
+  if (!n || n.IsNull()) {
     if (required) Fail(name, "missing required key");
     return fallback;
   }
@@ -69,7 +69,7 @@ long YamlContext::Integer(const YAML::Node& map, const std::string& key, const s
                           bool required, long lo, long hi) const {
   const YAML::Node n = map[key];
   const std::string name = Join(path, key);
-  if (!n) {
+  if (!n || n.IsNull()) {
     if (required) Fail(name, "missing required key");
     return fallback;
   }
@@ -88,7 +88,7 @@ long YamlContext::Integer(const YAML::Node& map, const std::string& key, const s
 std::string YamlContext::Text(const YAML::Node& map, const std::string& key, const std::string& path,
                               const std::string& fallback, bool required) const {
   const YAML::Node n = map[key];
-  if (!n) {
+  if (!n || n.IsNull()) {
     if (required) Fail(Join(path, key), "missing required key");
     return fallback;
   }
@@ -100,7 +100,7 @@ std::vector<double> YamlContext::Numbers(const YAML::Node& map, const std::strin
                                          size_t count, bool required) const {
   const YAML::Node n = map[key];
   const std::string name = Join(path, key);
-  if (!n) {
+  if (!n || n.IsNull()) {
     if (required) Fail(name, "missing required key");
     return {};
   }

@@ -21,6 +21,7 @@ class YamlContext {
   }
   // Unknown keys are errors: a typo must not silently fall back to a default.
   void CheckKeys(const YAML::Node& map, const std::string& path, const std::vector<std::string>& allowed) const;
+  // The mapping under `key`; a Null node (test with IsMap()) when it is absent and not required.
   YAML::Node Map(const YAML::Node& parent, const std::string& key, const std::string& path, bool required) const;
   double Number(const YAML::Node& map, const std::string& key, const std::string& path, double fallback,
                 bool required = false, double lo = -std::numeric_limits<double>::infinity(),

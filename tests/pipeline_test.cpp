@@ -1,0 +1,159 @@
+// End to end on simulated ground truth: simulate, run every method, evaluate.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/error.hpp"
+#include "io/dataset.hpp"
+#include "io/eval_run.hpp"
+#include "io/pcd.hpp"
+#include "io/run_dataset.hpp"
+#include "io/scenario_yaml.hpp"
+#include "sim/generate.hpp"
+#include "test_util.hpp"
+
+using namespace lidvel;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kScenario = R"(
+name: e2e
+seed: 77
+duration_s: 2.5
+frame_rate_hz: 10
+lidar: {model: livox_horizon, range_noise_m: 0.02, angle_noise_deg: 0.05}
+ins: {rate_hz: 200, position_noise_m: 0.01, rotation_noise_deg: 0.02}
+ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 4}
+objects:
+  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [32, 3.5, 0], yaw_deg: 180}, speed_mps: 8}
+  - {id: 2, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [22, -12, 0], yaw_deg: 90}, speed_mps: 7}
+static: {random_boxes: 8, area: [-10, 60, -30, 30]}
+)";
+
+class EndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    tmp_ = new test::TempDir("e2e");
+    sim::GenerateDataset(io::ParseScenario(kScenario, "e2e.yaml"), dataset(), {false, false});
+    for (const std::string m : {"none", "centroid", "lidar"}) {
+      pipeline::PipelineOptions o;
+      o.method = m;
+      io::RunSettings rs;
+      rs.progress = false;
+      io::RunDataset(dataset(), run(m), o, rs);
+      evals_[m] = io::EvaluateRun(dataset(), run(m));
+    }
+  }
+  static void TearDownTestSuite() { delete tmp_; }
+  static fs::path dataset() { return tmp_->path() / "dataset"; }
+  static fs::path run(const std::string& m) { return tmp_->path() / ("run_" + m); }
+
+  static test::TempDir* tmp_;
+  static std::map<std::string, io::RunEvaluation> evals_;
+};
+test::TempDir* EndToEnd::tmp_ = nullptr;
+std::map<std::string, io::RunEvaluation> EndToEnd::evals_;
+
+}  // namespace
+
+TEST_F(EndToEnd, LidarVelocityCorrectsTheSmear) {
+  const auto raw = eval::Summarize(evals_["none"].records);
+  const auto lidar = eval::Summarize(evals_["lidar"].records);
+  ASSERT_GT(lidar.n, 30);
+  // Raw: the smear of 7-8 m/s over a 100 ms frame, tens of centimetres.
+  EXPECT_GT(raw.mpe_raw, 0.15);
+  // Corrected: at most a fifth of it, and within 5 cm.
+  EXPECT_LT(lidar.mpe, 0.2 * lidar.mpe_raw);
+  EXPECT_LT(lidar.mpe, 0.05);
+  EXPECT_LT(lidar.v_median, 0.5);
+  EXPECT_LT(lidar.nees, 20.0);  // the covariance is not wildly overconfident
+  for (const auto& o : evals_["lidar"].objects) {
+    if (o.frames_tracked < 5) continue;
+    EXPECT_GE(o.crisp_corrected, o.crisp_raw) << "object " << o.gt_id;
+    // Nothing corrects better than the truth (up to the kernel's sampling noise).
+    EXPECT_LE(o.crisp_corrected, o.crisp_truth + 0.01) << "object " << o.gt_id;
+  }
+  EXPECT_EQ(evals_["lidar"].tracking.id_switches, 0);
+}
+
+TEST_F(EndToEnd, EveryMethodTracksBothCars) {
+  for (const auto& [m, e] : evals_) {
+    EXPECT_GT(e.tracking.matched, 0.8 * e.tracking.gt_object_frames) << m;
+    EXPECT_EQ(e.tracking.false_positives, 0) << m;
+  }
+  // The raw baseline reports no velocity: its error is the objects' speed.
+  EXPECT_GT(eval::Summarize(evals_["none"].records).v_median, 6.0);
+}
+
+TEST_F(EndToEnd, SameInputsGiveByteIdenticalOutputs) {
+  pipeline::PipelineOptions o;
+  io::RunSettings rs;
+  rs.progress = false;
+  const fs::path again = tmp_->path() / "again";
+  io::RunDataset(dataset(), again, o, rs);
+  EXPECT_EQ(test::ReadText(again / "tracks.csv"), test::ReadText(run("lidar") / "tracks.csv"));
+  for (const auto& e : fs::directory_iterator(again / "clouds"))
+    EXPECT_EQ(test::ReadText(e.path()), test::ReadText(run("lidar") / "clouds" / e.path().filename())) << e.path();
+}
+
+TEST_F(EndToEnd, ABadFrameIsSkippedCountedAndReported) {
+  const fs::path bad = tmp_->path() / "bad_dataset";
+  fs::copy(dataset(), bad, fs::copy_options::recursive);
+  test::WriteText(bad / "lidar" / "000005.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4\n");
+  auto cols = io::ReadPcd((bad / "lidar" / "000007.pcd").string());
+  cols[4].values[3] = 0.5;  // a point time outside [0, 0.1)
+  io::WritePcd((bad / "lidar" / "000007.pcd").string(), cols);
+  pipeline::PipelineOptions o;
+  io::RunSettings rs;
+  rs.progress = false;
+  const io::RunSummary s = io::RunDataset(bad, tmp_->path() / "bad_run", o, rs);
+  EXPECT_EQ(s.frames_skipped, 2);
+  std::ifstream in(tmp_->path() / "bad_run" / "run.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["frames"]["skipped"].get<int>(), 2);
+  EXPECT_NE(j["skipped"][0]["error"].get<std::string>().find("000005.pcd"), std::string::npos);
+  EXPECT_NE(j["skipped"][1]["error"].get<std::string>().find("field 't'"), std::string::npos);
+  // Strict: the first bad frame stops the run, and no output directory is left behind.
+  rs.strict = true;
+  EXPECT_THROW(io::RunDataset(bad, tmp_->path() / "strict_run", o, rs), InputError);
+  EXPECT_FALSE(fs::exists(tmp_->path() / "strict_run"));
+  EXPECT_FALSE(fs::exists(tmp_->path() / "strict_run.partial"));
+}
+
+TEST_F(EndToEnd, PosesThatDoNotCoverAFrameAreAnError) {
+  const fs::path bad = tmp_->path() / "short_poses";
+  fs::copy(dataset(), bad, fs::copy_options::recursive);
+  // Keep only the INS rows before t = 1.0 s: frames from 1.0 s on are not covered.
+  std::ifstream in(bad / "poses.csv");
+  std::string line, kept;
+  std::getline(in, line);
+  kept = line + "\n";
+  while (std::getline(in, line))
+    if (std::stod(line.substr(0, line.find(','))) < 1.0) kept += line + "\n";
+  in.close();
+  test::WriteText(bad / "poses.csv", kept);
+  pipeline::PipelineOptions o;
+  io::RunSettings rs;
+  rs.progress = false;
+  const io::RunSummary s = io::RunDataset(bad, tmp_->path() / "short_run", o, rs);
+  // The last kept pose is at 0.995 s, so frame 9 ([0.9, 1.0]) is already uncovered: 9..24.
+  EXPECT_EQ(s.frames_skipped, 16);
+  EXPECT_EQ(s.frames_processed, 9);
+  std::ifstream j_in(tmp_->path() / "short_run" / "run.json");
+  const auto j = nlohmann::json::parse(j_in);
+  EXPECT_NE(j["skipped"][0]["error"].get<std::string>().find("poses do not cover the frame"), std::string::npos);
+}
+
+TEST_F(EndToEnd, ClusterDetectorTracksTheMovingCars) {
+  pipeline::PipelineOptions o;
+  o.detector = "cluster";
+  io::RunSettings rs;
+  rs.progress = false;
+  io::RunDataset(dataset(), tmp_->path() / "cluster", o, rs);
+  const auto e = io::EvaluateRun(dataset(), tmp_->path() / "cluster");
+  EXPECT_GT(e.tracking.matched, 0.7 * e.tracking.gt_object_frames);
+  EXPECT_EQ(e.tracking.id_switches, 0);
+  EXPECT_LT(eval::Summarize(e.records).mpe, 0.5 * eval::Summarize(e.records).mpe_raw);
+}

@@ -1,0 +1,83 @@
+// Ego undistortion, object undistortion and crispness against hand-solved cases.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "common/error.hpp"
+#include "ego/ego_motion.hpp"
+#include "eval/crispness.hpp"
+#include "undistort/undistort.hpp"
+
+using namespace lidvel;
+
+TEST(Ego, PerPointPosesFollowAnAnalyticTurn) {
+  // The vehicle turns at 1 rad/s about its origin while moving 10 m/s along x (INS at 100 Hz).
+  std::vector<StampedPose> s;
+  for (int i = -5; i <= 20; ++i) {
+    const double t = 0.01 * i;
+    s.push_back({t, MakePose(Vec3(10 * t, 0, 0), Eigen::AngleAxisd(t, Vec3::UnitZ()).toRotationMatrix())});
+  }
+  const PoseStream poses(s);
+  PointCloud c;
+  c.push_back(Vec3(5, 0, 0), 0, 0.0, 0);
+  c.push_back(Vec3(5, 0, 0), 0, 0.075, 0);
+  const Iso3 T_B_L = MakePose(Vec3(0, 0, 1.8), Mat3::Identity());
+  const PointCloud w = ego::ToWorld(c, 0.0, 0.1, poses, T_B_L);
+  EXPECT_TRUE(w.xyz[0].isApprox(Vec3(5, 0, 1.8), 1e-12));
+  // At t = 0.075: origin at 0.75 m, heading 0.075 rad.
+  const Vec3 expected = Vec3(0.75, 0, 0) + Eigen::AngleAxisd(0.075, Vec3::UnitZ()) * Vec3(5, 0, 1.8);
+  EXPECT_LT((w.xyz[1] - expected).norm(), 1e-9);
+  // The paper's frame model interpolates between the t0 and t1 poses only: here exact too.
+  ego::EgoOptions frame_model;
+  frame_model.model = ego::EgoOptions::Model::kFrameConstantVelocity;
+  EXPECT_LT((ego::ToWorld(c, 0.0, 0.1, poses, T_B_L, frame_model).xyz[1] - expected).norm(), 1e-9);
+  // Poses that do not cover the frame: an error, not a clamp.
+  EXPECT_THROW(ego::ToWorld(c, 0.15, 0.25, poses, T_B_L), RangeError);
+}
+
+TEST(Undistort, MovesARigidObjectBackToItsReferencePose) {
+  PointCloud c;
+  const Vec3 v(10, -3, 0);
+  for (int i = 0; i < 10; ++i) c.push_back(Vec3(20 + 0.1 * i, 1, 1) + (0.01 * i) * v, 0, 0.01 * i, 0);
+  PointCloud at_t0 = c;
+  std::vector<int> idx(10);
+  for (int i = 0; i < 10; ++i) idx[i] = i;
+  undistort::UndistortPoints(at_t0, idx, 5.0, 5.0, v);
+  for (int i = 0; i < 10; ++i) EXPECT_LT((at_t0.xyz[i] - Vec3(20 + 0.1 * i, 1, 1)).norm(), 1e-12);
+  PointCloud at_t1 = c;
+  undistort::UndistortPoints(at_t1, idx, 5.0, 5.1, v);
+  EXPECT_LT((at_t1.xyz[0] - (Vec3(20, 1, 1) + 0.1 * v)).norm(), 1e-12);
+  undistort::UndistortOptions o;
+  o.reference = undistort::UndistortOptions::Reference::kFrameEnd;
+  EXPECT_DOUBLE_EQ(undistort::ReferenceTime(o, 5.0, 5.1), 5.1);
+}
+
+TEST(Undistort, RefitSlidesTheBoxOntoTheVisibleFace) {
+  Box3 prior;
+  prior.l = 4;
+  prior.w = 2;
+  prior.h = 1.5;
+  // The visible rear face lies at x = -2.5: 0.5 m behind the prior's rear at -2.
+  std::vector<Vec3> pts = {Vec3(-2.5, -0.8, 0.5), Vec3(-2.5, 0.8, 1.0), Vec3(-2.5, 0.0, 1.4)};
+  const Box3 b = undistort::RefitBox(prior, pts);
+  EXPECT_NEAR(b.bottom_center.x(), -0.5, 1e-12);
+  EXPECT_NEAR(b.bottom_center.y(), 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(b.l, 4.0);
+}
+
+TEST(Crispness, KernelAndHandCases) {
+  // G(0) = (4π σ²)^(-3/2) / 300 with σ = 0.05: (0.0314159)^(-1.5) / 300 = 0.59873.
+  EXPECT_NEAR(eval::CrispnessKernel(0.0), std::pow(4 * std::numbers::pi * 0.0025, -1.5) / 300, 1e-12);
+  EXPECT_NEAR(eval::CrispnessKernel(0.0), 0.5987, 1e-3);
+  EXPECT_NEAR(eval::CrispnessKernel(0.1) / eval::CrispnessKernel(0.0), std::exp(-1.0), 1e-12);
+  std::vector<Vec3> a;
+  for (int i = 0; i < 20; ++i) a.push_back(Vec3(0.3 * i, 0, 0));
+  std::vector<Vec3> b = a;
+  for (Vec3& p : b) p.y() += 0.1;  // every nearest neighbour 0.1 m away
+  // Two identical clouds: every term is G(0).
+  EXPECT_NEAR(eval::Crispness({a, a}), eval::CrispnessKernel(0.0), 1e-12);
+  // Shifted: the two self-pairs give G(0), the two cross pairs G(0.1).
+  EXPECT_NEAR(eval::Crispness({a, b}), 0.5 * (eval::CrispnessKernel(0) + eval::CrispnessKernel(0.1)), 1e-12);
+  EXPECT_NEAR(eval::Chamfer(a, b), 0.1, 1e-12);
+}

@@ -1,0 +1,108 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "track/hungarian.hpp"
+#include "track/kalman.hpp"
+#include "track/tracker.hpp"
+
+using namespace lidvel;
+using namespace lidvel::track;
+
+TEST(Hungarian, SolvesAHandWorkedCase) {
+  // Greedy would take (0,0)=1 then (1,1)=7: total 8. Optimal: (0,1)+(1,0) = 2 + 3 = 5.
+  Eigen::MatrixXd c(2, 2);
+  c << 1, 2, 3, 7;
+  const auto a = Hungarian(c, 1e6);
+  EXPECT_EQ(a[0], 1);
+  EXPECT_EQ(a[1], 0);
+  // Rectangular, with a forbidden pair.
+  Eigen::MatrixXd r(3, 2);
+  r << 5, 1e6, 1e6, 1e6, 4, 2;
+  const auto b = Hungarian(r, 1e6);
+  EXPECT_EQ(b[0], 0);
+  EXPECT_EQ(b[1], -1);
+  EXPECT_EQ(b[2], 1);
+}
+
+namespace {
+BoxMeasurement Box(double x, double y, double yaw = 0) {
+  BoxMeasurement m;
+  m.box.bottom_center = Vec3(x, y, 0);
+  m.box.yaw = yaw;
+  m.box.l = 4.5;
+  m.box.w = 1.8;
+  m.box.h = 1.5;
+  m.score = 0.9;
+  return m;
+}
+}  // namespace
+
+TEST(Kalman, HandWorkedPredictAndVelocityUpdate) {
+  KalmanOptions o;
+  o.accel_sigma_mps2 = 0;  // no process noise: the hand computation below is exact
+  o.init_velocity_sigma_mps = 2.0;
+  KalmanBox kf(Box(0, 0), 0.0, o);
+  kf.Predict(0.5);
+  // x = 0 + 0.5·0; var(x) = 0.15² + 0.5²·2² = 1.0225.
+  EXPECT_NEAR(kf.P()(0, 0), 0.15 * 0.15 + 0.25 * 4.0, 1e-12);
+  EXPECT_NEAR(kf.P()(0, 8), 0.5 * 4.0, 1e-12);
+  // A velocity measurement of 3 m/s with variance 4: the velocity gain is 4/(4+4) before the
+  // position row couples in. With the box measurement too, solve the 2x2 (x, vx) block by hand:
+  // prior P = [[1.0225, 2], [2, 4]], H = I, R = diag(0.0225, 4), z = (1.4, 3).
+  BoxMeasurement m = Box(1.4, 0);
+  m.velocity = Vec3(3, 0, 0);
+  m.velocity_covariance = Mat3::Identity() * 4.0;
+  kf.Update(m);
+  Eigen::Matrix2d P, R;
+  P << 1.0225, 2, 2, 4;
+  R << 0.0225, 0, 0, 4;
+  const Eigen::Matrix2d K = P * (P + R).inverse();
+  const Eigen::Vector2d x = K * Eigen::Vector2d(1.4, 3);
+  EXPECT_NEAR(kf.x()(0), x(0), 1e-9);
+  EXPECT_NEAR(kf.x()(8), x(1), 1e-9);
+  const Eigen::Matrix2d Pn = (Eigen::Matrix2d::Identity() - K) * P;
+  EXPECT_NEAR(kf.P()(8, 8), Pn(1, 1), 1e-9);
+}
+
+TEST(Kalman, HeadingFlipIsCorrected) {
+  KalmanOptions o;
+  KalmanBox kf(Box(0, 0, 0.1), 0.0, o);
+  kf.Predict(0.1);
+  kf.Update(Box(0, 0, 0.1 + std::numbers::pi));  // the same box reported backwards
+  EXPECT_NEAR(kf.x()(3), 0.1, 1e-6);
+}
+
+TEST(Tracker, BirthAssociationAndDeath) {
+  TrackerOptions o;
+  o.min_hits = 2;
+  o.max_age = 1;
+  Tracker tr(o);
+  auto det = [](double x, double y, double t) {
+    detect::Detection d;
+    d.box = Box(x, y).box;
+    d.t = t;
+    return d;
+  };
+  std::vector<int> ids;
+  for (int k = 0; k < 5; ++k) {
+    const double t = 0.1 * k;
+    std::vector<detect::Detection> dets = {det(10 + 1.0 * k, 0, t), det(30, 5 - 0.8 * k, t)};
+    if (k >= 3) dets.pop_back();  // the second object leaves
+    tr.Predict(t);
+    const auto a = tr.Associate(dets);
+    if (k > 0) {
+      EXPECT_GE(a[0], 0) << "frame " << k;
+      if (dets.size() > 1) EXPECT_GE(a[1], 0) << "frame " << k;
+    }
+    std::vector<BoxMeasurement> meas;
+    for (const auto& d : dets) meas.push_back(BoxMeasurement{d.box, 0.9, std::nullopt, Mat3::Identity()});
+    tr.Update(a, meas, dets);
+  }
+  // One track left alive per object still seen (the other died after max_age misses), no new ids.
+  ASSERT_EQ(tr.tracks().size(), 1u);
+  EXPECT_EQ(tr.tracks()[0].id, 1);
+  EXPECT_TRUE(tr.Reportable(tr.tracks()[0]));
+  EXPECT_NEAR(tr.tracks()[0].kf.velocity().x(), 10.0, 1.0);  // 1 m per 0.1 s
+}
