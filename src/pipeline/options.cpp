@@ -44,6 +44,17 @@ OptionRef Text(const std::string& name, std::string& v, std::vector<std::string>
   return r;
 }
 
+OptionRef Flag(const std::string& name, bool& v) {
+  OptionRef r{name, OptionRef::Kind::kChoice};
+  r.choices = {"true", "false"};
+  r.get_text = [&v] { return std::string(v ? "true" : "false"); };
+  r.set_text = [&v, name](const std::string& x) {
+    if (x != "true" && x != "false") throw std::invalid_argument(fmt::format("option '{}': '{}' is not true or false", name, x));
+    v = x == "true";
+  };
+  return r;
+}
+
 template <typename E>
 OptionRef Choice(const std::string& name, E& v, const std::vector<std::pair<std::string, E>>& table) {
   OptionRef r{name, OptionRef::Kind::kChoice};
@@ -105,6 +116,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("lidar.loss_scale_m", o.lidar.loss_scale_m),
       Num("lidar.planar_loss_scale_m", o.lidar.planar_loss_scale_m),
       Num("lidar.min_plane_extent_m", o.lidar.min_plane_extent_m),
+      Flag("lidar.decorrelate_time", o.lidar.decorrelate_time),
       Num("lidar.prior_sigma_mps", o.lidar.prior_sigma_mps),
       Num("lidar.vertical_prior_sigma_mps", o.lidar.vertical_prior_sigma_mps),
       Num("lidar.range_noise_m", o.lidar.range_noise_m),

@@ -147,6 +147,8 @@ namespace {
 struct PlanarSet {
   std::vector<int> idx;
   Vec3 normal;
+  Vec3 axis_u, axis_w;   // in-plane axes
+  Vec3 mean;             // of the corrected points
 };
 
 // Adaptive voxels: a voxel whose corrected points are planar is kept whole (a large flat patch
@@ -167,7 +169,7 @@ void PartitionPlanar(const std::vector<Vec3>& q, const std::vector<double>& w, s
   Eigen::SelfAdjointEigenSolver<Mat3> es(C / W);
   const Vec3 ev = es.eigenvalues();
   if (ev(0) < o.planarity_ratio * ev(1) && ev(1) >= o.min_plane_extent_m * o.min_plane_extent_m) {
-    out.push_back({std::move(idx), es.eigenvectors().col(0)});
+    out.push_back({std::move(idx), es.eigenvectors().col(0), es.eigenvectors().col(2), es.eigenvectors().col(1), mean});
     return;
   }
   const double half = 0.5 * size;
@@ -275,7 +277,7 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
     // sets of an adaptive partition of the corrected cloud (root cells of the coarse size).
     Mat3 A = Mat3::Zero();
     Vec3 b = Vec3::Zero();
-    struct Term { int i; double d; Vec3 dP; Vec3 normal; };
+    struct Term { int i; double d; Vec3 dP; Vec3 normal; };  // d: the true δt (residuals)
     std::vector<Term> terms;
     std::vector<PlanarSet> planes;
     {
@@ -290,12 +292,26 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
     for (const PlanarSet& ps : planes) {
       const SetMeans m = Means(ps.idx, P, dt, w);
       const Vec3& nrm = ps.normal;
+      // Decorrelate time from in-plane position: the scan sweeps across a patch, so where a point
+      // lies on it depends on when it was taken; through the slightest error of the estimated
+      // normal that sweep would read as motion. Regressing δt on the in-plane coordinates (u, w)
+      // and keeping the residual δt' as the regressor removes that leak; the normal motion,
+      // independent of (u, w), is measured unbiased: A = Σ w δt'² n nᵀ, b = Σ w δt' n (n·δP).
+      Eigen::Matrix2d UU = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d Ut = Eigen::Vector2d::Zero();
       for (int i : ps.idx) {
-        const double d = dt[i] - m.t;
+        const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
+        UU += w[i] * uw * uw.transpose();
+        Ut += w[i] * uw * (dt[i] - m.t);
+      }
+      const Eigen::Vector2d c = o.decorrelate_time ? Eigen::Vector2d(UU.ldlt().solve(Ut)) : Eigen::Vector2d::Zero();
+      for (int i : ps.idx) {
+        const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
+        const double d = dt[i] - m.t - c.dot(uw);
         const Vec3 dP = P[i] - m.P;
         A += w[i] * d * d * nrm * nrm.transpose();
         b += w[i] * d * nrm * nrm.dot(dP);
-        terms.push_back({i, d, dP, nrm});
+        terms.push_back({i, dt[i] - m.t, dP, nrm});
       }
     }
     out.planar_voxels = planar;

@@ -35,7 +35,8 @@ struct LidarVelocityOptions {
   double loss_scale_m = 0.3;         // variance residuals (spread within a voxel)
   double planar_loss_scale_m = 0.06; // point-to-plane residuals (≈ 3σ of the range noise)
   double planarity_ratio = 0.15;     // voxel is planar when λ_min < ratio · λ_mid ...
-  double min_plane_extent_m = 0.05;  // ... and its second axis spans this much (a scan line is no plane)
+  double min_plane_extent_m = 0.05;
+  bool decorrelate_time = true;      // regress out the in-plane position from δt (see the .cpp)  // ... and its second axis spans this much (a scan line is no plane)
   // Prior on the velocity around the initial guess: horizontal σ (weak: it only keeps directions
   // no visible surface constrains defined, and the covariance then says so) and vertical σ
   // around 0 (objects on the ground; ≤ 0 disables the vertical prior).
@@ -46,10 +47,10 @@ struct LidarVelocityOptions {
   int min_voxel_points = 4;
   int min_plane_points = 8;         // a voxel needs this many points for its normal
   double min_time_span_s = 0.01;     // points spanning less time carry no velocity
-  // Scale on the covariance: the planar model ignores the error of the voxel normals and of the
-  // voxel partition; 4 brings the mean NEES of single-frame measurements near 3 on the simulator
-  // (README, "Covariance calibration").
-  double covariance_inflation = 4.0;
+  // Scale on the covariance σ̂²(JᵀJ)⁻¹: the planar model ignores the errors of the voxel normals,
+  // of the partition and of the IRLS weights. Calibrated on the simulator so that single-frame
+  // measurements have a mean NEES near 3 (README, "Covariance calibration").
+  double covariance_inflation = 12.0;
   // Without a guess (a new track), the planar cost starts from a search over horizontal
   // velocities for the one that leaves the fewest occupied small voxels (the crispest cloud).
   double search_max_speed_mps = 30.0;
