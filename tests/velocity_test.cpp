@@ -39,6 +39,7 @@ TEST(VarianceCost, HandSolvedTwoPointSet) {
 TEST(PlanarEstimator, RecoversTheVelocityOfARigidObjectWithinTheNoise) {
   LidarVelocityOptions o;
   o.vertical_prior_sigma_mps = 0;  // this object may move vertically
+  o.covariance_inflation = 1.0;    // the ideal case: the model's own covariance
   double nees = 0;
   int n = 0;
   for (uint64_t seed = 1; seed <= 8; ++seed) {
@@ -56,7 +57,7 @@ TEST(PlanarEstimator, RecoversTheVelocityOfARigidObjectWithinTheNoise) {
     nees += e.dot(r.covariance.inverse() * e);
     ++n;
   }
-  // The covariance means something: not wildly over- or under-confident.
+  // The covariance means something: not wildly over- or under-confident (3 is ideal).
   EXPECT_GT(nees / n, 0.1);
   EXPECT_LT(nees / n, 9.0);
 }
