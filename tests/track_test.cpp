@@ -97,7 +97,11 @@ TEST(Tracker, BirthAssociationAndDeath) {
       if (dets.size() > 1) EXPECT_GE(a[1], 0) << "frame " << k;
     }
     std::vector<BoxMeasurement> meas;
-    for (const auto& d : dets) meas.push_back(BoxMeasurement{d.box, 0.9, std::nullopt, Mat3::Identity()});
+    for (const auto& d : dets) {
+      BoxMeasurement m;
+      m.box = d.box;
+      meas.push_back(m);
+    }
     tr.Update(a, meas, dets);
   }
   // One track left alive per object still seen (the other died after max_age misses), no new ids.

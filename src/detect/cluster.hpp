@@ -14,6 +14,9 @@ struct ClusterOptions {
   int min_points = 15;
   int max_points = 30000;
   // Box gates: what is bigger than a truck or a pole is not an object we track.
+  // A cluster's box follows the visible part of the object: its centre wanders with the view.
+  double center_sigma_m = 0.3;
+  double center_sigma_along_m = 1.5;
   double max_length_m = 13.0, max_width_m = 3.5, min_height_m = 0.5, max_box_height_m = 4.3;
 };
 

@@ -93,6 +93,8 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
     d.box.w = std::max(w, 0.3);
     d.box.h = h;
     d.cls = l > 6.0 ? "truck" : l > 2.6 ? "car" : l > 1.2 ? "cyclist" : "pedestrian";
+    d.center_sigma_m = options_.center_sigma_m;
+    d.center_sigma_along_m = options_.center_sigma_along_m;
     d.score = std::min(0.95, 0.5 + 0.001 * static_cast<double>(c.indices.size()));
     out.push_back(d);
   }

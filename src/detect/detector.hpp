@@ -15,6 +15,8 @@ struct Detection {
   double t = 0;             // the instant the box describes (a detector on a smeared frame: mid-frame)
   std::string cls = "car";
   double score = 1.0;
+  double center_sigma_m = -1;  // this box's centre noise when the detector knows it (> 0)
+  double center_sigma_along_m = -1;  // ... and along its length, when larger
 };
 
 struct FrameContext {

@@ -99,6 +99,8 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("cluster.max_height_m", o.cluster.max_height_m),
       Num("cluster.cluster_tolerance_m", o.cluster.cluster_tolerance_m),
       Int("cluster.min_points", o.cluster.min_points),
+      Num("cluster.center_sigma_m", o.cluster.center_sigma_m),
+      Num("cluster.center_sigma_along_m", o.cluster.center_sigma_along_m),
       Int("cluster.max_points", o.cluster.max_points),
       Num("cluster.max_length_m", o.cluster.max_length_m),
       Num("cluster.max_width_m", o.cluster.max_width_m),
@@ -144,6 +146,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
                   {{"frame_start", Ref::kFrameStart}, {"frame_end", Ref::kFrameEnd}, {"camera", Ref::kCamera}}),
       Num("undistort.camera_time_offset_s", o.undistort.camera_time_offset_s),
       Num("undistort.moving_speed_mps", o.undistort.moving_speed_mps),
+      Num("undistort.moving_significance_chi2", o.undistort.moving_significance_chi2),
   };
 }
 

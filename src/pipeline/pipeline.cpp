@@ -96,6 +96,8 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   for (size_t d = 0; d < dets.size(); ++d) {
     meas[d].box = dets[d].box;
     meas[d].score = dets[d].score;
+    meas[d].center_sigma_m = dets[d].center_sigma_m;
+    meas[d].center_sigma_along_m = dets[d].center_sigma_along_m;
     const auto& idx = object_points[d];
     for (int i : idx) centroids[d] += world.xyz[i];
     if (!idx.empty()) centroids[d] /= static_cast<double>(idx.size());
@@ -161,7 +163,11 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     rep.box.bottom_center -= (t_meas - r.t_ref) * rep.velocity;
     rep.points = static_cast<int>(object_points[d].size());
     rep.velocity_measured = meas[d].velocity.has_value();
-    rep.corrected = o_.method != "none" && rep.velocity.head<2>().norm() >= o_.undistort.moving_speed_mps;
+    // Moving: fast enough, and significantly so (the horizontal speed beyond its own uncertainty).
+    const Eigen::Vector2d vh = rep.velocity.head<2>();
+    const double significance = vh.dot(rep.velocity_covariance.topLeftCorner<2, 2>().ldlt().solve(vh));
+    rep.corrected = o_.method != "none" && vh.norm() >= o_.undistort.moving_speed_mps &&
+                    significance >= o_.undistort.moving_significance_chi2;
     if (rep.corrected) undistort::UndistortPoints(r.corrected_world, object_points[d], in.t0, r.t_ref, rep.velocity);
     std::vector<Vec3> pts;
     for (int i : object_points[d]) {

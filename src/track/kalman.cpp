@@ -15,7 +15,8 @@ KalmanBox::KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& o) 
   x_(6) = m.box.h;
   x_(7) = m.score;
   P_.setZero();
-  P_.diagonal().segment<3>(0).setConstant(o.box_center_sigma_m * o.box_center_sigma_m);
+  const double sc = m.center_sigma_m > 0 ? m.center_sigma_m : o.box_center_sigma_m;
+  P_.diagonal().segment<3>(0).setConstant(std::max(sc, m.center_sigma_along_m) * std::max(sc, m.center_sigma_along_m));
   P_(3, 3) = std::pow(o.box_yaw_sigma_deg * std::numbers::pi / 180, 2);
   P_.diagonal().segment<3>(4).setConstant(o.box_size_sigma_m * o.box_size_sigma_m);
   P_(7, 7) = o.score_sigma * o.score_sigma;
@@ -62,7 +63,13 @@ void KalmanBox::Update(BoxMeasurement m) {
   z(5) = m.box.w;
   z(6) = m.box.h;
   z(7) = m.score;
-  R.diagonal().head<3>().setConstant(o_.box_center_sigma_m * o_.box_center_sigma_m);
+  const double sc = m.center_sigma_m > 0 ? m.center_sigma_m : o_.box_center_sigma_m;
+  R.diagonal().head<3>().setConstant(sc * sc);
+  if (m.center_sigma_along_m > sc) {
+    // A box fitted to the visible part of an object slides along its length as the view changes.
+    const Eigen::Vector2d a(std::cos(m.box.yaw), std::sin(m.box.yaw));
+    R.topLeftCorner<2, 2>() += (m.center_sigma_along_m * m.center_sigma_along_m - sc * sc) * a * a.transpose();
+  }
   R(3, 3) = std::pow(o_.box_yaw_sigma_deg * std::numbers::pi / 180, 2);
   R.diagonal().segment<3>(4).setConstant(o_.box_size_sigma_m * o_.box_size_sigma_m);
   R(7, 7) = o_.score_sigma * o_.score_sigma;

@@ -26,6 +26,8 @@ struct KalmanOptions {
 struct BoxMeasurement {
   Box3 box;
   double score = 1;
+  double center_sigma_m = -1;           // > 0: this detector's own centre noise, else the option
+  double center_sigma_along_m = -1;     // > 0: larger noise along the box's length (partial views)
   std::optional<Vec3> velocity;         // world frame
   Mat3 velocity_covariance = Mat3::Identity();
 };

@@ -13,6 +13,8 @@ struct UndistortOptions {
   enum class Reference { kFrameStart, kFrameEnd, kCamera } reference = Reference::kFrameStart;
   double camera_time_offset_s = 0.0;
   double moving_speed_mps = 0.5;   // slower tracks are treated as static: no correction
+  // ... and so are tracks whose speed is not significant: vᵀΣ⁻¹v below this χ²(2) value (99 %: 9.21).
+  double moving_significance_chi2 = 9.21;
 };
 
 double ReferenceTime(const UndistortOptions& o, double t0, double t1);

@@ -34,7 +34,7 @@ struct LidarVelocityOptions {
   Loss loss = Loss::kHuber;
   double loss_scale_m = 0.3;         // variance residuals (spread within a voxel)
   double planar_loss_scale_m = 0.06; // point-to-plane residuals (≈ 3σ of the range noise)
-  double planarity_ratio = 0.15;     // voxel is planar when λ_min < ratio · λ_mid ...
+  double planarity_ratio = 0.05;     // voxel is planar when λ_min < ratio · λ_mid ...
   double min_plane_extent_m = 0.05;
   bool decorrelate_time = true;      // regress out the in-plane position from δt (see the .cpp)  // ... and its second axis spans this much (a scan line is no plane)
   // Prior on the velocity around the initial guess: horizontal σ (weak: it only keeps directions
