@@ -20,7 +20,7 @@ objects:
      speed_mps: 10, accel_mps2: 0, yaw_rate_dps: 0}
   - {id: 5, class: car, size: [4.7, 1.9, 1.55], start: {xyz: [85, 10.8, 0], yaw_deg: 180},
      speed_mps: 12, accel_mps2: 0, yaw_rate_dps: 0}
-  - {id: 6, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [45, -25, 0], yaw_deg: 90},
+  - {id: 6, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [45, -33, 0], yaw_deg: 90},
      speed_mps: 8, accel_mps2: 0, yaw_rate_dps: 0}
   - {id: 7, class: cyclist, size: [1.8, 0.7, 1.7], start: {xyz: [12, -6.5, 0], yaw_deg: 0},
      speed_mps: 5, accel_mps2: 0, yaw_rate_dps: 0}
