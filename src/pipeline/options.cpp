@@ -86,6 +86,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Text("method", o.method, {"none", "centroid", "lidar"}),
       Text("detector", o.detector, {"oracle", "cluster"}),
       Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps),
+      Flag("lidar_with_centroid", o.lidar_with_centroid),
       Choice<Model>("ego.model", o.ego.model, {{"per_point", Model::kPerPoint}, {"frame_constant_velocity", Model::kFrameConstantVelocity}}),
       Num("oracle.center_sigma_m", o.oracle.center_sigma_m),
       Num("oracle.size_sigma_m", o.oracle.size_sigma_m),

@@ -19,6 +19,7 @@ struct PipelineOptions {
   std::string method = "lidar";      // none | centroid | lidar
   std::string detector = "oracle";   // oracle | cluster
   double centroid_velocity_sigma_mps = 1.5;  // measurement noise of the centroid-difference velocity
+  bool lidar_with_centroid = false;          // lidar: fuse the inter-frame centroid displacement too
   ego::EgoOptions ego;
   detect::OracleOptions oracle;
   detect::ClusterOptions cluster;

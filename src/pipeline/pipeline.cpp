@@ -93,6 +93,8 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   // 3. A velocity measurement per detection.
   std::vector<track::BoxMeasurement> meas(dets.size());
   std::vector<Vec3> centroids(dets.size(), Vec3::Zero());
+  // The time each centroid describes: the mean point time of a raw cloud, t0 of a corrected one.
+  std::vector<double> centroid_t(dets.size(), in.t0);
   for (size_t d = 0; d < dets.size(); ++d) {
     meas[d].box = dets[d].box;
     meas[d].score = dets[d].score;
@@ -100,7 +102,12 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     meas[d].center_sigma_along_m = dets[d].center_sigma_along_m;
     const auto& idx = object_points[d];
     for (int i : idx) centroids[d] += world.xyz[i];
-    if (!idx.empty()) centroids[d] /= static_cast<double>(idx.size());
+    if (!idx.empty()) {
+      centroids[d] /= static_cast<double>(idx.size());
+      double mean_dt = 0;
+      for (int i : idx) mean_dt += world.t[i];
+      centroid_t[d] = in.t0 + mean_dt / static_cast<double>(idx.size());
+    }
     // A newborn track has no velocity guess yet: its first measurement comes at its second sighting.
     if (o_.method == "lidar" && queries[d].velocity) {
       std::vector<Vec3> P;
@@ -112,14 +119,34 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         dt.push_back(world.t[i]);
       }
       const velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(P, dt, o_.lidar, queries[d].velocity);
+      // Centroid of this frame's points corrected to t0 with velocity v.
+      auto centroids_corrected = [&](const Vec3& v) {
+        Vec3 c = Vec3::Zero();
+        for (size_t k = 0; k < P.size(); ++k) c += P[k] - dt[k] * v;
+        return Vec3(c / static_cast<double>(P.size()));
+      };
       if (lv.valid) {
         meas[d].velocity = lv.v;
         meas[d].velocity_covariance = lv.covariance;
+        const Vec3 c_now = centroids_corrected(lv.v);
+        const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
+        if (o_.lidar_with_centroid && tr.last_centroid && in.t0 > tr.last_centroid_t) {
+          // The inter-frame cue: the displacement of the corrected clouds' centroids, an
+          // independent measurement of the directions the intra-frame cost cannot see (the
+          // aperture problem). Both in information form.
+          const Vec3 v_c = (c_now - *tr.last_centroid) / (in.t0 - tr.last_centroid_t);
+          const Mat3 info_c = Mat3::Identity() / (o_.centroid_velocity_sigma_mps * o_.centroid_velocity_sigma_mps);
+          const Mat3 info_l = lv.covariance.inverse();
+          meas[d].velocity_covariance = (info_l + info_c).inverse();
+          meas[d].velocity = meas[d].velocity_covariance * (info_l * lv.v + info_c * v_c);
+        }
+        centroids[d] = c_now;
+        centroid_t[d] = in.t0;
       }
     } else if (o_.method == "centroid" && assoc[d] >= 0 && !idx.empty()) {
       const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
-      if (tr.last_centroid && in.t0 > tr.last_centroid_t) {
-        meas[d].velocity = (centroids[d] - *tr.last_centroid) / (in.t0 - tr.last_centroid_t);
+      if (tr.last_centroid && centroid_t[d] > tr.last_centroid_t) {
+        meas[d].velocity = (centroids[d] - *tr.last_centroid) / (centroid_t[d] - tr.last_centroid_t);
         meas[d].velocity_covariance = Mat3::Identity() * o_.centroid_velocity_sigma_mps * o_.centroid_velocity_sigma_mps;
       }
     }
@@ -151,7 +178,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     if (!tr) continue;
     if (!object_points[d].empty()) {
       tr->last_centroid = centroids[d];
-      tr->last_centroid_t = in.t0;
+      tr->last_centroid_t = centroid_t[d];
     }
     if (!tracker_.Reportable(*tr)) continue;
     TrackReport rep;
