@@ -154,7 +154,6 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   timer.Lap("velocity");
 
   // 4. Tracking.
-  std::vector<int> track_of_det = assoc;
   std::vector<int> ids_before;
   for (const auto& t : tracker_.tracks()) ids_before.push_back(t.id);
   std::vector<int> det_track_id(dets.size(), -1);
@@ -166,7 +165,6 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     for (size_t d = 0; d < dets.size(); ++d)
       if (assoc[d] < 0) det_track_id[d] = tracker_.tracks()[static_cast<size_t>(born[b++])].id;
   }
-  ++frames_seen_;
   timer.Lap("track");
 
   // 5. Object undistortion with the tracked velocity, box re-fit.

@@ -53,7 +53,6 @@ class Pipeline {
   const PoseStream* poses_;
   std::unique_ptr<detect::Detector> detector_;
   track::Tracker tracker_;
-  int frames_seen_ = 0;
 };
 
 // The detector named by the options; `truth` is needed by the oracle only.

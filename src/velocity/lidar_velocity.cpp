@@ -235,7 +235,6 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
   std::vector<Vec3> q(n);
   Vec3 v = v_init;
   if (!guess && o.cost == Cost::kPlanar) v = SearchCrispestVelocity(P, dt, o.search_max_speed_mps, o.search_voxel_m);
-  const bool have_start = guess.has_value() || o.cost == Cost::kPlanar;
 
   // The prior: weak around the guess horizontally, tight around zero vertically.
   Mat3 prior_info = Mat3::Identity() / (o.prior_sigma_mps * o.prior_sigma_mps);
@@ -248,26 +247,18 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
   for (int pass = 0; pass < o.passes; ++pass) {
     const bool last = pass + 1 == o.passes;
     for (size_t i = 0; i < n; ++i) q[i] = P[i] - dt[i] * v;
-    // Coarse to fine: voxels larger than the smear of a wrong start, halving down to the fine size.
-    const double h = std::max(o.voxel_size_m, o.coarse_voxel_size_m / static_cast<double>(1 << std::min(pass, 10)));
-    const PointSets sets = VoxelSets(q, h, o.global_weight, o.min_voxel_points);
-    out.voxels = static_cast<int>(sets.sets.size()) - (o.global_weight > 0 ? 1 : 0);
     out.passes = pass + 1;
 
-    // The paper's cost — and the first, coarse pass of the planar cost, whose voxel normals are
-    // not yet meaningful on a smeared cloud.
-    if (o.cost == Cost::kVariance || (pass == 0 && !have_start)) {
+    // The paper's cost, on a grid coarse to fine: voxels larger than the smear of a wrong start,
+    // halving down to the fine size.
+    if (o.cost == Cost::kVariance) {
+      const double h = std::max(o.voxel_size_m, o.coarse_voxel_size_m / static_cast<double>(1 << std::min(pass, 10)));
+      const PointSets sets = VoxelSets(q, h, o.global_weight, o.min_voxel_points);
+      out.voxels = static_cast<int>(sets.sets.size()) - (o.global_weight > 0 ? 1 : 0);
       VariancePass vp = SolveVariancePass(P, dt, sets, w);
-      if (o.cost == Cost::kPlanar) {
-        // Combine with the prior in information form (the vertical prior tames the scan
-        // pattern's vertical drift, which the isotropic variance cost reads as motion).
-        const Mat3 info = vp.covariance.inverse() + prior_info;
-        v = info.ldlt().solve(vp.covariance.inverse() * vp.v + prior_info * v_prior);
-      } else {
-        v = vp.v;
-        out.covariance = o.covariance_inflation * vp.covariance;
-        out.rms_residual_m = vp.rms;
-      }
+      v = vp.v;
+      out.covariance = o.covariance_inflation * vp.covariance;
+      out.rms_residual_m = vp.rms;
       if (!last)
         for (size_t i = 0; i < n; ++i) w[i] = RobustWeight(o.loss, vp.residual[i], o.loss_scale_m);
       continue;
@@ -289,6 +280,7 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
       }
     }
     const int planar = static_cast<int>(planes.size());
+    out.voxels = planar;
     for (const PlanarSet& ps : planes) {
       const SetMeans m = Means(ps.idx, P, dt, w);
       const Vec3& nrm = ps.normal;
