@@ -11,6 +11,7 @@
 #include "io/dataset.hpp"
 #include "io/run_output.hpp"
 #include "pipeline/pipeline.hpp"
+#include <opencv2/core.hpp>
 
 namespace lidvel::io {
 
@@ -20,7 +21,9 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   pipeline::ValidateOptions(options);
   StagedDirectory staged(out, settings.overwrite);
   fs::create_directories(staged.staging() / "clouds");
-  pipeline::Pipeline pipe(options, ds.info().T_B_L, &ds.poses(), pipeline::MakeDetector(options, &ds.gt_objects()));
+  pipeline::SensorRig rig{ds.info().T_B_L, ds.info().T_B_C, ds.info().camera};
+  pipeline::Pipeline pipe(options, rig, &ds.poses(), pipeline::MakeDetector(options, &ds.gt_objects()));
+  std::map<std::string, int> counters;
 
   std::string tracks = TracksCsvHeader();
   std::map<std::string, std::vector<double>> stage_ms;
@@ -39,8 +42,19 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
                          fmt::format("poses do not cover the frame [{:.6f}, {:.6f}] (poses span [{:.6f}, {:.6f}])", f.t0,
                                      f.t1, ds.poses().begin_time(), ds.poses().end_time()));
       const auto t_start = std::chrono::steady_clock::now();
-      pipeline::FrameInput in{f.frame, f.t0, f.t1, &cloud, nullptr};
+      cv::Mat image;
+      if (options.method == "fusion" && !f.image.empty()) {
+        // A missing or corrupt image degrades this frame to lidar only; it is counted, not fatal.
+        try {
+          image = ds.LoadImage(k);
+        } catch (const InputError& e) {
+          spdlog::warn("frame {}: {}", f.frame, e.what());
+          ++counters["image_unreadable"];
+        }
+      }
+      pipeline::FrameInput in{f.frame, f.t0, f.t1, &cloud, image.empty() ? nullptr : &image};
       const pipeline::FrameResult r = pipe.Process(in);
+      for (const auto& [name, c] : r.counters) counters[name] += c;
       frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
       for (const auto& [stage, ms] : r.stage_ms) stage_ms[stage].push_back(ms);
       tracks += TracksCsvRows(r);
@@ -74,6 +88,7 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   j["options"] = nlohmann::ordered_json::parse(pipeline::OptionsJson(options));
   j["frames"] = {{"total", ds.frames().size()}, {"processed", summary.frames_processed}, {"skipped", summary.frames_skipped}};
   j["skipped"] = skipped;
+  j["camera"] = counters;
   nlohmann::ordered_json timing;
   for (const auto& [stage, v] : stage_ms) timing[stage] = stats(v);
   timing["frame"] = stats(frame_ms);

@@ -83,7 +83,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
   using Ref = undistort::UndistortOptions::Reference;
   using Model = ego::EgoOptions::Model;
   return {
-      Text("method", o.method, {"none", "centroid", "lidar"}),
+      Text("method", o.method, {"none", "centroid", "lidar", "fusion"}),
       Text("detector", o.detector, {"oracle", "cluster"}),
       Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps),
       Flag("lidar_with_centroid", o.lidar_with_centroid),
@@ -131,6 +131,19 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("lidar.covariance_inflation", o.lidar.covariance_inflation),
       Num("lidar.search_max_speed_mps", o.lidar.search_max_speed_mps),
       Num("lidar.search_voxel_m", o.lidar.search_voxel_m),
+      Int("camera.max_corners", o.camera.max_corners),
+      Num("camera.corner_quality", o.camera.corner_quality),
+      Num("camera.corner_min_distance_px", o.camera.corner_min_distance_px),
+      Int("camera.lk_window_px", o.camera.lk_window_px),
+      Int("camera.lk_levels", o.camera.lk_levels),
+      Num("camera.forward_backward_px", o.camera.forward_backward_px),
+      Num("camera.ransac_px", o.camera.ransac_px),
+      Int("camera.min_features", o.camera.min_features),
+      Num("camera.mask_radius_px", o.camera.mask_radius_px),
+      Num("camera.depth_sigma_rel", o.camera.depth_sigma_rel),
+      Num("camera.flow_sigma_px", o.camera.flow_sigma_px),
+      Num("camera.pose_rotation_sigma_deg", o.camera.pose_rotation_sigma_deg),
+      Num("camera.gate_chi2", o.camera.gate_chi2),
       Num("tracker.iou_threshold", o.tracker.iou_threshold),
       Num("tracker.gate_distance_m", o.tracker.gate_distance_m),
       Int("tracker.min_hits", o.tracker.min_hits),

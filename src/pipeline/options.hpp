@@ -9,6 +9,7 @@
 #include "detect/extract.hpp"
 #include "detect/oracle.hpp"
 #include "ego/ego_motion.hpp"
+#include "fusion/camera_velocity.hpp"
 #include "track/tracker.hpp"
 #include "undistort/undistort.hpp"
 #include "velocity/lidar_velocity.hpp"
@@ -16,7 +17,7 @@
 namespace lidvel::pipeline {
 
 struct PipelineOptions {
-  std::string method = "lidar";      // none | centroid | lidar
+  std::string method = "lidar";      // none | centroid | lidar | fusion
   std::string detector = "oracle";   // oracle | cluster
   double centroid_velocity_sigma_mps = 1.5;  // measurement noise of the centroid-difference velocity
   bool lidar_with_centroid = false;          // lidar: fuse the inter-frame centroid displacement too
@@ -25,6 +26,7 @@ struct PipelineOptions {
   detect::ClusterOptions cluster;
   detect::ExtractOptions extract;
   velocity::LidarVelocityOptions lidar;
+  fusion::CameraVelocityOptions camera;
   track::TrackerOptions tracker;
   undistort::UndistortOptions undistort;
 };

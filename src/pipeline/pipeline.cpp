@@ -7,6 +7,9 @@
 #include "detect/extract.hpp"
 #include "detect/oracle.hpp"
 #include "ego/ego_motion.hpp"
+#include "fusion/camera_velocity.hpp"
+#include "fusion/fusion.hpp"
+#include <opencv2/imgproc.hpp>
 #include "undistort/undistort.hpp"
 #include "velocity/lidar_velocity.hpp"
 
@@ -40,8 +43,9 @@ std::unique_ptr<detect::Detector> MakeDetector(const PipelineOptions& o, const s
   throw std::invalid_argument("unknown detector '" + o.detector + "' (known: oracle, cluster)");
 }
 
-Pipeline::Pipeline(PipelineOptions options, Iso3 T_B_L, const PoseStream* poses, std::unique_ptr<detect::Detector> detector)
-    : o_(std::move(options)), T_B_L_(T_B_L), poses_(poses), detector_(std::move(detector)), tracker_(o_.tracker) {
+Pipeline::Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector)
+    : o_(std::move(options)), rig_(std::move(rig)), T_B_L_(rig_.T_B_L), poses_(poses), detector_(std::move(detector)),
+      tracker_(o_.tracker) {
   ValidateOptions(o_);
 }
 
@@ -69,6 +73,13 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   const std::vector<detect::Detection> dets = detector_->Detect(ctx);
   timer.Lap("detect");
   const double t_meas = 0.5 * (in.t0 + in.t1);
+  const bool use_camera = o_.method == "fusion";
+  cv::Mat gray;
+  if (use_camera && rig_.camera && in.image && !in.image->empty()) {
+    if (in.image->channels() == 3) cv::cvtColor(*in.image, gray, cv::COLOR_BGR2GRAY);
+    else gray = *in.image;
+  }
+  const Iso3 T_W_C = poses_->At(in.t0) * rig_.T_B_C;
   tracker_.Predict(t_meas);
   const std::vector<int> assoc = tracker_.Associate(dets);
   std::vector<detect::ObjectQuery> queries(dets.size());
@@ -109,7 +120,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
       centroid_t[d] = in.t0 + mean_dt / static_cast<double>(idx.size());
     }
     // A newborn track has no velocity guess yet: its first measurement comes at its second sighting.
-    if (o_.method == "lidar" && queries[d].velocity) {
+    if ((o_.method == "lidar" || use_camera) && queries[d].velocity) {
       std::vector<Vec3> P;
       std::vector<double> dt;
       P.reserve(idx.size());
@@ -142,6 +153,48 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         }
         centroids[d] = c_now;
         centroid_t[d] = in.t0;
+        if (use_camera) {
+          // The camera's tangential velocity between the previous image and this one, fused in
+          // information form; without a usable camera measurement the lidar's stands alone.
+          std::vector<Vec3> pts_t0(P.size());
+          for (size_t k = 0; k < P.size(); ++k) pts_t0[k] = P[k] - dt[k] * lv.v;
+          const auto mem = camera_memory_.find(tr.id);
+          std::string reason;
+          if (!rig_.camera) reason = "no_camera";
+          else if (gray.empty()) reason = "no_image";
+          else if (mem == camera_memory_.end()) reason = "no_previous";
+          if (reason.empty()) {
+            fusion::CameraView prev{&mem->second.gray, mem->second.T_W_C, mem->second.points_world};
+            fusion::CameraView cur{&gray, T_W_C, pts_t0};
+            const fusion::CameraVelocity cv = fusion::EstimateCameraVelocity(prev, cur, *rig_.camera, in.t0 - mem->second.t, lv.v, o_.camera);
+            const Vec3 radial = c_now - ctx.sensor_world;
+            bool consistent = cv.valid;
+            if (cv.valid) {
+              // Innovation gate in the tangential plane: a camera velocity that neither the lidar's
+              // nor (for an established track) the track's prediction can explain — features on
+              // the background or an occluder, a wrong depth — is dropped, not fused. Gating on the
+              // prediction also breaks the loop of a misplaced mask feeding a wrong velocity.
+              const auto B = fusion::TangentBasis(radial);
+              auto passes = [&](const Vec3& v_ref, const Mat3& cov_ref) {
+                const Eigen::Vector2d e = B * (cv.v - v_ref);
+                const Eigen::Matrix2d S = B * (cv.covariance + cov_ref) * B.transpose();
+                return e.dot(S.ldlt().solve(e)) <= o_.camera.gate_chi2;
+              };
+              consistent = passes(meas[d].velocity.value(), meas[d].velocity_covariance) &&
+                           (tr.hits < o_.tracker.min_hits || passes(tr.kf.velocity(), tr.kf.velocity_covariance()));
+            }
+            if (consistent) {
+              const fusion::Gaussian3 f = fusion::FuseInformation({meas[d].velocity.value(), meas[d].velocity_covariance},
+                                                                  {cv.v, cv.covariance}, radial);
+              meas[d].velocity = f.mean;
+              meas[d].velocity_covariance = f.covariance;
+              ++r.counters["camera_used"];
+            } else {
+              reason = cv.valid ? "inconsistent" : cv.reason;
+            }
+          }
+          if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
+        }
       }
     } else if (o_.method == "centroid" && assoc[d] >= 0 && !idx.empty()) {
       const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
@@ -177,6 +230,15 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     if (!object_points[d].empty()) {
       tr->last_centroid = centroids[d];
       tr->last_centroid_t = centroid_t[d];
+      if (use_camera && !gray.empty()) {
+        CameraMemory& mem = camera_memory_[tr->id];
+        mem.gray = gray;
+        mem.T_W_C = T_W_C;
+        mem.t = in.t0;
+        mem.points_world.clear();
+        const Vec3 v = tr->kf.velocity();
+        for (int i : object_points[d]) mem.points_world.push_back(world.xyz[i] - world.t[i] * v);
+      }
     }
     if (!tracker_.Reportable(*tr)) continue;
     TrackReport rep;
@@ -201,6 +263,11 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     }
     rep.refit = undistort::RefitBox(rep.box, pts);
     r.tracks.push_back(rep);
+  }
+  for (auto it = camera_memory_.begin(); it != camera_memory_.end();) {
+    bool alive = false;
+    for (const auto& t : tracker_.tracks()) alive |= t.id == it->first;
+    it = alive ? std::next(it) : camera_memory_.erase(it);
   }
   timer.Lap("undistort");
   return r;

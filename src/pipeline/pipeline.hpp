@@ -2,6 +2,7 @@
 // One frame through SPEC §3: ego undistortion → detection and association → velocity → Kalman
 // tracking → object undistortion and box re-fit. The class exposes one verb, Process().
 #include <map>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,6 +33,7 @@ struct FrameResult {
   std::vector<int32_t> point_track;   // track id per point, −1 static
   std::vector<TrackReport> tracks;
   std::map<std::string, double> stage_ms;
+  std::map<std::string, int> counters;   // camera use and fallbacks, by reason
 };
 
 struct FrameInput {
@@ -41,15 +43,31 @@ struct FrameInput {
   const cv::Mat* image = nullptr;
 };
 
+struct SensorRig {
+  Iso3 T_B_L = Iso3::Identity();
+  Iso3 T_B_C = Iso3::Identity();
+  std::optional<CameraIntrinsics> camera;
+};
+
 class Pipeline {
  public:
-  Pipeline(PipelineOptions options, Iso3 T_B_L, const PoseStream* poses, std::unique_ptr<detect::Detector> detector);
+  Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector);
   FrameResult Process(const FrameInput& in);   // throws RangeError when the poses miss the frame
   const PipelineOptions& options() const { return o_; }
 
  private:
+  // What the camera branch keeps of a track's last frame: the image and the object at t0.
+  struct CameraMemory {
+    cv::Mat gray;
+    Iso3 T_W_C;
+    double t = 0;
+    std::vector<Vec3> points_world;
+  };
+
   PipelineOptions o_;
+  SensorRig rig_;
   Iso3 T_B_L_;
+  std::map<int, CameraMemory> camera_memory_;
   const PoseStream* poses_;
   std::unique_ptr<detect::Detector> detector_;
   track::Tracker tracker_;

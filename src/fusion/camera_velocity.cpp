@@ -1,0 +1,172 @@
+#include "fusion/camera_velocity.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace lidvel::fusion {
+
+namespace {
+
+struct Projected {
+  std::vector<cv::Point2f> px;
+  std::vector<double> depth;   // camera z
+};
+
+Projected Project(const std::vector<Vec3>& pts_world, const Iso3& T_W_C, const CameraIntrinsics& K) {
+  const Iso3 T_C_W = T_W_C.inverse();
+  Projected out;
+  for (const Vec3& p : pts_world) {
+    const Vec3 c = T_C_W * p;
+    if (c.z() < 0.5) continue;
+    const double u = K.fx * c.x() / c.z() + K.cx, v = K.fy * c.y() / c.z() + K.cy;
+    if (u < 0 || v < 0 || u >= K.width || v >= K.height) continue;
+    out.px.emplace_back(static_cast<float>(u), static_cast<float>(v));
+    out.depth.push_back(c.z());
+  }
+  return out;
+}
+
+// Depth of the projected object point nearest to `q`, or a negative value beyond `max_px`.
+double NearestDepth(const Projected& p, const cv::Point2f& q, double max_px) {
+  double best = max_px * max_px, d = -1;
+  for (size_t i = 0; i < p.px.size(); ++i) {
+    const double dx = p.px[i].x - q.x, dy = p.px[i].y - q.y, d2 = dx * dx + dy * dy;
+    if (d2 < best) {
+      best = d2;
+      d = p.depth[i];
+    }
+  }
+  return d;
+}
+
+Vec3 BackProject(const cv::Point2f& q, double depth, const Iso3& T_W_C, const CameraIntrinsics& K) {
+  return T_W_C * Vec3(depth * (q.x - K.cx) / K.fx, depth * (q.y - K.cy) / K.fy, depth);
+}
+
+}  // namespace
+
+CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
+                                      double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
+  CameraVelocity out;
+  if (!prev.gray || !cur.gray || prev.gray->empty() || cur.gray->empty()) {
+    out.reason = "no_image";
+    return out;
+  }
+  if (cv::mean(*prev.gray)[0] < 3.0 || cv::mean(*cur.gray)[0] < 3.0) {
+    out.reason = "black_image";
+    return out;
+  }
+  if (dt <= 0) {
+    out.reason = "no_previous";
+    return out;
+  }
+  const Projected pp = Project(prev.object_points_world, prev.T_W_C, K);
+  const Projected pc = Project(cur.object_points_world, cur.T_W_C, K);
+  if (pp.px.size() < 5 || pc.px.size() < 5) {
+    out.reason = "outside_image";
+    return out;
+  }
+  // Work on the crop around the object in both images (plus the LK search reach), in its coordinates.
+  cv::Rect roi = cv::boundingRect(pp.px) | cv::boundingRect(pc.px);
+  const int pad = o.lk_window_px * (1 << std::max(0, o.lk_levels - 1)) / 2 + 8;
+  roi = cv::Rect(roi.x - pad, roi.y - pad, roi.width + 2 * pad, roi.height + 2 * pad) & cv::Rect(0, 0, K.width, K.height);
+  const cv::Point2f off(static_cast<float>(roi.x), static_cast<float>(roi.y));
+  const cv::Mat g0 = (*prev.gray)(roi), g1 = (*cur.gray)(roi);
+  // Corners only on the object: a mask of its projected lidar returns.
+  cv::Mat mask = cv::Mat::zeros(g0.size(), CV_8U);
+  const int r = std::max(1, static_cast<int>(std::lround(o.mask_radius_px)));
+  for (const auto& q : pp.px) cv::circle(mask, q - off, r, cv::Scalar(255), cv::FILLED);
+  std::vector<cv::Point2f> p0;
+  cv::goodFeaturesToTrack(g0, p0, o.max_corners, o.corner_quality, o.corner_min_distance_px, mask);
+  if (static_cast<int>(p0.size()) < o.min_features) {
+    out.reason = "few_features";
+    return out;
+  }
+  std::vector<cv::Point2f> p1, back;
+  std::vector<uchar> st1, st2;
+  std::vector<float> err;
+  const cv::Size win(o.lk_window_px, o.lk_window_px);
+  cv::calcOpticalFlowPyrLK(g0, g1, p0, p1, st1, err, win, o.lk_levels);
+  cv::calcOpticalFlowPyrLK(g1, g0, p1, back, st2, err, win, o.lk_levels);
+  std::vector<cv::Point2f> a, b;
+  for (size_t i = 0; i < p0.size(); ++i) {
+    if (!st1[i] || !st2[i]) continue;
+    const double fb = std::hypot(back[i].x - p0[i].x, back[i].y - p0[i].y);
+    if (fb > o.forward_backward_px) continue;
+    a.push_back(p0[i] + off);
+    b.push_back(p1[i] + off);
+  }
+  if (static_cast<int>(a.size()) < o.min_features) {
+    out.reason = "few_features";
+    return out;
+  }
+  std::vector<uchar> inlier;
+  const cv::Mat S = cv::estimateAffinePartial2D(a, b, inlier, cv::RANSAC, o.ransac_px);
+  if (S.empty()) {
+    out.reason = "few_features";
+    return out;
+  }
+  // Each feature's depth in image k−1 from its nearest lidar return; its depth in image k from
+  // that 3D point carried by v_depth into camera k (the lidar's radial velocity is accurate; a
+  // depth taken from the returns of frame k could come from another surface of the object).
+  const Iso3 T_Ccur_W = cur.T_W_C.inverse();
+  std::vector<Vec3> vel;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (!inlier[i]) continue;
+    const double d0 = NearestDepth(pp, a[i], 3 * o.mask_radius_px + 2);
+    if (d0 <= 0) continue;
+    const Vec3 X0 = BackProject(a[i], d0, prev.T_W_C, K);
+    const double d1 = (T_Ccur_W * (X0 + dt * v_depth)).z();
+    if (d1 <= 0.5) continue;
+    vel.push_back((BackProject(b[i], d1, cur.T_W_C, K) - X0) / dt);
+  }
+  const int n = static_cast<int>(vel.size());
+  if (n < o.min_features) {
+    out.reason = "few_features";
+    return out;
+  }
+  // Robust mean: the median, then the mean of the tracks within 3 MAD of it.
+  Vec3 med;
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> c(n);
+    for (int i = 0; i < n; ++i) c[i] = vel[i][k];
+    std::nth_element(c.begin(), c.begin() + n / 2, c.end());
+    med[k] = c[n / 2];
+  }
+  std::vector<double> dev(n);
+  for (int i = 0; i < n; ++i) dev[i] = (vel[i] - med).norm();
+  std::vector<double> sorted = dev;
+  std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+  const double mad = std::max(1e-3, sorted[n / 2]);
+  Vec3 mean = Vec3::Zero();
+  int m = 0;
+  for (int i = 0; i < n; ++i)
+    if (dev[i] <= 3 * 1.4826 * mad) {
+      mean += vel[i];
+      ++m;
+    }
+  mean /= m;
+  Mat3 C = Mat3::Zero();
+  for (int i = 0; i < n; ++i)
+    if (dev[i] <= 3 * 1.4826 * mad) C += (vel[i] - mean) * (vel[i] - mean).transpose();
+  // Standard error of the mean, floored by the flow noise, plus the depth uncertainty: the
+  // tangential velocity scales with depth, so a relative depth error scales it alike (J = v).
+  double depth = 0;
+  for (double d : pp.depth) depth += d;
+  depth /= static_cast<double>(pp.depth.size());
+  const double flow_floor = o.flow_sigma_px * depth / std::min(K.fx, K.fy) / dt;
+  const double pose_floor = depth * o.pose_rotation_sigma_deg * kDegToRad * std::sqrt(2.0) / dt;
+  // The flow floor is not divided by m: errors shared by every feature (drift of the pyramid,
+  // depth) do not average out.
+  out.covariance = C / std::max(1, m - 1) / m + Mat3::Identity() * (flow_floor * flow_floor + pose_floor * pose_floor) +
+                   o.depth_sigma_rel * o.depth_sigma_rel * mean * mean.transpose();
+  out.v = mean;
+  out.features = m;
+  out.valid = true;
+  return out;
+}
+
+}  // namespace lidvel::fusion

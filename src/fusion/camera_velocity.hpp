@@ -1,0 +1,52 @@
+#pragma once
+// Camera velocity (SPEC §3.4): Shi–Tomasi corners on the object in image k−1, pyramidal
+// Lucas–Kanade to image k with a forward–backward check, RANSAC on a similarity of the image
+// motion; each surviving track back-projected at its depth with the camera pose of each image
+// time, so the ego-motion (rotation included) drops out exactly; the velocity is the robust mean of
+// the world displacements over dt, its covariance the standard error plus the depth uncertainty.
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "geometry/point_cloud.hpp"
+
+namespace lidvel::fusion {
+
+struct CameraVelocityOptions {
+  int max_corners = 80;
+  double corner_quality = 0.01;
+  double corner_min_distance_px = 4.0;
+  int lk_window_px = 21;
+  int lk_levels = 3;
+  double forward_backward_px = 0.7;     // a track must come back to within this
+  double ransac_px = 1.0;               // similarity RANSAC inlier threshold
+  int min_features = 8;                 // fewer surviving tracks: no camera measurement
+  double mask_radius_px = 3.0;          // features only this close to a projected object point
+  double depth_sigma_rel = 0.03;        // relative depth uncertainty of a feature
+  double flow_sigma_px = 0.3;           // flow noise floor of the whole estimate
+  // Rotation noise of each image's camera pose (the INS): over one frame it moves a feature at
+  // depth d by d·σ·√2, the largest camera error beyond ~30 m.
+  double pose_rotation_sigma_deg = 0.02;
+  double gate_chi2 = 13.8;              // reject a camera velocity this far from the lidar's (χ²₂, 99.9 %)
+};
+
+struct CameraView {
+  const cv::Mat* gray = nullptr;        // 8-bit single channel
+  Iso3 T_W_C = Iso3::Identity();        // camera pose at the image time
+  std::vector<Vec3> object_points_world;  // the object's lidar points at the image time
+};
+
+struct CameraVelocity {
+  bool valid = false;
+  std::string reason;
+  Vec3 v = Vec3::Zero();
+  Mat3 covariance = Mat3::Identity() * 1e4;
+  int features = 0;
+};
+
+// v_depth: a velocity (the lidar's, accurate radially) that carries each feature's 3D point from
+// image k−1 to image k for its depth there; only its component along the viewing ray matters.
+CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
+                                      double dt_s, const Vec3& v_depth, const CameraVelocityOptions& options);
+
+}  // namespace lidvel::fusion

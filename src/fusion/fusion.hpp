@@ -1,0 +1,26 @@
+#pragma once
+// Lidar–camera velocity fusion (SPEC §3.5). The camera informs only the tangential plane, B v
+// with B (2×3) an orthonormal basis orthogonal to the radial unit vector r; in information form
+//   Σ_f = (Σ_l⁻¹ + Bᵀ(BΣ_cBᵀ)⁻¹B)⁻¹,  v_f = Σ_f (Σ_l⁻¹ v_l + Bᵀ(BΣ_cBᵀ)⁻¹ B v_c).
+// When the lidar's radial–tangential cross-covariance is zero this is the paper's
+// K = Σ_l⊥(Σ_l⊥ + Σ_c⊥)⁻¹, v_f⊥ = v_l⊥ + K(v_c⊥ − v_l⊥), radial from the lidar, with the fused
+// tangential covariance (I − K)Σ_l⊥ (the published code has the sign wrong).
+#include <Eigen/Core>
+
+#include "geometry/so3.hpp"
+
+namespace lidvel::fusion {
+
+struct Gaussian3 {
+  Vec3 mean = Vec3::Zero();
+  Mat3 covariance = Mat3::Identity();
+};
+
+// Orthonormal basis (rows) of the plane orthogonal to the unit vector r.
+Eigen::Matrix<double, 2, 3> TangentBasis(const Vec3& r);
+
+Gaussian3 FuseInformation(const Gaussian3& lidar, const Gaussian3& camera, const Vec3& radial);
+// The paper's formulation, for comparison: radial from the lidar, tangential by the gain K.
+Gaussian3 FusePaper(const Gaussian3& lidar, const Gaussian3& camera, const Vec3& radial);
+
+}  // namespace lidvel::fusion
