@@ -55,4 +55,3 @@ BENCHMARK(BM_VarianceClosedForm)->Arg(200)->Arg(2000)->Unit(benchmark::kMicrosec
 BENCHMARK(BM_VarianceCeres)->Arg(200)->Arg(2000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlanarEstimator)->Arg(200)->Arg(2000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_VarianceEstimator)->Arg(200)->Arg(2000)->Unit(benchmark::kMicrosecond);
-BENCHMARK_MAIN();

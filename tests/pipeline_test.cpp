@@ -24,6 +24,7 @@ seed: 77
 duration_s: 2.5
 frame_rate_hz: 10
 lidar: {model: livox_horizon, range_noise_m: 0.02, angle_noise_deg: 0.05}
+camera: {width: 760, height: 284, fx: 484.15, fy: 482.5, cx: 406.55, cy: 143.65, noise_std: 2.0}
 ins: {rate_hz: 200, position_noise_m: 0.01, rotation_noise_deg: 0.02}
 ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 4}
 objects:
@@ -37,7 +38,7 @@ class EndToEnd : public ::testing::Test {
   static void SetUpTestSuite() {
     tmp_ = new test::TempDir("e2e");
     sim::GenerateDataset(io::ParseScenario(kScenario, "e2e.yaml"), dataset(), {false, false});
-    for (const std::string m : {"none", "centroid", "lidar"}) {
+    for (const std::string m : {"none", "centroid", "lidar", "fusion"}) {
       pipeline::PipelineOptions o;
       o.method = m;
       io::RunSettings rs;
@@ -76,6 +77,18 @@ TEST_F(EndToEnd, LidarVelocityCorrectsTheSmear) {
     EXPECT_LE(o.crisp_corrected, o.crisp_truth + 0.01) << "object " << o.gt_id;
   }
   EXPECT_EQ(evals_["lidar"].tracking.id_switches, 0);
+}
+
+TEST_F(EndToEnd, TheCameraSharpensTheTangentialVelocity) {
+  const auto lidar = eval::Summarize(evals_["lidar"].records);
+  const auto fused = eval::Summarize(evals_["fusion"].records);
+  ASSERT_EQ(fused.n, lidar.n);
+  EXPECT_LE(fused.v_rmse_tangential, lidar.v_rmse_tangential);
+  EXPECT_LE(fused.mpe, 1.1 * lidar.mpe);
+  EXPECT_LT(fused.nees, 20.0);
+  std::ifstream in(run("fusion") / "run.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_GT(j["camera"]["camera_used"].get<int>(), 10);
 }
 
 TEST_F(EndToEnd, EveryMethodTracksBothCars) {

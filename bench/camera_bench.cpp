@@ -1,0 +1,78 @@
+// The per-frame camera stage: KLT tangential velocity of six objects on a simulated 1520×568
+// image pair (SPEC budget: ≤ 10 ms median on this 2-core machine).
+#include <benchmark/benchmark.h>
+#include <opencv2/imgproc.hpp>
+
+#include "fusion/camera_velocity.hpp"
+#include "sim/motion.hpp"
+#include "sim/simulator.hpp"
+
+using namespace lidvel;
+
+namespace {
+
+struct Scene {
+  cv::Mat gray[2];
+  Iso3 T_W_C[2];
+  std::vector<std::vector<Vec3>> pts[2];
+  std::vector<Vec3> v;
+  CameraIntrinsics K;
+};
+
+const Scene& GetScene() {
+  static const Scene scene = [] {
+    sim::Scenario sc;
+    sc.name = "bench_camera";
+    sc.seed = 3;
+    sc.duration_s = 0.3;
+    sc.camera = sim::CameraSpec{};
+    sc.ego.speed_mps = 6;
+    sc.statics.random_boxes = 10;
+    const double xs[6] = {14, 20, 26, 32, 38, 45}, ys[6] = {-6, 5, -9, 8, -4, 3};
+    for (int i = 0; i < 6; ++i) {
+      sim::ObjectSpec o;
+      o.id = i + 1;
+      o.motion.start_xyz = Vec3(xs[i], ys[i], 0);
+      o.motion.start_yaw_deg = i % 2 ? -90 : 90;
+      o.motion.speed_mps = 5 + i;
+      sc.objects.push_back(o);
+    }
+    const sim::Simulator sim(sc);
+    Scene s;
+    s.K = sc.camera->intrinsics;
+    for (int k = 0; k < 2; ++k) {
+      const sim::SimFrame f = sim.RenderFrame(k + 1);
+      cv::cvtColor(f.image, s.gray[k], cv::COLOR_BGR2GRAY);
+      s.T_W_C[k] = sim.TrueEgoPose(f.t0) * sim.T_B_C();
+      s.pts[k].resize(6);
+      for (size_t i = 0; i < f.cloud.size(); ++i)
+        if (f.labels[i] > 0) {
+          const double t = f.t0 + f.cloud.t[i];
+          const Vec3 p = sim.TrueEgoPose(t) * sim.T_B_L() * f.cloud.xyz[i];
+          s.pts[k][f.labels[i] - 1].push_back(p - (t - f.t0) * sim::Evaluate(sc.objects[f.labels[i] - 1].motion, t).velocity);
+        }
+    }
+    for (const auto& o : sc.objects) s.v.push_back(sim::Evaluate(o.motion, 0.15).velocity);
+    return s;
+  }();
+  return scene;
+}
+
+void BM_CameraStageSixObjects(benchmark::State& state) {
+  const Scene& s = GetScene();
+  fusion::CameraVelocityOptions o;
+  int valid = 0;
+  for (auto _ : state) {
+    valid = 0;
+    for (int i = 0; i < 6; ++i) {
+      const auto r = fusion::EstimateCameraVelocity({&s.gray[0], s.T_W_C[0], s.pts[0][i]}, {&s.gray[1], s.T_W_C[1], s.pts[1][i]},
+                                                    s.K, 0.1, s.v[i], o);
+      valid += r.valid;
+    }
+  }
+  state.counters["objects_measured"] = valid;
+}
+
+}  // namespace
+
+BENCHMARK(BM_CameraStageSixObjects)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);

@@ -1,0 +1,116 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cstdio>
+#include <opencv2/imgproc.hpp>
+
+#include "fusion/camera_velocity.hpp"
+#include "fusion/fusion.hpp"
+#include "sim/motion.hpp"
+#include "sim/simulator.hpp"
+
+using namespace lidvel;
+using namespace lidvel::fusion;
+
+TEST(Fusion, EqualsThePapersGainWhenCrossCovariancesVanish) {
+  const Vec3 r = Vec3(3, 4, 0).normalized();
+  const auto B = TangentBasis(r);
+  EXPECT_NEAR((B * B.transpose() - Eigen::Matrix2d::Identity()).norm(), 0, 1e-12);
+  EXPECT_NEAR((B * r).norm(), 0, 1e-12);
+  // Lidar: tight radially, loose tangentially, no radial–tangential cross terms.
+  Eigen::Matrix3d M;
+  M.row(0) = r.transpose();
+  M.block<2, 3>(1, 0) = B;
+  Eigen::Matrix3d S_rt = Eigen::Matrix3d::Zero();
+  S_rt(0, 0) = 0.01;
+  S_rt.block<2, 2>(1, 1) << 1.0, 0.2, 0.2, 2.0;
+  const Gaussian3 lidar{Vec3(5, -2, 0.1), M.transpose() * S_rt * M};
+  Eigen::Matrix3d C = Eigen::Matrix3d::Identity() * 0.05;
+  C(2, 2) = 0.08;
+  const Gaussian3 camera{Vec3(6, -1, 0), C};
+  const Gaussian3 a = FuseInformation(lidar, camera, r), b = FusePaper(lidar, camera, r);
+  EXPECT_LT((a.mean - b.mean).norm(), 1e-9);
+  EXPECT_LT((a.covariance - b.covariance).norm(), 1e-9);
+  // Radial: the lidar's, untouched by the camera.
+  EXPECT_NEAR(r.dot(a.mean), r.dot(lidar.mean), 1e-9);
+  // The fused covariance is never larger than either input in the directions each constrains.
+  for (const Vec3& dir : {r, Vec3(B.row(0).transpose()), Vec3(B.row(1).transpose())}) {
+    EXPECT_LE(dir.dot(a.covariance * dir), dir.dot(lidar.covariance * dir) + 1e-12);
+  }
+  for (int k = 0; k < 2; ++k) {
+    const Vec3 t = B.row(k).transpose();
+    EXPECT_LE(t.dot(a.covariance * t), t.dot(camera.covariance * t) + 1e-12);
+  }
+}
+
+TEST(Fusion, HandSolvedScalarCase) {
+  // r = x; tangential y has lidar variance 4, camera variance 1: K = 4/5, v = 0 + 0.8 (10 − 0) = 8.
+  const Gaussian3 lidar{Vec3(3, 0, 0), Eigen::Vector3d(0.01, 4, 4).asDiagonal()};
+  const Gaussian3 camera{Vec3(100, 10, 0), Eigen::Vector3d(1, 1, 1).asDiagonal()};
+  const Gaussian3 f = FuseInformation(lidar, camera, Vec3::UnitX());
+  EXPECT_NEAR(f.mean.x(), 3, 1e-12);
+  EXPECT_NEAR(f.mean.y(), 8, 1e-12);
+  EXPECT_NEAR(f.covariance(1, 1), (1 - 0.8) * 4, 1e-12);  // (I − K) Σ_l⊥, the sign the published code gets wrong
+}
+
+TEST(CameraVelocity, RemovesATurningEgosRotation) {
+  // A car crossing 20 m ahead while the ego turns at 20°/s: the image flow is dominated by the
+  // rotation, which back-projection with each image's camera pose must remove exactly.
+  sim::Scenario sc;
+  sc.name = "turning_camera";
+  sc.seed = 9;
+  sc.duration_s = 0.5;
+  sc.camera = sim::CameraSpec{};
+  sc.ego.speed_mps = 5;
+  sc.ego.yaw_rate_dps = 20;
+  sc.ins.position_noise_m = 0;
+  sc.ins.rotation_noise_deg = 0;
+  sim::ObjectSpec car;
+  car.id = 1;
+  car.motion.start_xyz = Vec3(20, -4, 0);
+  car.motion.start_yaw_deg = 90;
+  car.motion.speed_mps = 8;
+  sc.objects.push_back(car);
+  const sim::Simulator sim(sc);
+  std::vector<cv::Mat> gray(3);
+  std::vector<std::vector<Vec3>> pts(3);
+  std::vector<Iso3> T_W_C(3);
+  for (int k = 1; k <= 2; ++k) {
+    const sim::SimFrame f = sim.RenderFrame(k);
+    cv::cvtColor(f.image, gray[k], cv::COLOR_BGR2GRAY);
+    T_W_C[k] = sim.TrueEgoPose(f.t0) * sim.T_B_C();
+    for (size_t i = 0; i < f.cloud.size(); ++i) {
+      if (f.labels[i] != 1) continue;
+      const double t = f.t0 + f.cloud.t[i];
+      // The object's returns at the image time t0, moved with the true motion.
+      const Vec3 p = sim.TrueEgoPose(t) * sim.T_B_L() * f.cloud.xyz[i];
+      pts[k].push_back(p - (t - f.t0) * sim::Evaluate(car.motion, t).velocity);
+    }
+  }
+  const Vec3 v_true = sim::Evaluate(car.motion, 0.2).velocity;
+  CameraVelocityOptions o;
+  const CameraVelocity cv = EstimateCameraVelocity({&gray[1], T_W_C[1], pts[1]}, {&gray[2], T_W_C[2], pts[2]},
+                                                   sc.camera->intrinsics, 0.1, v_true, o);
+  ASSERT_TRUE(cv.valid) << cv.reason;
+  Vec3 c = Vec3::Zero();
+  for (const Vec3& p : pts[2]) c += p;
+  c /= static_cast<double>(pts[2].size());
+  const auto B = TangentBasis(c - T_W_C[2].translation());
+  const Eigen::Vector2d e = B * (cv.v - v_true);
+  std::printf("camera-only tangential error with the ego turning at 20 deg/s: %.3f m/s (%d features)\n", e.norm(), cv.features);
+  EXPECT_LT(e.norm(), 0.2) << "camera v " << cv.v.transpose() << " truth " << v_true.transpose();
+  EXPECT_GE(cv.features, o.min_features);
+}
+
+TEST(CameraVelocity, DegradedInputsAreRefusedWithAReason) {
+  CameraIntrinsics K{320, 240, 200, 200, 160, 120};
+  const cv::Mat black = cv::Mat::zeros(240, 320, CV_8U);
+  const std::vector<Vec3> pts = {Vec3(10, 0, 0)};
+  CameraVelocityOptions o;
+  const Iso3 T = MakePose(Vec3::Zero(), RotationFromRpyDeg(-90, 0, -90));
+  EXPECT_EQ(EstimateCameraVelocity({&black, T, pts}, {&black, T, pts}, K, 0.1, Vec3::Zero(), o).reason, "black_image");
+  EXPECT_EQ(EstimateCameraVelocity({nullptr, T, pts}, {&black, T, pts}, K, 0.1, Vec3::Zero(), o).reason, "no_image");
+  cv::Mat grey(240, 320, CV_8U, cv::Scalar(128));
+  const std::vector<Vec3> behind = {Vec3(-10, 0, 0), Vec3(-11, 0, 0)};
+  EXPECT_EQ(EstimateCameraVelocity({&grey, T, behind}, {&grey, T, behind}, K, 0.1, Vec3::Zero(), o).reason, "outside_image");
+}
