@@ -41,7 +41,6 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
         throw InputError((ds.dir() / "poses.csv").string(), "frame " + std::to_string(f.frame), "t",
                          fmt::format("poses do not cover the frame [{:.6f}, {:.6f}] (poses span [{:.6f}, {:.6f}])", f.t0,
                                      f.t1, ds.poses().begin_time(), ds.poses().end_time()));
-      const auto t_start = std::chrono::steady_clock::now();
       cv::Mat image;
       if (options.method == "fusion" && !f.image.empty()) {
         // A missing or corrupt image degrades this frame to lidar only; it is counted, not fatal.
@@ -52,6 +51,7 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
           ++counters["image_unreadable"];
         }
       }
+      const auto t_start = std::chrono::steady_clock::now();
       pipeline::FrameInput in{f.frame, f.t0, f.t1, &cloud, image.empty() ? nullptr : &image};
       const pipeline::FrameResult r = pipe.Process(in);
       for (const auto& [name, c] : r.counters) counters[name] += c;
