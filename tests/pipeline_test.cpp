@@ -5,7 +5,10 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "detect/file_detector.hpp"
+#include "geometry/trajectories.hpp"
 #include "io/dataset.hpp"
+#include "io/detections_yaml.hpp"
 #include "io/eval_run.hpp"
 #include "io/pcd.hpp"
 #include "io/run_dataset.hpp"
@@ -169,4 +172,90 @@ TEST_F(EndToEnd, ClusterDetectorTracksTheMovingCars) {
   EXPECT_GT(e.tracking.matched, 0.7 * e.tracking.gt_object_frames);
   EXPECT_EQ(e.tracking.id_switches, 0);
   EXPECT_LT(eval::Summarize(e.records).mpe, 0.5 * eval::Summarize(e.records).mpe_raw);
+}
+
+TEST(FileDetector, CornersGiveBackTheBox) {
+  Box3 b;
+  b.bottom_center = Vec3(12, -3, 0.2);
+  b.yaw = 0.7;
+  b.l = 4.4;
+  b.w = 1.9;
+  b.h = 1.5;
+  const auto c = b.Corners();
+  std::array<Vec3, 8> corners;
+  std::copy(c.begin(), c.end(), corners.begin());
+  const Box3 r = detect::BoxFromCorners(corners);
+  EXPECT_LT((r.bottom_center - b.bottom_center).norm(), 1e-9);
+  EXPECT_NEAR(std::abs(WrapAngle(2 * (r.yaw - b.yaw))), 0.0, 1e-9);  // heading up to the flip
+  EXPECT_NEAR(r.l, 4.4, 1e-9);
+  EXPECT_NEAR(r.w, 1.9, 1e-9);
+  EXPECT_NEAR(r.h, 1.5, 1e-9);
+  // The faces listed top first give the same box.
+  std::array<Vec3, 8> flipped;
+  for (int i = 0; i < 4; ++i) {
+    flipped[i] = corners[i + 4];
+    flipped[i + 4] = corners[i];
+  }
+  EXPECT_LT((detect::BoxFromCorners(flipped).bottom_center - b.bottom_center).norm(), 1e-9);
+}
+
+TEST(FileDetector, YamlRoundTripAndErrors) {
+  test::TempDir tmp("det3d");
+  detect::CornerBox cb;
+  cb.cls = "car";
+  cb.score = 0.8;
+  for (int i = 0; i < 8; ++i) cb.corners[i] = Vec3(i, 2 * i, 0.5 * i);
+  test::WriteText(tmp / "000003.yaml", io::Detection3dYaml({cb, cb}));
+  const auto all = io::ReadDetectionDirectory(tmp.path());
+  ASSERT_EQ(all.at(3).size(), 2u);
+  EXPECT_NEAR(all.at(3)[1].corners[7].y(), 14, 1e-9);
+  test::WriteText(tmp / "000004.yaml", "ob_num: 1\nob1: {class: car, confidence: 0.5, points: [1, 2, 3]}\n");
+  try {
+    io::ReadDetectionDirectory(tmp.path());
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("000004.yaml: field 'ob1.points'"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(EndToEnd, FileDetectorFromBoxesOnDisk) {
+  // Write each frame's true mid-frame boxes as detection_3d YAML in the lidar frame, as an
+  // external detector would, and run on them.
+  const fs::path ds_dir = tmp_->path() / "with_detections";
+  fs::copy(dataset(), ds_dir, fs::copy_options::recursive);
+  const io::Dataset ds = io::Dataset::Open(ds_dir);
+  const Trajectories truth(ds.gt_objects());
+  fs::create_directories(ds_dir / "detections");
+  for (const auto& f : ds.frames()) {
+    const double t_mid = 0.5 * (f.t0 + f.t1);
+    const Iso3 T_L_W = (ds.poses().At(t_mid) * ds.info().T_B_L).inverse();
+    std::vector<detect::CornerBox> boxes;
+    for (int id : truth.ids()) {
+      const auto s = truth.At(id, t_mid);
+      detect::CornerBox cb;
+      cb.cls = s->cls;
+      const auto c = s->box.Corners();
+      for (int i = 0; i < 8; ++i) cb.corners[i] = T_L_W * c[i];
+      boxes.push_back(cb);
+    }
+    test::WriteText(ds_dir / "detections" / (io::FrameName(f.frame) + ".yaml"), io::Detection3dYaml(boxes));
+  }
+  pipeline::PipelineOptions o;
+  o.detector = "file";
+  io::RunSettings rs;
+  rs.progress = false;
+  io::RunDataset(ds_dir, tmp_->path() / "file_run", o, rs);
+  const auto e = io::EvaluateRun(ds_dir, tmp_->path() / "file_run");
+  EXPECT_GT(e.tracking.matched, 0.8 * e.tracking.gt_object_frames);
+  EXPECT_EQ(e.tracking.id_switches, 0);
+  const auto s = eval::Summarize(e.records);
+  EXPECT_LT(s.mpe, 0.2 * s.mpe_raw);
+  // Without the directory: a clear error naming it.
+  fs::remove_all(ds_dir / "detections");
+  try {
+    io::RunDataset(ds_dir, tmp_->path() / "file_run2", o, rs);
+    ADD_FAILURE();
+  } catch (const InputError& err) {
+    EXPECT_NE(std::string(err.what()).find("detections"), std::string::npos);
+  }
 }

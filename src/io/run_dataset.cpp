@@ -9,6 +9,7 @@
 #include "common/error.hpp"
 #include "common/progress.hpp"
 #include "io/dataset.hpp"
+#include "io/detections_yaml.hpp"
 #include "io/run_output.hpp"
 #include "pipeline/pipeline.hpp"
 #include <opencv2/core.hpp>
@@ -22,7 +23,10 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   StagedDirectory staged(out, settings.overwrite);
   fs::create_directories(staged.staging() / "clouds");
   pipeline::SensorRig rig{ds.info().T_B_L, ds.info().T_B_C, ds.info().camera};
-  pipeline::Pipeline pipe(options, rig, &ds.poses(), pipeline::MakeDetector(options, &ds.gt_objects()));
+  std::map<int, std::vector<detect::CornerBox>> boxes;
+  if (options.detector == "file") boxes = ReadDetectionDirectory(ds.dir() / "detections");
+  pipeline::DetectorInputs det_inputs{&ds.gt_objects(), &boxes, &ds.poses(), ds.info().T_B_L};
+  pipeline::Pipeline pipe(options, rig, &ds.poses(), pipeline::MakeDetector(options, det_inputs));
   std::map<std::string, int> counters;
 
   std::string tracks = TracksCsvHeader();

@@ -84,7 +84,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
   using Model = ego::EgoOptions::Model;
   return {
       Text("method", o.method, {"none", "centroid", "lidar", "fusion"}),
-      Text("detector", o.detector, {"oracle", "cluster"}),
+      Text("detector", o.detector, {"oracle", "cluster", "file"}),
       Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps),
       Flag("lidar_with_centroid", o.lidar_with_centroid),
       Choice<Model>("ego.model", o.ego.model, {{"per_point", Model::kPerPoint}, {"frame_constant_velocity", Model::kFrameConstantVelocity}}),

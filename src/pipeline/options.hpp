@@ -18,7 +18,7 @@ namespace lidvel::pipeline {
 
 struct PipelineOptions {
   std::string method = "lidar";      // none | centroid | lidar | fusion
-  std::string detector = "oracle";   // oracle | cluster
+  std::string detector = "oracle";   // oracle | cluster | file
   double centroid_velocity_sigma_mps = 1.5;  // measurement noise of the centroid-difference velocity
   bool lidar_with_centroid = false;          // lidar: fuse the inter-frame centroid displacement too
   ego::EgoOptions ego;

@@ -33,14 +33,18 @@ class StageTimer {
 
 }  // namespace
 
-std::unique_ptr<detect::Detector> MakeDetector(const PipelineOptions& o, const std::vector<ObjectState>* truth) {
+std::unique_ptr<detect::Detector> MakeDetector(const PipelineOptions& o, const DetectorInputs& in) {
   if (o.detector == "oracle") {
-    if (!truth || truth->empty())
+    if (!in.truth || in.truth->empty())
       throw std::invalid_argument("the oracle detector needs ground truth (gt/objects.csv); use --detector cluster");
-    return std::make_unique<detect::OracleDetector>(Trajectories(*truth), o.oracle);
+    return std::make_unique<detect::OracleDetector>(Trajectories(*in.truth), o.oracle);
   }
   if (o.detector == "cluster") return std::make_unique<detect::ClusterDetector>(o.cluster);
-  throw std::invalid_argument("unknown detector '" + o.detector + "' (known: oracle, cluster)");
+  if (o.detector == "file") {
+    if (!in.boxes || !in.poses) throw std::invalid_argument("the file detector needs the dataset's detections/ directory");
+    return std::make_unique<detect::FileDetector>(*in.boxes, in.poses, in.T_B_L);
+  }
+  throw std::invalid_argument("unknown detector '" + o.detector + "' (known: oracle, cluster, file)");
 }
 
 Pipeline::Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector)

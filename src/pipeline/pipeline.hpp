@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "detect/detector.hpp"
+#include "detect/file_detector.hpp"
 #include "geometry/pose_stream.hpp"
 #include "pipeline/options.hpp"
 #include "track/tracker.hpp"
@@ -73,7 +74,13 @@ class Pipeline {
   track::Tracker tracker_;
 };
 
-// The detector named by the options; `truth` is needed by the oracle only.
-std::unique_ptr<detect::Detector> MakeDetector(const PipelineOptions& o, const std::vector<ObjectState>* truth);
+// What the detectors may need besides the frame: the truth (oracle), boxes read from disk (file).
+struct DetectorInputs {
+  const std::vector<ObjectState>* truth = nullptr;
+  const std::map<int, std::vector<detect::CornerBox>>* boxes = nullptr;
+  const PoseStream* poses = nullptr;
+  Iso3 T_B_L = Iso3::Identity();
+};
+std::unique_ptr<detect::Detector> MakeDetector(const PipelineOptions& o, const DetectorInputs& inputs);
 
 }  // namespace lidvel::pipeline
