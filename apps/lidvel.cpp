@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
   run->add_option("dataset", dataset, "dataset directory (SPEC §6)")->required();
   run->add_option("-o,--output", run_out, "run output directory to write")->required();
   run->add_option("--config", config, "YAML file of options (see README; printed into run.json)");
-  run->add_option("--method", options.method, "velocity method")->check(CLI::IsMember({"none", "centroid", "lidar", "fusion"}));
+  run->add_option("--method", options.method, "velocity method")->check(CLI::IsMember({"none", "centroid", "held", "lidar", "fusion"}));
   run->add_option("--detector", options.detector, "detector (file: DATASET/detections/NNNNNN.yaml)")->check(CLI::IsMember({"oracle", "cluster", "file"}));
   run->add_option("--max-frames", settings.max_frames, "process only the first N frames");
   run->add_flag("--strict", settings.strict, "stop at the first bad frame instead of skipping it");

@@ -41,7 +41,7 @@ class EndToEnd : public ::testing::Test {
   static void SetUpTestSuite() {
     tmp_ = new test::TempDir("e2e");
     sim::GenerateDataset(io::ParseScenario(kScenario, "e2e.yaml"), dataset(), {false, false});
-    for (const std::string m : {"none", "centroid", "lidar", "fusion"}) {
+    for (const std::string m : {"none", "centroid", "held", "lidar", "fusion"}) {
       pipeline::PipelineOptions o;
       o.method = m;
       io::RunSettings rs;
@@ -99,6 +99,10 @@ TEST_F(EndToEnd, EveryMethodTracksBothCars) {
     EXPECT_GT(e.tracking.matched, 0.8 * e.tracking.gt_object_frames) << m;
     EXPECT_EQ(e.tracking.false_positives, 0) << m;
   }
+  // Held's inter-frame alignment corrects most of the smear, the intra-frame lidar cost more.
+  const auto held = eval::Summarize(evals_["held"].records);
+  EXPECT_LT(held.mpe, 0.5 * held.mpe_raw);
+  EXPECT_LT(held.v_median, 1.0);
   // The raw baseline reports no velocity: its error is the objects' speed.
   EXPECT_GT(eval::Summarize(evals_["none"].records).v_median, 6.0);
 }

@@ -12,7 +12,7 @@ namespace lidvel::io {
 
 struct SuiteSettings {
   // (method, detector) of every run; each scenario is run once per entry.
-  std::vector<std::pair<std::string, std::string>> runs = {{"none", "oracle"}, {"centroid", "oracle"}, {"lidar", "oracle"},
+  std::vector<std::pair<std::string, std::string>> runs = {{"none", "oracle"}, {"centroid", "oracle"}, {"held", "oracle"}, {"lidar", "oracle"},
                                                               {"fusion", "oracle"}};
   bool overwrite = false;
   bool progress = true;

@@ -83,7 +83,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
   using Ref = undistort::UndistortOptions::Reference;
   using Model = ego::EgoOptions::Model;
   return {
-      Text("method", o.method, {"none", "centroid", "lidar", "fusion"}),
+      Text("method", o.method, {"none", "centroid", "held", "lidar", "fusion"}),
       Text("detector", o.detector, {"oracle", "cluster", "file"}),
       Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps),
       Flag("lidar_with_centroid", o.lidar_with_centroid),
@@ -131,6 +131,9 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("lidar.covariance_inflation", o.lidar.covariance_inflation),
       Num("lidar.search_max_speed_mps", o.lidar.search_max_speed_mps),
       Num("lidar.search_voxel_m", o.lidar.search_voxel_m),
+      Num("held.max_speed_mps", o.held.max_speed_mps),
+      Num("held.voxel_m", o.held.voxel_m),
+      Num("held.velocity_sigma_mps", o.held.velocity_sigma_mps),
       Int("camera.max_corners", o.camera.max_corners),
       Num("camera.corner_quality", o.camera.corner_quality),
       Num("camera.corner_min_distance_px", o.camera.corner_min_distance_px),

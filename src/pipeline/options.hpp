@@ -12,12 +12,13 @@
 #include "fusion/camera_velocity.hpp"
 #include "track/tracker.hpp"
 #include "undistort/undistort.hpp"
+#include "velocity/held.hpp"
 #include "velocity/lidar_velocity.hpp"
 
 namespace lidvel::pipeline {
 
 struct PipelineOptions {
-  std::string method = "lidar";      // none | centroid | lidar | fusion
+  std::string method = "lidar";      // none | centroid | held | lidar | fusion
   std::string detector = "oracle";   // oracle | cluster | file
   double centroid_velocity_sigma_mps = 1.5;  // measurement noise of the centroid-difference velocity
   bool lidar_with_centroid = false;          // lidar: fuse the inter-frame centroid displacement too
@@ -27,6 +28,7 @@ struct PipelineOptions {
   detect::ExtractOptions extract;
   velocity::LidarVelocityOptions lidar;
   fusion::CameraVelocityOptions camera;
+  velocity::HeldOptions held;
   track::TrackerOptions tracker;
   undistort::UndistortOptions undistort;
 };

@@ -200,6 +200,14 @@ FrameResult Pipeline::Process(const FrameInput& in) {
           if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
         }
       }
+    } else if (o_.method == "held" && assoc[d] >= 0 && !idx.empty()) {
+      const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
+      if (!tr.last_points.empty() && in.t0 > tr.last_points_t) {
+        std::vector<Vec3> cur;
+        for (int i : idx) cur.push_back(world.xyz[i]);
+        meas[d].velocity = velocity::HeldVelocity(tr.last_points, cur, in.t0 - tr.last_points_t, o_.held);
+        meas[d].velocity_covariance = Mat3::Identity() * o_.held.velocity_sigma_mps * o_.held.velocity_sigma_mps;
+      }
     } else if (o_.method == "centroid" && assoc[d] >= 0 && !idx.empty()) {
       const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
       if (tr.last_centroid && centroid_t[d] > tr.last_centroid_t) {
@@ -232,6 +240,11 @@ FrameResult Pipeline::Process(const FrameInput& in) {
       if (t.id == det_track_id[d]) tr = &t;
     if (!tr) continue;
     if (!object_points[d].empty()) {
+      if (o_.method == "held") {
+        tr->last_points.clear();
+        for (int i : object_points[d]) tr->last_points.push_back(world.xyz[i]);
+        tr->last_points_t = in.t0;
+      }
       tr->last_centroid = centroids[d];
       tr->last_centroid_t = centroid_t[d];
       if (use_camera && !gray.empty()) {
