@@ -94,7 +94,9 @@ TEST(Tracker, BirthAssociationAndDeath) {
     const auto a = tr.Associate(dets);
     if (k > 0) {
       EXPECT_GE(a[0], 0) << "frame " << k;
-      if (dets.size() > 1) EXPECT_GE(a[1], 0) << "frame " << k;
+      if (dets.size() > 1) {
+        EXPECT_GE(a[1], 0) << "frame " << k;
+      }
     }
     std::vector<BoxMeasurement> meas;
     for (const auto& d : dets) {
