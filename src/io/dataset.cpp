@@ -60,6 +60,16 @@ std::vector<StampedPose> ReadPosesCsv(const std::string& path) {
   return out;
 }
 
+Box3 ReadBoxColumns(const CsvReader& csv) {
+  Box3 b;
+  b.bottom_center = Vec3(csv.Number("x"), csv.Number("y"), csv.Number("z"));
+  b.yaw = csv.Number("yaw");
+  b.l = csv.Number("l");
+  b.w = csv.Number("w");
+  b.h = csv.Number("h");
+  return b;
+}
+
 std::vector<ObjectState> ReadObjectsCsv(const std::string& path) {
   CsvReader csv(path, {"t", "id", "class", "x", "y", "z", "yaw", "l", "w", "h", "vx", "vy", "vz", "yaw_rate"});
   std::vector<ObjectState> out;
@@ -68,11 +78,7 @@ std::vector<ObjectState> ReadObjectsCsv(const std::string& path) {
     o.t = csv.Number("t");
     o.id = static_cast<int>(csv.Integer("id"));
     o.cls = csv.Text("class");
-    o.box.bottom_center = Vec3(csv.Number("x"), csv.Number("y"), csv.Number("z"));
-    o.box.yaw = csv.Number("yaw");
-    o.box.l = csv.Number("l");
-    o.box.w = csv.Number("w");
-    o.box.h = csv.Number("h");
+    o.box = ReadBoxColumns(csv);
     o.velocity = Vec3(csv.Number("vx"), csv.Number("vy"), csv.Number("vz"));
     o.yaw_rate = csv.Number("yaw_rate");
     out.push_back(o);

@@ -77,6 +77,9 @@ class DatasetWriter {
 std::string PosesCsv(const std::vector<StampedPose>& poses);
 std::vector<StampedPose> ReadPosesCsv(const std::string& path);
 std::vector<ObjectState> ReadObjectsCsv(const std::string& path);
+class CsvReader;
+// The box columns x y z yaw l w h of the current row (gt/objects.csv, tracks.csv).
+Box3 ReadBoxColumns(const CsvReader& csv);
 std::string FrameName(int frame);   // 000042
 
 }  // namespace lidvel::io

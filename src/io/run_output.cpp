@@ -4,6 +4,7 @@
 
 #include "common/error.hpp"
 #include "io/csv.hpp"
+#include "io/dataset.hpp"
 #include "io/pcd.hpp"
 
 namespace lidvel::io {
@@ -39,11 +40,7 @@ std::vector<TrackRow> ReadTracksCsv(const std::string& path) {
     r.t = csv.Number("t");
     r.track_id = static_cast<int>(csv.Integer("track_id"));
     r.cls = csv.Text("class");
-    r.box.bottom_center = Vec3(csv.Number("x"), csv.Number("y"), csv.Number("z"));
-    r.box.yaw = csv.Number("yaw");
-    r.box.l = csv.Number("l");
-    r.box.w = csv.Number("w");
-    r.box.h = csv.Number("h");
+    r.box = ReadBoxColumns(csv);
     r.velocity = Vec3(csv.Number("vx"), csv.Number("vy"), csv.Number("vz"));
     r.covariance << csv.Number("cxx"), csv.Number("cxy"), csv.Number("cxz"), csv.Number("cxy"), csv.Number("cyy"),
         csv.Number("cyz"), csv.Number("cxz"), csv.Number("cyz"), csv.Number("czz");

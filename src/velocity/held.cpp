@@ -3,17 +3,9 @@
 #include <cmath>
 #include <unordered_set>
 
+#include "geometry/voxel_key.hpp"
+
 namespace lidvel::velocity {
-
-namespace {
-
-uint64_t Cell(const Vec3& p, double h) {
-  constexpr int64_t kOffset = 1 << 20;
-  const auto q = [&](double x) { return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / h)) + kOffset) & 0x1FFFFF; };
-  return (q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z());
-}
-
-}  // namespace
 
 Vec3 HeldVelocity(const std::vector<Vec3>& prev, const std::vector<Vec3>& cur, double dt, const HeldOptions& o) {
   if (prev.empty() || cur.empty() || dt <= 0) return Vec3::Zero();
@@ -22,10 +14,10 @@ Vec3 HeldVelocity(const std::vector<Vec3>& prev, const std::vector<Vec3>& cur, d
   for (const Vec3& p : cur)
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) occ.insert(Cell(p + o.voxel_m * Vec3(dx, dy, dz), o.voxel_m));
+        for (int dz = -1; dz <= 1; ++dz) occ.insert(VoxelKey(p + o.voxel_m * Vec3(dx, dy, dz), o.voxel_m));
   auto score = [&](const Vec3& shift) {
     int s = 0;
-    for (const Vec3& p : prev) s += static_cast<int>(occ.count(Cell(p + shift, o.voxel_m)));
+    for (const Vec3& p : prev) s += static_cast<int>(occ.count(VoxelKey(p + shift, o.voxel_m)));
     return s;
   };
   // Centroid difference as the centre of the first, coarse level.

@@ -5,16 +5,11 @@
 #include <cmath>
 #include <map>
 
+#include "geometry/voxel_key.hpp"
+
 namespace lidvel::velocity {
 
 namespace {
-
-uint64_t VoxelKey(const Vec3& p, double h) {
-  // 21 bits a coordinate: ±1e6 voxels, ±500 km at 0.5 m.
-  constexpr int64_t kOffset = 1 << 20;
-  const auto q = [&](double x) { return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / h)) + kOffset) & 0x1FFFFF; };
-  return (q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z());
-}
 
 std::vector<std::vector<int>> Voxelise(const std::vector<Vec3>& q, double h, int min_points) {
   std::vector<std::pair<uint64_t, int>> keyed(q.size());
