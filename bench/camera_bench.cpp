@@ -44,13 +44,9 @@ const Scene& GetScene() {
       const sim::SimFrame f = sim.RenderFrame(k + 1);
       cv::cvtColor(f.image, s.gray[k], cv::COLOR_BGR2GRAY);
       s.T_W_C[k] = sim.TrueEgoPose(f.t0) * sim.T_B_C();
+      const auto by_object = sim.ObjectPointsAtT0(f);
       s.pts[k].resize(6);
-      for (size_t i = 0; i < f.cloud.size(); ++i)
-        if (f.labels[i] > 0) {
-          const double t = f.t0 + f.cloud.t[i];
-          const Vec3 p = sim.TrueEgoPose(t) * sim.T_B_L() * f.cloud.xyz[i];
-          s.pts[k][f.labels[i] - 1].push_back(p - (t - f.t0) * sim::Evaluate(sc.objects[f.labels[i] - 1].motion, t).velocity);
-        }
+      for (const auto& [id, pts] : by_object) s.pts[k][id - 1] = pts;
     }
     for (const auto& o : sc.objects) s.v.push_back(sim::Evaluate(o.motion, 0.15).velocity);
     return s;

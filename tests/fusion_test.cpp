@@ -79,13 +79,7 @@ TEST(CameraVelocity, RemovesATurningEgosRotation) {
     const sim::SimFrame f = sim.RenderFrame(k);
     cv::cvtColor(f.image, gray[k], cv::COLOR_BGR2GRAY);
     T_W_C[k] = sim.TrueEgoPose(f.t0) * sim.T_B_C();
-    for (size_t i = 0; i < f.cloud.size(); ++i) {
-      if (f.labels[i] != 1) continue;
-      const double t = f.t0 + f.cloud.t[i];
-      // The object's returns at the image time t0, moved with the true motion.
-      const Vec3 p = sim.TrueEgoPose(t) * sim.T_B_L() * f.cloud.xyz[i];
-      pts[k].push_back(p - (t - f.t0) * sim::Evaluate(car.motion, t).velocity);
-    }
+    pts[k] = sim.ObjectPointsAtT0(f)[1];
   }
   const Vec3 v_true = sim::Evaluate(car.motion, 0.2).velocity;
   CameraVelocityOptions o;

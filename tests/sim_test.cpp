@@ -129,16 +129,11 @@ TEST(Simulator, ObjectPointsProjectOntoTheObjectsPixels) {
   const SimFrame f = sim.RenderFrame(k);
   const cv::Mat labels = sim.RenderLabelImage(k);
   const CameraIntrinsics& K = sc.camera->intrinsics;
-  const int body = BodyOf(sim.world(), 1);
   const Iso3 T_C_W = (sim.TrueEgoPose(f.t0) * sim.T_B_C()).inverse();
   int inside = 0, total = 0;
-  for (size_t i = 0; i < f.cloud.size(); ++i) {
-    if (f.labels[i] != 1) continue;
-    const double t = f.t0 + f.cloud.t[i];
-    // Carry the point with the object from t_i back to the image time t0.
-    const Vec3 p_world = sim.TrueEgoPose(t) * sim.T_B_L() * f.cloud.xyz[i];
-    const Vec3 p_obj = sim.world().bodies[body].PoseAt(t).inverse() * p_world;
-    const Vec3 pc = T_C_W * (sim.world().bodies[body].PoseAt(f.t0) * p_obj);
+  // Each point carried with the object from its own time t_i back to the image time t0.
+  for (const Vec3& p_t0 : sim.ObjectPointsAtT0(f)[1]) {
+    const Vec3 pc = T_C_W * p_t0;
     const int u = static_cast<int>(std::floor(K.fx * pc.x() / pc.z() + K.cx));
     const int v = static_cast<int>(std::floor(K.fy * pc.y() / pc.z() + K.cy));
     if (u < 0 || v < 0 || u >= K.width || v >= K.height) continue;

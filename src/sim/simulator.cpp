@@ -160,6 +160,21 @@ std::vector<StampedPose> Simulator::InsPoses() const {
   return out;
 }
 
+std::map<int, std::vector<Vec3>> Simulator::ObjectPointsAtT0(const SimFrame& f) const {
+  std::map<int, const Body*> by_label;
+  for (const Body& b : world_.bodies)
+    if (b.motion) by_label[b.label] = &b;
+  std::map<int, std::vector<Vec3>> out;
+  for (size_t i = 0; i < f.cloud.size(); ++i) {
+    const auto it = by_label.find(f.labels[i]);
+    if (it == by_label.end()) continue;
+    const double t = f.t0 + f.cloud.t[i];
+    const Vec3 p = TrueEgoPose(t) * T_B_L() * f.cloud.xyz[i];
+    out[f.labels[i]].push_back(it->second->PoseAt(f.t0) * (it->second->PoseAt(t).inverse() * p));
+  }
+  return out;
+}
+
 SimFrame Simulator::RenderFrame(int k) const {
   const Scenario& sc = scenario_;
   SimFrame f;

@@ -2,6 +2,7 @@
 // The sensor simulator: builds the world of a scenario, then renders each frame — lidar returns
 // ray-cast with every body at the shot's own time (this is what smears moving objects), the
 // camera image at t0, noisy INS poses — and the ground truth the evaluation scores against.
+#include <map>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -39,6 +40,9 @@ class Simulator {
   std::vector<StampedPose> TrueEgoPoses() const;   // at the INS rate, noise-free
   std::vector<StampedPose> InsPoses() const;       // at the INS rate, with the INS noise
   std::vector<ObjectState> GroundTruthObjects(double rate_hz = 100.0) const;
+  // Each moving object's returns of frame f, in the world, carried by the object's true rigid
+  // motion from their own times to t0 (the image time): object id → points.
+  std::map<int, std::vector<Vec3>> ObjectPointsAtT0(const SimFrame& f) const;
   // The moving object id -> state at time t (truth).
   ObjectState ObjectAt(int body_index, double t) const;
 
