@@ -4,13 +4,17 @@
 
 namespace lidvel::detect {
 
+// The quick-reject radius allows for a velocity guess off by its whole value over this long a
+// frame (10 Hz frames are 0.1 s; this leaves room for 5 Hz).
+constexpr double kReachSlack_s = 0.2;
+
 std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0, const std::vector<ObjectQuery>& qs,
                                                   const ExtractOptions& o) {
   std::vector<std::vector<int>> out(qs.size());
   std::vector<double> reach(qs.size());
   for (size_t q = 0; q < qs.size(); ++q) {
     const double m = qs[q].velocity ? o.margin_m : o.margin_no_velocity_m;
-    const double smear = qs[q].velocity ? qs[q].velocity->norm() * 0.2 : 0.0;
+    const double smear = qs[q].velocity ? qs[q].velocity->norm() * kReachSlack_s : 0.0;
     reach[q] = 0.5 * std::hypot(qs[q].box.l, qs[q].box.w) + m + smear;
   }
   for (size_t i = 0; i < c.size(); ++i) {
