@@ -219,21 +219,9 @@ void DatasetWriter::WriteInfo(const DatasetInfo& info) {
 void DatasetWriter::WriteFrame(int frame, double t0, double t1, const PointCloud& c, const std::vector<int32_t>* labels,
                                const cv::Mat* image) {
   FrameRecord rec{frame, t0, t1, "lidar/" + FrameName(frame) + ".pcd", ""};
-  std::vector<PcdColumn> cols(6);
-  const char* names[6] = {"x", "y", "z", "intensity", "t", "line"};
-  for (int k = 0; k < 6; ++k) {
-    cols[k].name = names[k];
-    cols[k].values.resize(c.size());
-  }
-  cols[5].type = PcdType::kUint8;
-  for (size_t i = 0; i < c.size(); ++i) {
-    cols[0].values[i] = c.xyz[i].x();
-    cols[1].values[i] = c.xyz[i].y();
-    cols[2].values[i] = c.xyz[i].z();
-    cols[3].values[i] = c.intensity[i];
-    cols[4].values[i] = c.t[i];
-    cols[5].values[i] = c.line[i];
-  }
+  std::vector<PcdColumn> cols = PointColumns(c);
+  PcdColumn line{"line", PcdType::kUint8, std::vector<double>(c.line.begin(), c.line.end())};
+  cols.push_back(std::move(line));
   WritePcd((staged_.staging() / rec.lidar).string(), cols);
   if (image && !image->empty()) {
     fs::create_directories(staged_.staging() / "camera");

@@ -138,6 +138,20 @@ std::vector<PcdColumn> ReadPcd(const std::string& path) {
   return out;
 }
 
+std::vector<PcdColumn> PointColumns(const PointCloud& c) {
+  std::vector<PcdColumn> cols = {{"x", PcdType::kFloat32, {}}, {"y", PcdType::kFloat32, {}}, {"z", PcdType::kFloat32, {}},
+                                 {"intensity", PcdType::kFloat32, {}}, {"t", PcdType::kFloat32, {}}};
+  for (auto& col : cols) col.values.resize(c.size());
+  for (size_t i = 0; i < c.size(); ++i) {
+    cols[0].values[i] = c.xyz[i].x();
+    cols[1].values[i] = c.xyz[i].y();
+    cols[2].values[i] = c.xyz[i].z();
+    cols[3].values[i] = c.intensity[i];
+    cols[4].values[i] = c.t[i];
+  }
+  return cols;
+}
+
 const PcdColumn* FindColumn(const std::vector<PcdColumn>& columns, const std::string& name) {
   for (const PcdColumn& c : columns)
     if (c.name == name) return &c;

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "geometry/point_cloud.hpp"
+
 namespace lidvel::io {
 
 enum class PcdType { kFloat32, kFloat64, kUint8, kUint32, kInt32 };
@@ -20,6 +22,8 @@ struct PcdColumn {
 void WritePcd(const std::string& path, const std::vector<PcdColumn>& columns);
 // Any PCD PCL reads (ascii, binary, binary_compressed); every field of count 1 becomes a column.
 std::vector<PcdColumn> ReadPcd(const std::string& path);
+// The columns every lidvel cloud starts with: x y z intensity t, float32.
+std::vector<PcdColumn> PointColumns(const PointCloud& cloud);
 const PcdColumn* FindColumn(const std::vector<PcdColumn>& columns, const std::string& name);
 
 }  // namespace lidvel::io

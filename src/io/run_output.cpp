@@ -62,20 +62,15 @@ std::vector<TrackRow> ReadTracksCsv(const std::string& path) {
 
 void WriteCorrectedCloud(const std::string& path, const pipeline::FrameResult& r) {
   const PointCloud& c = r.corrected_world;
-  std::vector<PcdColumn> cols = {{"x", PcdType::kFloat32, {}},  {"y", PcdType::kFloat32, {}},
-                                 {"z", PcdType::kFloat32, {}},  {"intensity", PcdType::kFloat32, {}},
-                                 {"t", PcdType::kFloat32, {}},  {"index", PcdType::kUint32, {}},
-                                 {"track", PcdType::kInt32, {}}};
-  for (auto& col : cols) col.values.resize(c.size());
+  std::vector<PcdColumn> cols = PointColumns(c);
+  PcdColumn index{"index", PcdType::kUint32, std::vector<double>(c.size())};
+  PcdColumn track{"track", PcdType::kInt32, std::vector<double>(c.size())};
   for (size_t i = 0; i < c.size(); ++i) {
-    cols[0].values[i] = c.xyz[i].x();
-    cols[1].values[i] = c.xyz[i].y();
-    cols[2].values[i] = c.xyz[i].z();
-    cols[3].values[i] = c.intensity[i];
-    cols[4].values[i] = c.t[i];
-    cols[5].values[i] = static_cast<double>(i);
-    cols[6].values[i] = r.point_track[i];
+    index.values[i] = static_cast<double>(i);
+    track.values[i] = r.point_track[i];
   }
+  cols.push_back(std::move(index));
+  cols.push_back(std::move(track));
   WritePcd(path, cols);
 }
 
