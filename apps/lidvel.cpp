@@ -36,7 +36,12 @@ int main(int argc, char** argv) {
   run->add_option("-o,--output", run_out, "run output directory to write")->required();
   run->add_option("--config", config, "YAML file of options (see README; printed into run.json)");
   run->add_option("--method", options.method, "velocity method")->check(CLI::IsMember({"none", "centroid", "held", "lidar", "fusion"}));
-  run->add_option("--detector", options.detector, "detector (file: DATASET/detections/NNNNNN.yaml)")->check(CLI::IsMember({"oracle", "cluster", "file"}));
+  run->add_option("--detector", options.detector,
+                  "3D detector (file: DATASET/detections/ and/or detections_2d/; onnx: 2D boxes from --onnx-model, 3D from their frustum)")
+      ->check(CLI::IsMember({"oracle", "cluster", "file", "onnx"}));
+  run->add_option("--detector-2d", options.detector_2d, "2D boxes joined to the 3D ones as camera ROIs")
+      ->check(CLI::IsMember({"none", "file", "onnx"}));
+  run->add_option("--onnx-model", options.onnx.model, "YOLO-style ONNX model (onnx.model)");
   run->add_option("--max-frames", settings.max_frames, "process only the first N frames");
   run->add_flag("--strict", settings.strict, "stop at the first bad frame instead of skipping it");
   run->add_flag("--overwrite", settings.overwrite, "replace an existing output directory");
@@ -77,11 +82,12 @@ int main(int argc, char** argv) {
     } else if (*run) {
       if (!config.empty()) {
         // The config first, then the explicit command-line choices on top.
-        const std::string method = options.method, detector = options.detector;
-        const bool method_given = run->count("--method") > 0, detector_given = run->count("--detector") > 0;
+        const pipeline::PipelineOptions given = options;
         pipeline::LoadOptionsYaml(options, config);
-        if (method_given) options.method = method;
-        if (detector_given) options.detector = detector;
+        if (run->count("--method") > 0) options.method = given.method;
+        if (run->count("--detector") > 0) options.detector = given.detector;
+        if (run->count("--detector-2d") > 0) options.detector_2d = given.detector_2d;
+        if (run->count("--onnx-model") > 0) options.onnx.model = given.onnx.model;
       }
       settings.progress = !quiet;
       const io::RunSummary s = io::RunDataset(dataset, run_out, options, settings);

@@ -18,6 +18,7 @@ PACKAGES=(
   libtbb-dev                         # parallel loops
   libnanoflann-dev                   # k-d trees (crispness, nearest neighbours)
   libboost-dev                       # Boost.Geometry (rotated-box IoU)
+  python3-onnx                       # tests: builds the tiny YOLO-shaped ONNX graphs (SPEC §5)
 )
 
 missing=()

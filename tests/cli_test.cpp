@@ -47,7 +47,8 @@ TEST(Cli, MissingDatasetAndUnknownOptionAreErrors) {
 TEST(Cli, SimulateRunEvalRoundTrip) {
   lidvel::test::TempDir tmp("cli3");
   lidvel::test::WriteText(tmp / "s.yaml",
-                          "name: cli\nseed: 1\nduration_s: 0.6\nobjects:\n"
+                          "name: cli\nseed: 1\nduration_s: 0.6\n"
+                          "camera: {width: 380, height: 142, fx: 242, fy: 241, cx: 203, cy: 72, noise_std: 2.0}\nobjects:\n"
                           "  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [18, 2, 0], yaw_deg: 180}, speed_mps: 6}\n");
   ASSERT_EQ(Lidvel("simulate " + (tmp / "s.yaml").string() + " -o " + (tmp / "ds").string(), tmp / "log").code, 0);
   ASSERT_EQ(Lidvel("run " + (tmp / "ds").string() + " -o " + (tmp / "run").string(), tmp / "log").code, 0);
@@ -62,4 +63,14 @@ TEST(Cli, SimulateRunEvalRoundTrip) {
   const Result c = Lidvel("run " + (tmp / "ds").string() + " -o " + (tmp / "run2").string() + " --config " + (tmp / "c.yaml").string(), tmp / "log");
   EXPECT_NE(c.code, 0);
   EXPECT_NE(c.output.find("lidar.voxel_sise_m"), std::string::npos) << c.output;
+  // The onnx detector without a model, or with a missing one: the error names the option or file.
+  const std::string onnx_run = "run " + (tmp / "ds").string() + " -o " + (tmp / "run3").string() + " --detector onnx";
+  Result o = Lidvel(onnx_run, tmp / "log");
+  EXPECT_NE(o.code, 0);
+  EXPECT_NE(o.output.find("onnx.model"), std::string::npos) << o.output;
+  o = Lidvel(onnx_run + " --onnx-model " + (tmp / "yolo.onnx").string(), tmp / "log");
+  EXPECT_NE(o.code, 0);
+  EXPECT_NE(o.output.find("yolo.onnx"), std::string::npos) << o.output;
+  EXPECT_FALSE(fs::exists(tmp / "run3"));
+  EXPECT_FALSE(fs::exists(tmp / "run3.partial"));
 }

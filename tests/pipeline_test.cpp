@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "detect/detection2d.hpp"
 #include "detect/file_detector.hpp"
 #include "geometry/trajectories.hpp"
 #include "io/dataset.hpp"
@@ -262,4 +263,73 @@ TEST_F(EndToEnd, FileDetectorFromBoxesOnDisk) {
   } catch (const InputError& err) {
     EXPECT_NE(std::string(err.what()).find("detections"), std::string::npos);
   }
+}
+
+namespace {
+
+// Each frame's truth boxes at the image time (t0) projected into the image, as a 2D detector
+// would give them (a little looser than the silhouette), written as detection_2d YAML.
+void WriteTruth2dDetections(const fs::path& ds_dir) {
+  const io::Dataset ds = io::Dataset::Open(ds_dir);
+  const Trajectories truth(ds.gt_objects());
+  fs::create_directories(ds_dir / "detections_2d");
+  for (const auto& f : ds.frames()) {
+    const Iso3 T_W_C = ds.poses().At(f.t0) * ds.info().T_B_C;
+    std::vector<detect::Box2D> boxes;
+    for (int id : truth.ids()) {
+      const auto s = truth.At(id, f.t0);
+      if (!s) continue;
+      if (auto b = detect::ProjectBox(s->box, T_W_C, *ds.info().camera)) {
+        b->cls = s->cls;
+        b->score = 0.9;
+        boxes.push_back(*b);
+      }
+    }
+    test::WriteText(ds_dir / "detections_2d" / (io::FrameName(f.frame) + ".yaml"), io::Detection2dYaml(boxes));
+  }
+}
+
+}  // namespace
+
+TEST_F(EndToEnd, TwoDimensionalDetectionsAloneTrackThroughTheFrustum) {
+  // Only detection_2d on disk: every 3D box comes from its 2D box's frustum.
+  const fs::path ds_dir = tmp_->path() / "with_2d";
+  fs::copy(dataset(), ds_dir, fs::copy_options::recursive);
+  WriteTruth2dDetections(ds_dir);
+  pipeline::PipelineOptions o;
+  o.detector = "file";
+  io::RunSettings rs;
+  rs.progress = false;
+  io::RunDataset(ds_dir, tmp_->path() / "run_2d", o, rs);
+  const auto e = io::EvaluateRun(ds_dir, tmp_->path() / "run_2d");
+  EXPECT_GT(e.tracking.matched, 0.8 * e.tracking.gt_object_frames);
+  EXPECT_EQ(e.tracking.id_switches, 0);
+  const auto s = eval::Summarize(e.records);
+  ASSERT_GT(s.n, 20);
+  // A frustum box follows the visible part like a cluster box; the velocity comes from the lidar.
+  EXPECT_LT(s.v_median, 0.5);
+  EXPECT_LT(s.mpe, 0.2 * s.mpe_raw);
+
+  // Oracle 3D boxes with the 2D boxes as camera ROIs: the fusion still uses the camera.
+  o.detector = "oracle";
+  o.detector_2d = "file";
+  o.method = "fusion";
+  io::RunDataset(ds_dir, tmp_->path() / "run_2d_fusion", o, rs);
+  const auto ef = io::EvaluateRun(ds_dir, tmp_->path() / "run_2d_fusion");
+  const auto sf = eval::Summarize(ef.records);
+  const auto lidar = eval::Summarize(evals_["lidar"].records);
+  EXPECT_LE(sf.v_rmse_tangential, lidar.v_rmse_tangential);
+  std::ifstream in(tmp_->path() / "run_2d_fusion" / "run.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_GT(j["camera"]["camera_used"].get<int>(), 10);
+
+  // detector_2d file without the directory: a clear error naming it.
+  fs::remove_all(ds_dir / "detections_2d");
+  try {
+    io::RunDataset(ds_dir, tmp_->path() / "run_2d_missing", o, rs);
+    ADD_FAILURE();
+  } catch (const InputError& err) {
+    EXPECT_NE(std::string(err.what()).find("detections_2d"), std::string::npos) << err.what();
+  }
+  EXPECT_FALSE(fs::exists(tmp_->path() / "run_2d_missing"));
 }

@@ -2,6 +2,9 @@
 // The model-free detector (default): ground removal by a RANSAC plane, Euclidean clustering,
 // an oriented box per cluster (minimum-area rectangle of the footprint). Smeared objects come
 // out as longer boxes; the tracker and the velocity stage handle the rest.
+#include <Eigen/Core>
+#include <optional>
+
 #include "detect/detector.hpp"
 
 namespace lidvel::detect {
@@ -19,6 +22,15 @@ struct ClusterOptions {
   double center_sigma_along_m = 1.5;
   double max_length_m = 13.0, max_width_m = 3.5, min_height_m = 0.5, max_box_height_m = 4.3;
 };
+
+// The ground plane n·p + d = 0 (n up, unit) of a frame: RANSAC on the returns below the sensor,
+// the normal within 15° of vertical; a flat plane 1.8 m below the sensor when that fails.
+Eigen::Vector4d FitGroundPlane(const PointCloud& points_world, const Vec3& sensor_world, const ClusterOptions& options);
+
+// The oriented box of one object's points (minimum-area rectangle of the footprint, height above
+// the ground plane) at time t, or nothing when it fails the size gates of `options`.
+std::optional<Detection> FootprintBox(const std::vector<Vec3>& points, const Eigen::Vector4d& plane, double t,
+                                      const ClusterOptions& options);
 
 class ClusterDetector final : public Detector {
  public:

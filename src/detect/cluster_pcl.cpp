@@ -12,13 +12,11 @@
 
 namespace lidvel::detect {
 
-std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
-  const PointCloud& in = *f.points_world;
-  const Vec3 s = f.sensor_world;
+Eigen::Vector4d FitGroundPlane(const PointCloud& in, const Vec3& s, const ClusterOptions& options) {
   // Candidates for the ground: points below the sensor within range.
   pcl::PointCloud<pcl::PointXYZ>::Ptr low(new pcl::PointCloud<pcl::PointXYZ>);
   for (const Vec3& p : in.xyz)
-    if ((p - s).head<2>().norm() < options_.max_range_m && p.z() < s.z() - 1.0)
+    if ((p - s).head<2>().norm() < options.max_range_m && p.z() < s.z() - 1.0)
       low->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
   // Ground plane: RANSAC, normal within 15° of vertical; fallback to the lowest returns' level.
   Eigen::Vector4d plane(0, 0, 1, -(s.z() - 1.8));
@@ -41,6 +39,13 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
       plane /= plane.head<3>().norm();
     }
   }
+  return plane;
+}
+
+std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
+  const PointCloud& in = *f.points_world;
+  const Vec3 s = f.sensor_world;
+  const Eigen::Vector4d plane = FitGroundPlane(in, s, options_);
   auto height = [&](const Vec3& p) { return plane.head<3>().dot(p) + plane.w(); };
   pcl::PointCloud<pcl::PointXYZ>::Ptr obj(new pcl::PointCloud<pcl::PointXYZ>);
   std::vector<size_t> back;
@@ -66,39 +71,48 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
   ec.extract(clusters);
 
   for (const pcl::PointIndices& c : clusters) {
-    std::vector<cv::Point2f> xy;
-    double z_top = -1e9, ground = 0;
-    for (int k : c.indices) {
-      const Vec3& p = in.xyz[back[static_cast<size_t>(k)]];
-      xy.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
-      z_top = std::max(z_top, height(p));
-    }
-    const cv::RotatedRect r = cv::minAreaRect(xy);
-    double l = r.size.width, w = r.size.height, yaw = r.angle * kDegToRad;
-    if (w > l) {
-      std::swap(l, w);
-      yaw += 0.5 * 3.141592653589793;
-    }
-    const double h = z_top;
-    if (l > options_.max_length_m || w > options_.max_width_m || h < options_.min_height_m || h > options_.max_box_height_m)
-      continue;
-    if (l < 1.0 && w < 1.0 && h > 2.2) continue;  // a pole, not a pedestrian
-    const Vec3 c2(r.center.x, r.center.y, 0);
-    ground = -(plane.x() * c2.x() + plane.y() * c2.y() + plane.w()) / plane.z();
-    Detection d;
-    d.t = 0.5 * (f.t0 + f.t1);
-    d.box.bottom_center = Vec3(c2.x(), c2.y(), ground);
-    d.box.yaw = WrapAngle(yaw);
-    d.box.l = std::max(l, 0.3);
-    d.box.w = std::max(w, 0.3);
-    d.box.h = h;
-    d.cls = l > 6.0 ? "truck" : l > 2.6 ? "car" : l > 1.2 ? "cyclist" : "pedestrian";
-    d.center_sigma_m = options_.center_sigma_m;
-    d.center_sigma_along_m = options_.center_sigma_along_m;
-    d.score = std::min(0.95, 0.5 + 0.001 * static_cast<double>(c.indices.size()));
-    out.push_back(d);
+    std::vector<Vec3> pts;
+    pts.reserve(c.indices.size());
+    for (int k : c.indices) pts.push_back(in.xyz[back[static_cast<size_t>(k)]]);
+    if (auto d = FootprintBox(pts, plane, 0.5 * (f.t0 + f.t1), options_)) out.push_back(*d);
   }
   return out;
+}
+
+std::optional<Detection> FootprintBox(const std::vector<Vec3>& pts, const Eigen::Vector4d& plane, double t,
+                                      const ClusterOptions& options) {
+  if (pts.empty()) return std::nullopt;
+  auto height = [&](const Vec3& p) { return plane.head<3>().dot(p) + plane.w(); };
+  std::vector<cv::Point2f> xy;
+  double z_top = -1e9;
+  for (const Vec3& p : pts) {
+    xy.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+    z_top = std::max(z_top, height(p));
+  }
+  const cv::RotatedRect r = cv::minAreaRect(xy);
+  double l = r.size.width, w = r.size.height, yaw = r.angle * kDegToRad;
+  if (w > l) {
+    std::swap(l, w);
+    yaw += 0.5 * 3.141592653589793;
+  }
+  const double h = z_top;
+  if (l > options.max_length_m || w > options.max_width_m || h < options.min_height_m || h > options.max_box_height_m)
+    return std::nullopt;
+  if (l < 1.0 && w < 1.0 && h > 2.2) return std::nullopt;  // a pole, not a pedestrian
+  const Vec3 c2(r.center.x, r.center.y, 0);
+  const double ground = -(plane.x() * c2.x() + plane.y() * c2.y() + plane.w()) / plane.z();
+  Detection d;
+  d.t = t;
+  d.box.bottom_center = Vec3(c2.x(), c2.y(), ground);
+  d.box.yaw = WrapAngle(yaw);
+  d.box.l = std::max(l, 0.3);
+  d.box.w = std::max(w, 0.3);
+  d.box.h = h;
+  d.cls = l > 6.0 ? "truck" : l > 2.6 ? "car" : l > 1.2 ? "cyclist" : "pedestrian";
+  d.center_sigma_m = options.center_sigma_m;
+  d.center_sigma_along_m = options.center_sigma_along_m;
+  d.score = std::min(0.95, 0.5 + 0.001 * static_cast<double>(pts.size()));
+  return d;
 }
 
 }  // namespace lidvel::detect

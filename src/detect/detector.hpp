@@ -1,10 +1,12 @@
 #pragma once
 // Object detection (SPEC §3.2, §5): every detector turns one ego-undistorted frame into boxes.
 #include <memory>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
+#include "detect/detection2d.hpp"
 #include "geometry/box.hpp"
 #include "geometry/point_cloud.hpp"
 
@@ -17,6 +19,7 @@ struct Detection {
   double score = 1.0;
   double center_sigma_m = -1;  // this box's centre noise when the detector knows it (> 0)
   double center_sigma_along_m = -1;  // ... and along its length, when larger
+  std::optional<Box2D> roi;  // the object's 2D detection in this frame's image, when associated
 };
 
 struct FrameContext {
@@ -25,6 +28,8 @@ struct FrameContext {
   const PointCloud* points_world = nullptr;   // ego-undistorted, t relative to t0
   Vec3 sensor_world = Vec3::Zero();           // lidar position at t0
   const cv::Mat* image = nullptr;             // may be null or empty
+  const CameraIntrinsics* camera = nullptr;   // null without a camera
+  Iso3 T_W_C = Iso3::Identity();              // camera pose at the image time (t0)
 };
 
 class Detector {

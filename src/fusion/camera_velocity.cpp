@@ -79,6 +79,14 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   cv::Mat mask = cv::Mat::zeros(g0.size(), CV_8U);
   const int r = std::max(1, static_cast<int>(std::lround(o.mask_radius_px)));
   for (const auto& q : pp.px) cv::circle(mask, q - off, r, cv::Scalar(255), cv::FILLED);
+  if (prev.roi) {
+    const double m = o.roi_margin_px;
+    const cv::Rect box(cv::Point(static_cast<int>(std::floor(prev.roi->x - m - off.x)), static_cast<int>(std::floor(prev.roi->y - m - off.y))),
+                       cv::Point(static_cast<int>(std::ceil(prev.roi->br().x + m - off.x)), static_cast<int>(std::ceil(prev.roi->br().y + m - off.y))));
+    cv::Mat keep = cv::Mat::zeros(mask.size(), CV_8U);
+    keep(box & cv::Rect(0, 0, mask.cols, mask.rows)).setTo(255);
+    mask &= keep;
+  }
   std::vector<cv::Point2f> p0;
   cv::goodFeaturesToTrack(g0, p0, o.max_corners, o.corner_quality, o.corner_min_distance_px, mask);
   if (static_cast<int>(p0.size()) < o.min_features) {

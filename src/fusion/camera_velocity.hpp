@@ -5,6 +5,7 @@
 // time, so the ego-motion (rotation included) drops out exactly; the velocity is the robust mean of
 // the world displacements over dt, its covariance the standard error plus the depth uncertainty.
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@ struct CameraVelocityOptions {
   // Rotation noise of each image's camera pose (the INS): over one frame it moves a feature at
   // depth d by d·σ·√2, the largest camera error beyond ~30 m.
   double pose_rotation_sigma_deg = 0.02;
+  double roi_margin_px = 3.0;           // growth of a 2D detection's box before it cuts the mask
   double gate_chi2 = 13.8;              // reject a camera velocity this far from the lidar's (χ²₂, 99.9 %)
 };
 
@@ -34,6 +36,9 @@ struct CameraView {
   const cv::Mat* gray = nullptr;        // 8-bit single channel
   Iso3 T_W_C = Iso3::Identity();        // camera pose at the image time
   std::vector<Vec3> object_points_world;  // the object's lidar points at the image time
+  // The object's 2D detection in this image, when there is one: features are taken only inside it
+  // (grown by roi_margin_px), which keeps a mask point that leaked onto the background out.
+  std::optional<cv::Rect2d> roi;
 };
 
 struct CameraVelocity {

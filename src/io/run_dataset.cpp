@@ -23,11 +23,31 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   StagedDirectory staged(out, settings.overwrite);
   fs::create_directories(staged.staging() / "clouds");
   pipeline::SensorRig rig{ds.info().T_B_L, ds.info().T_B_C, ds.info().camera};
+  // Boxes on disk: detections/ (3D) and detections_2d/ (2D), whichever the file detector finds;
+  // detector_2d file insists on the 2D directory.
+  std::vector<std::pair<int, double>> frame_t0;
+  for (const FrameRecord& f : ds.frames()) frame_t0.emplace_back(f.frame, f.t0);
+  const double period = 1.0 / ds.info().frame_rate_hz;
   std::map<int, std::vector<detect::CornerBox>> boxes;
-  if (options.detector == "file") boxes = ReadDetectionDirectory(ds.dir() / "detections");
-  pipeline::DetectorInputs det_inputs{&ds.gt_objects(), &boxes, &ds.poses(), ds.info().T_B_L};
+  Detection2dDirectory boxes_2d;
+  pipeline::DetectorInputs det_inputs;
+  det_inputs.truth = &ds.gt_objects();
+  det_inputs.poses = &ds.poses();
+  det_inputs.T_B_L = ds.info().T_B_L;
+  det_inputs.has_camera = ds.info().camera.has_value();
+  const bool file = options.detector == "file";
+  if (file && (fs::is_directory(ds.dir() / "detections") || !fs::is_directory(ds.dir() / "detections_2d"))) {
+    boxes = ReadDetectionDirectory(ds.dir() / "detections", frame_t0, period);
+    det_inputs.boxes = &boxes;
+  }
+  if (options.detector_2d == "file" || (file && fs::is_directory(ds.dir() / "detections_2d"))) {
+    boxes_2d = ReadDetection2dDirectory(ds.dir() / "detections_2d", frame_t0, period);
+    det_inputs.boxes_2d = &boxes_2d.boxes;
+  }
   pipeline::Pipeline pipe(options, rig, &ds.poses(), pipeline::MakeDetector(options, det_inputs));
   std::map<std::string, int> counters;
+  if (boxes_2d.unmatched_files > 0) counters["detections_2d_files_without_frame"] = boxes_2d.unmatched_files;
+  const bool needs_image = options.method == "fusion" || options.detector == "onnx" || options.detector_2d == "onnx";
 
   std::string tracks = TracksCsvHeader();
   std::map<std::string, std::vector<double>> stage_ms;
@@ -46,7 +66,7 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
                          fmt::format("poses do not cover the frame [{:.6f}, {:.6f}] (poses span [{:.6f}, {:.6f}])", f.t0,
                                      f.t1, ds.poses().begin_time(), ds.poses().end_time()));
       cv::Mat image;
-      if (options.method == "fusion" && !f.image.empty()) {
+      if (needs_image && !f.image.empty()) {
         // A missing or corrupt image degrades this frame to lidar only; it is counted, not fatal.
         try {
           image = ds.LoadImage(k);

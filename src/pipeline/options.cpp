@@ -44,6 +44,13 @@ OptionRef Text(const std::string& name, std::string& v, std::vector<std::string>
   return r;
 }
 
+OptionRef FreeText(const std::string& name, std::string& v) {
+  OptionRef r{name, OptionRef::Kind::kText};
+  r.get_text = [&v] { return v; };
+  r.set_text = [&v](const std::string& x) { v = x; };
+  return r;
+}
+
 OptionRef Flag(const std::string& name, bool& v) {
   OptionRef r{name, OptionRef::Kind::kChoice};
   r.choices = {"true", "false"};
@@ -84,7 +91,8 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
   using Model = ego::EgoOptions::Model;
   return {
       Text("method", o.method, {"none", "centroid", "held", "lidar", "fusion"}),
-      Text("detector", o.detector, {"oracle", "cluster", "file"}),
+      Text("detector", o.detector, {"oracle", "cluster", "file", "onnx"}),
+      Text("detector_2d", o.detector_2d, {"none", "file", "onnx"}),
       Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps),
       Flag("lidar_with_centroid", o.lidar_with_centroid),
       Choice<Model>("ego.model", o.ego.model, {{"per_point", Model::kPerPoint}, {"frame_constant_velocity", Model::kFrameConstantVelocity}}),
@@ -107,6 +115,20 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("cluster.max_width_m", o.cluster.max_width_m),
       Num("cluster.min_height_m", o.cluster.min_height_m),
       Num("cluster.max_box_height_m", o.cluster.max_box_height_m),
+      FreeText("onnx.model", o.onnx.model),
+      Int("onnx.input_width", o.onnx.input_width),
+      Int("onnx.input_height", o.onnx.input_height),
+      Num("onnx.score_threshold", o.onnx.score_threshold),
+      Num("onnx.nms_iou", o.onnx.nms_iou),
+      Text("onnx.layout", o.onnx.layout, {"auto", "yolov5", "yolov8"}),
+      FreeText("onnx.class_names", o.onnx.class_names),
+      Num("camera_aided.min_iou", o.camera_aided.min_iou),
+      Num("camera_aided.frustum_margin_px", o.camera_aided.frustum_margin_px),
+      Num("camera_aided.depth_gap_m", o.camera_aided.depth_gap_m),
+      Num("camera_aided.dominant_fraction", o.camera_aided.dominant_fraction),
+      Int("camera_aided.min_points", o.camera_aided.min_points),
+      Num("camera_aided.min_seed_iou", o.camera_aided.min_seed_iou),
+      Num("camera_aided.min_score", o.camera_aided.min_score),
       Num("extract.margin_m", o.extract.margin_m),
       Num("extract.margin_no_velocity_m", o.extract.margin_no_velocity_m),
       Num("extract.ground_clearance_m", o.extract.ground_clearance_m),
@@ -146,6 +168,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("camera.depth_sigma_rel", o.camera.depth_sigma_rel),
       Num("camera.flow_sigma_px", o.camera.flow_sigma_px),
       Num("camera.pose_rotation_sigma_deg", o.camera.pose_rotation_sigma_deg),
+      Num("camera.roi_margin_px", o.camera.roi_margin_px),
       Num("camera.gate_chi2", o.camera.gate_chi2),
       Num("tracker.iou_threshold", o.tracker.iou_threshold),
       Num("tracker.gate_distance_m", o.tracker.gate_distance_m),
@@ -237,6 +260,9 @@ void ValidateOptions(const PipelineOptions& o) {
   if (o.lidar.global_weight < 0) throw std::invalid_argument("option 'lidar.global_weight' must be >= 0");
   if (o.tracker.min_hits < 1) throw std::invalid_argument("option 'tracker.min_hits' must be >= 1");
   if (o.tracker.max_age < 0) throw std::invalid_argument("option 'tracker.max_age' must be >= 0");
+  if (o.onnx.input_width < 32 || o.onnx.input_height < 32) throw std::invalid_argument("option 'onnx.input_width/height' must be >= 32");
+  positive("onnx.nms_iou", o.onnx.nms_iou);
+  positive("camera_aided.depth_gap_m", o.camera_aided.depth_gap_m);
   if (o.oracle.miss_rate < 0 || o.oracle.miss_rate > 1) throw std::invalid_argument("option 'oracle.miss_rate' must be in [0, 1]");
 }
 

@@ -5,8 +5,10 @@
 #include <string>
 #include <vector>
 
+#include "detect/camera_aided.hpp"
 #include "detect/cluster.hpp"
 #include "detect/extract.hpp"
+#include "detect/onnx_detector.hpp"
 #include "detect/oracle.hpp"
 #include "ego/ego_motion.hpp"
 #include "fusion/camera_velocity.hpp"
@@ -19,13 +21,16 @@ namespace lidvel::pipeline {
 
 struct PipelineOptions {
   std::string method = "lidar";      // none | centroid | held | lidar | fusion
-  std::string detector = "oracle";   // oracle | cluster | file
+  std::string detector = "oracle";   // oracle | cluster | file | onnx (2D only, 3D boxes from the frustum)
+  std::string detector_2d = "none";  // none | file | onnx: 2D boxes joined to the 3D ones (camera ROI)
   double centroid_velocity_sigma_mps = 1.5;  // measurement noise of the centroid-difference velocity
   bool lidar_with_centroid = false;          // lidar: fuse the inter-frame centroid displacement too
   ego::EgoOptions ego;
   detect::OracleOptions oracle;
   detect::ClusterOptions cluster;
   detect::ExtractOptions extract;
+  detect::OnnxOptions onnx;
+  detect::CameraAidedOptions camera_aided;
   velocity::LidarVelocityOptions lidar;
   fusion::CameraVelocityOptions camera;
   velocity::HeldOptions held;

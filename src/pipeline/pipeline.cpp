@@ -31,20 +31,45 @@ class StageTimer {
   std::chrono::steady_clock::time_point t_;
 };
 
+std::optional<cv::Rect2d> RoiRect(const std::optional<detect::Box2D>& b) {
+  if (!b) return std::nullopt;
+  return cv::Rect2d(b->x1, b->y1, b->x2 - b->x1, b->y2 - b->y1);
+}
+
 }  // namespace
 
 std::unique_ptr<detect::Detector> MakeDetector(const PipelineOptions& o, const DetectorInputs& in) {
+  std::unique_ptr<detect::Detector> lidar;
+  std::string source_2d = o.detector_2d;
   if (o.detector == "oracle") {
     if (!in.truth || in.truth->empty())
       throw std::invalid_argument("the oracle detector needs ground truth (gt/objects.csv); use --detector cluster");
-    return std::make_unique<detect::OracleDetector>(Trajectories(*in.truth), o.oracle);
+    lidar = std::make_unique<detect::OracleDetector>(Trajectories(*in.truth), o.oracle);
+  } else if (o.detector == "cluster") {
+    lidar = std::make_unique<detect::ClusterDetector>(o.cluster);
+  } else if (o.detector == "file") {
+    if (!in.boxes && !in.boxes_2d)
+      throw std::invalid_argument("the file detector needs the dataset's detections/ (3D) or detections_2d/ directory");
+    if (in.boxes) {
+      if (!in.poses) throw std::invalid_argument("the file detector needs the poses");
+      lidar = std::make_unique<detect::FileDetector>(*in.boxes, in.poses, in.T_B_L);
+    }
+    if (source_2d == "none" && in.boxes_2d) source_2d = "file";
+  } else if (o.detector == "onnx") {
+    if (source_2d == "none") source_2d = "onnx";
+  } else {
+    throw std::invalid_argument("unknown detector '" + o.detector + "' (known: oracle, cluster, file, onnx)");
   }
-  if (o.detector == "cluster") return std::make_unique<detect::ClusterDetector>(o.cluster);
-  if (o.detector == "file") {
-    if (!in.boxes || !in.poses) throw std::invalid_argument("the file detector needs the dataset's detections/ directory");
-    return std::make_unique<detect::FileDetector>(*in.boxes, in.poses, in.T_B_L);
+  if (source_2d == "none") return lidar;
+  if (!in.has_camera) throw std::invalid_argument("2D detections need a camera (dataset.yaml has none)");
+  std::unique_ptr<detect::Detector2D> image;
+  if (source_2d == "file") {
+    if (!in.boxes_2d) throw std::invalid_argument("detector_2d file needs the dataset's detections_2d/ directory");
+    image = std::make_unique<detect::FileDetector2D>(*in.boxes_2d);
+  } else {
+    image = std::make_unique<detect::OnnxDetector2D>(o.onnx);
   }
-  throw std::invalid_argument("unknown detector '" + o.detector + "' (known: oracle, cluster, file)");
+  return std::make_unique<detect::CameraAidedDetector>(std::move(lidar), std::move(image), o.camera_aided, o.cluster);
 }
 
 Pipeline::Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector)
@@ -74,6 +99,10 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   ctx.points_world = &world;
   ctx.sensor_world = (poses_->At(in.t0) * T_B_L_).translation();
   ctx.image = in.image;
+  if (rig_.camera) {
+    ctx.camera = &*rig_.camera;
+    ctx.T_W_C = poses_->At(in.t0) * rig_.T_B_C;
+  }
   const std::vector<detect::Detection> dets = detector_->Detect(ctx);
   timer.Lap("detect");
   const double t_meas = 0.5 * (in.t0 + in.t1);
@@ -168,8 +197,8 @@ FrameResult Pipeline::Process(const FrameInput& in) {
           else if (gray.empty()) reason = "no_image";
           else if (mem == camera_memory_.end()) reason = "no_previous";
           if (reason.empty()) {
-            fusion::CameraView prev{&mem->second.gray, mem->second.T_W_C, mem->second.points_world};
-            fusion::CameraView cur{&gray, T_W_C, pts_t0};
+            fusion::CameraView prev{&mem->second.gray, mem->second.T_W_C, mem->second.points_world, mem->second.roi};
+            fusion::CameraView cur{&gray, T_W_C, pts_t0, RoiRect(dets[d].roi)};
             const fusion::CameraVelocity cv = fusion::EstimateCameraVelocity(prev, cur, *rig_.camera, in.t0 - mem->second.t, lv.v, o_.camera);
             const Vec3 radial = c_now - ctx.sensor_world;
             bool consistent = cv.valid;
@@ -252,6 +281,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         mem.gray = gray;
         mem.T_W_C = T_W_C;
         mem.t = in.t0;
+        mem.roi = RoiRect(dets[d].roi);
         mem.points_world.clear();
         const Vec3 v = tr->kf.velocity();
         for (int i : object_points[d]) mem.points_world.push_back(world.xyz[i] - world.t[i] * v);

@@ -63,6 +63,7 @@ class Pipeline {
     Iso3 T_W_C;
     double t = 0;
     std::vector<Vec3> points_world;
+    std::optional<cv::Rect2d> roi;   // the 2D detection in that image, when there was one
   };
 
   PipelineOptions o_;
@@ -75,9 +76,13 @@ class Pipeline {
 };
 
 // What the detectors may need besides the frame: the truth (oracle), boxes read from disk (file).
+// With 2D detections (detector_2d, or the onnx detector, or a detections_2d/ directory for the
+// file detector) the 3D detector is wrapped in a CameraAidedDetector.
 struct DetectorInputs {
   const std::vector<ObjectState>* truth = nullptr;
-  const std::map<int, std::vector<detect::CornerBox>>* boxes = nullptr;
+  const std::map<int, std::vector<detect::CornerBox>>* boxes = nullptr;      // detections/ (3D), if read
+  const std::map<int, std::vector<detect::Box2D>>* boxes_2d = nullptr;      // detections_2d/, if read
+  bool has_camera = false;
   const PoseStream* poses = nullptr;
   Iso3 T_B_L = Iso3::Identity();
 };
