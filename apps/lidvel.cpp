@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <spdlog/spdlog.h>
 
+#include "common/allocator.hpp"
+
 #include "common/error.hpp"
 #include "io/bench.hpp"
 #include "io/eval_run.hpp"
@@ -16,6 +18,7 @@
 using namespace lidvel;
 
 int main(int argc, char** argv) {
+  lidvel::KeepLargeAllocations();
   CLI::App app{"lidvel: velocity of moving objects from oscillating-scan lidar + camera"};
   app.require_subcommand(1);
   bool quiet = false;

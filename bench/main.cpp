@@ -1,3 +1,13 @@
 #include <benchmark/benchmark.h>
 
-BENCHMARK_MAIN();
+#include "common/allocator.hpp"
+
+// As in the lidvel binary: large buffers are reused, not re-faulted every iteration.
+int main(int argc, char** argv) {
+  lidvel::KeepLargeAllocations();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

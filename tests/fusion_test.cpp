@@ -4,7 +4,9 @@
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
 
+#include "fusion/camera_ego.hpp"
 #include "fusion/camera_velocity.hpp"
+#include "geometry/pose_stream.hpp"
 #include "fusion/fusion.hpp"
 #include "sim/motion.hpp"
 #include "sim/simulator.hpp"
@@ -107,4 +109,57 @@ TEST(CameraVelocity, DegradedInputsAreRefusedWithAReason) {
   cv::Mat grey(240, 320, CV_8U, cv::Scalar(128));
   const std::vector<Vec3> behind = {Vec3(-10, 0, 0), Vec3(-11, 0, 0)};
   EXPECT_EQ(EstimateCameraVelocity({&grey, T, behind}, {&grey, T, behind}, K, 0.1, Vec3::Zero(), o).reason, "outside_image");
+}
+
+TEST(CameraEgo, TheStaticSceneMeasuresTheCameraMotionBetterThanTheIns) {
+  // A drive past static clutter with the INS noise of the library's scenarios (1 cm, 0.02° per
+  // pose): between two images the INS relative pose is off by √2 × that; the PnP on the static
+  // returns must do better where it matters — the displacement it induces on points 15–45 m ahead.
+  sim::Scenario sc;
+  sc.name = "camera_ego";
+  sc.seed = 21;
+  sc.duration_s = 1.0;
+  sc.camera = sim::CameraSpec{};
+  sc.ego.speed_mps = 6;
+  sc.ego.yaw_rate_dps = 10;
+  sc.statics.random_boxes = 20;
+  sc.statics.area[1] = 70;
+  const sim::Simulator sim(sc);
+  const PoseStream ins(sim.InsPoses());
+  const auto& K = sc.camera->intrinsics;
+  cv::Mat prev_gray;
+  std::vector<Vec3> prev_static;
+  Iso3 prev_ins, prev_true;
+  double se_ins = 0, se_cam = 0;
+  int n = 0, measured = 0;
+  for (int k = 0; k < sim.frame_count(); ++k) {
+    const sim::SimFrame f = sim.RenderFrame(k);
+    cv::Mat gray;
+    cv::cvtColor(f.image, gray, cv::COLOR_BGR2GRAY);
+    const Iso3 T_ins = ins.At(f.t0) * sim.T_B_C(), T_true = sim.TrueEgoPose(f.t0) * sim.T_B_C();
+    if (k > 0) {
+      const CameraEgoMotion e = EstimateCameraEgoMotion(prev_gray, gray, prev_static, prev_ins, T_ins, K, CameraEgoOptions{});
+      measured += e.valid;
+      const Iso3 rel_true = prev_true.inverse() * T_true;
+      for (const Vec3& X : {Vec3(0, 0, 15), Vec3(3, 0, 30), Vec3(-6, 0, 45)}) {
+        const Vec3 d_ins = (prev_ins.inverse() * T_ins) * X - rel_true * X;
+        const Vec3 d_cam = (prev_ins.inverse() * e.T_W_Ccur) * X - rel_true * X;
+        se_ins += d_ins.head<2>().squaredNorm();
+        se_cam += d_cam.head<2>().squaredNorm();
+        ++n;
+      }
+    }
+    prev_static.clear();
+    for (size_t i = 0; i < f.cloud.size(); ++i)
+      if (f.labels[i] == 0) prev_static.push_back(ins.At(f.t0 + f.cloud.t[i]) * sim.T_B_L() * f.cloud.xyz[i]);
+    prev_gray = gray;
+    prev_ins = T_ins;
+    prev_true = T_true;
+  }
+  const double rms_ins = std::sqrt(se_ins / n), rms_cam = std::sqrt(se_cam / n);
+  std::printf("camera relative pose, induced displacement 15-45 m ahead: INS %.2f cm, static-scene PnP %.2f cm (%d of %d pairs)\n",
+              100 * rms_ins, 100 * rms_cam, measured, sim.frame_count() - 1);
+  EXPECT_EQ(measured, sim.frame_count() - 1);
+  EXPECT_LT(rms_cam, 0.5 * rms_ins);
+  EXPECT_LT(rms_cam, 0.01);
 }

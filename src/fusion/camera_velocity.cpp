@@ -29,17 +29,26 @@ Projected Project(const std::vector<Vec3>& pts_world, const Iso3& T_W_C, const C
   return out;
 }
 
-// Depth of the projected object point nearest to `q`, or a negative value beyond `max_px`.
-double NearestDepth(const Projected& p, const cv::Point2f& q, double max_px) {
-  double best = max_px * max_px, d = -1;
+// Depth of the projected object point nearest to `q` (negative beyond `max_px`), and the half
+// spread of the depths of the points within `max_px`: how uncertain that depth is.
+struct FeatureDepth {
+  double depth = -1, spread = 0;
+};
+FeatureDepth NearestDepth(const Projected& p, const cv::Point2f& q, double max_px) {
+  double best = max_px * max_px, lo = 1e18, hi = -1e18;
+  FeatureDepth out;
   for (size_t i = 0; i < p.px.size(); ++i) {
     const double dx = p.px[i].x - q.x, dy = p.px[i].y - q.y, d2 = dx * dx + dy * dy;
+    if (d2 > max_px * max_px) continue;
+    lo = std::min(lo, p.depth[i]);
+    hi = std::max(hi, p.depth[i]);
     if (d2 < best) {
       best = d2;
-      d = p.depth[i];
+      out.depth = p.depth[i];
     }
   }
-  return d;
+  if (out.depth > 0) out.spread = 0.5 * (hi - lo);
+  return out;
 }
 
 Vec3 BackProject(const cv::Point2f& q, double depth, const Iso3& T_W_C, const CameraIntrinsics& K) {
@@ -122,10 +131,13 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   // depth taken from the returns of frame k could come from another surface of the object).
   const Iso3 T_Ccur_W = cur.T_W_C.inverse();
   std::vector<Vec3> vel;
+  std::vector<double> depth_rel;   // each feature's relative depth uncertainty
   for (size_t i = 0; i < a.size(); ++i) {
     if (!inlier[i]) continue;
-    const double d0 = NearestDepth(pp, a[i], 3 * o.mask_radius_px + 2);
+    const FeatureDepth fd = NearestDepth(pp, a[i], 3 * o.mask_radius_px + 2);
+    const double d0 = fd.depth;
     if (d0 <= 0) continue;
+    depth_rel.push_back(std::max(o.depth_sigma_rel, fd.spread / d0));
     const Vec3 X0 = BackProject(a[i], d0, prev.T_W_C, K);
     const double d1 = (T_Ccur_W * (X0 + dt * v_depth)).z();
     if (d1 <= 0.5) continue;
@@ -151,26 +163,35 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   const double mad = std::max(1e-3, sorted[n / 2]);
   Vec3 mean = Vec3::Zero();
   int m = 0;
+  double depth_sigma_rel = 0;
   for (int i = 0; i < n; ++i)
     if (dev[i] <= 3 * 1.4826 * mad) {
       mean += vel[i];
+      depth_sigma_rel += depth_rel[static_cast<size_t>(i)];
       ++m;
     }
+  depth_sigma_rel /= m;
   mean /= m;
   Mat3 C = Mat3::Zero();
   for (int i = 0; i < n; ++i)
     if (dev[i] <= 3 * 1.4826 * mad) C += (vel[i] - mean) * (vel[i] - mean).transpose();
   // Standard error of the mean, floored by the flow noise, plus the depth uncertainty: the
   // tangential velocity scales with depth, so a relative depth error scales it alike (J = v).
+  // The depth error is the features' mean relative spread of nearby returns, not divided by m:
+  // the features of one surface share it.
   double depth = 0;
   for (double d : pp.depth) depth += d;
   depth /= static_cast<double>(pp.depth.size());
   const double flow_floor = o.flow_sigma_px * depth / std::min(K.fx, K.fy) / dt;
-  const double pose_floor = depth * o.pose_rotation_sigma_deg * kDegToRad * std::sqrt(2.0) / dt;
+  const double rot = cur.relative_rotation_sigma_rad >= 0 ? cur.relative_rotation_sigma_rad
+                                                           : std::sqrt(2.0) * o.pose_rotation_sigma_deg * kDegToRad;
+  const double trans = cur.relative_translation_sigma_m >= 0 ? cur.relative_translation_sigma_m
+                                                             : std::sqrt(2.0) * o.pose_translation_sigma_m;
+  const double pose_floor = std::hypot(depth * rot, trans) / dt;
   // The flow floor is not divided by m: errors shared by every feature (drift of the pyramid,
   // depth) do not average out.
   out.covariance = C / std::max(1, m - 1) / m + Mat3::Identity() * (flow_floor * flow_floor + pose_floor * pose_floor) +
-                   o.depth_sigma_rel * o.depth_sigma_rel * mean * mean.transpose();
+                   depth_sigma_rel * depth_sigma_rel * mean * mean.transpose();
   out.v = mean;
   out.features = m;
   out.valid = true;

@@ -15,7 +15,9 @@ namespace lidvel::fusion {
 
 struct CameraVelocityOptions {
   int max_corners = 80;
-  double corner_quality = 0.01;
+  // Relative to the strongest corner on the object's mask: texture far away is weak, and the
+  // forward–backward check and the RANSAC remove what does not track.
+  double corner_quality = 0.001;
   double corner_min_distance_px = 4.0;
   int lk_window_px = 21;
   int lk_levels = 3;
@@ -23,11 +25,14 @@ struct CameraVelocityOptions {
   double ransac_px = 1.0;               // similarity RANSAC inlier threshold
   int min_features = 8;                 // fewer surviving tracks: no camera measurement
   double mask_radius_px = 3.0;          // features only this close to a projected object point
-  double depth_sigma_rel = 0.03;        // relative depth uncertainty of a feature
+  // Floor of a feature's relative depth uncertainty; above it, the half spread of the depths of
+  // the returns around the feature (a feature on a depth edge is that uncertain).
+  double depth_sigma_rel = 0.01;
   double flow_sigma_px = 0.3;           // flow noise floor of the whole estimate
   // Rotation noise of each image's camera pose (the INS): over one frame it moves a feature at
   // depth d by d·σ·√2, the largest camera error beyond ~30 m.
   double pose_rotation_sigma_deg = 0.02;
+  double pose_translation_sigma_m = 0.01;   // ... and its position noise
   double roi_margin_px = 3.0;           // growth of a 2D detection's box before it cuts the mask
   double gate_chi2 = 13.8;              // reject a camera velocity this far from the lidar's (χ²₂, 99.9 %)
 };
@@ -39,6 +44,10 @@ struct CameraView {
   // The object's 2D detection in this image, when there is one: features are taken only inside it
   // (grown by roi_margin_px), which keeps a mask point that leaked onto the background out.
   std::optional<cv::Rect2d> roi;
+  // The uncertainty of this view's pose relative to the other view's; negative: two independent
+  // INS poses (√2 × the options' per-pose σ).
+  double relative_rotation_sigma_rad = -1;
+  double relative_translation_sigma_m = -1;
 };
 
 struct CameraVelocity {

@@ -11,6 +11,7 @@
 #include "detect/onnx_detector.hpp"
 #include "detect/oracle.hpp"
 #include "ego/ego_motion.hpp"
+#include "fusion/camera_ego.hpp"
 #include "fusion/camera_velocity.hpp"
 #include "track/tracker.hpp"
 #include "undistort/undistort.hpp"
@@ -33,6 +34,7 @@ struct PipelineOptions {
   detect::CameraAidedOptions camera_aided;
   velocity::LidarVelocityOptions lidar;
   fusion::CameraVelocityOptions camera;
+  fusion::CameraEgoOptions camera_ego;
   velocity::HeldOptions held;
   track::TrackerOptions tracker;
   undistort::UndistortOptions undistort;

@@ -134,6 +134,18 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   const auto object_points = detect::ExtractObjectPoints(world, in.t0, queries, o_.extract);
   timer.Lap("associate");
 
+  // The camera's motion since the previous image, measured on the static scene; the INS poses
+  // when that fails or is switched off.
+  const double period = in.t1 - in.t0;
+  std::optional<fusion::CameraEgoMotion> ego_motion;
+  if (use_camera && !gray.empty() && o_.camera_ego.enabled && frame_memory_ &&
+      in.t0 - frame_memory_->t < 1.5 * period) {
+    ego_motion = fusion::EstimateCameraEgoMotion(frame_memory_->gray, gray, frame_memory_->static_world,
+                                                 frame_memory_->T_W_C, T_W_C, *rig_.camera, o_.camera_ego);
+    ++r.counters[ego_motion->valid ? "camera_ego_measured" : "camera_ego_ins_" + ego_motion->reason];
+  }
+  timer.Lap("camera_ego");
+
   // 3. A velocity measurement per detection.
   std::vector<track::BoxMeasurement> meas(dets.size());
   std::vector<Vec3> centroids(dets.size(), Vec3::Zero());
@@ -197,8 +209,17 @@ FrameResult Pipeline::Process(const FrameInput& in) {
           else if (gray.empty()) reason = "no_image";
           else if (mem == camera_memory_.end()) reason = "no_previous";
           if (reason.empty()) {
-            fusion::CameraView prev{&mem->second.gray, mem->second.T_W_C, mem->second.points_world, mem->second.roi};
+            // The previous frame's returns at its image time, with this frame's lidar velocity (at a
+            // track's second sighting the track itself has no velocity yet).
+            std::vector<Vec3> prev_t0(mem->second.points_world.size());
+            for (size_t k = 0; k < prev_t0.size(); ++k) prev_t0[k] = mem->second.points_world[k] - mem->second.points_dt[k] * lv.v;
+            fusion::CameraView prev{&mem->second.gray, mem->second.T_W_C, prev_t0, mem->second.roi};
             fusion::CameraView cur{&gray, T_W_C, pts_t0, RoiRect(dets[d].roi)};
+            if (ego_motion && ego_motion->valid && mem->second.t == frame_memory_->t) {
+              cur.T_W_C = ego_motion->T_W_Ccur;
+              cur.relative_rotation_sigma_rad = o_.camera_ego.relative_rotation_sigma_deg * kDegToRad;
+              cur.relative_translation_sigma_m = o_.camera_ego.relative_translation_sigma_m;
+            }
             const fusion::CameraVelocity cv = fusion::EstimateCameraVelocity(prev, cur, *rig_.camera, in.t0 - mem->second.t, lv.v, o_.camera);
             const Vec3 radial = c_now - ctx.sensor_world;
             bool consistent = cv.valid;
@@ -283,8 +304,11 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         mem.t = in.t0;
         mem.roi = RoiRect(dets[d].roi);
         mem.points_world.clear();
-        const Vec3 v = tr->kf.velocity();
-        for (int i : object_points[d]) mem.points_world.push_back(world.xyz[i] - world.t[i] * v);
+        mem.points_dt.clear();
+        for (int i : object_points[d]) {
+          mem.points_world.push_back(world.xyz[i]);
+          mem.points_dt.push_back(world.t[i]);
+        }
       }
     }
     if (!tracker_.Reportable(*tr)) continue;
@@ -315,6 +339,16 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     bool alive = false;
     for (const auto& t : tracker_.tracks()) alive |= t.id == it->first;
     it = alive ? std::next(it) : camera_memory_.erase(it);
+  }
+  if (use_camera && !gray.empty() && o_.camera_ego.enabled) {
+    std::vector<bool> on_object(world.size(), false);
+    for (const auto& idx : object_points)
+      for (int i : idx) on_object[static_cast<size_t>(i)] = true;
+    FrameMemory m{gray, T_W_C, in.t0, {}};
+    m.static_world.reserve(world.size());
+    for (size_t i = 0; i < world.size(); ++i)
+      if (!on_object[i]) m.static_world.push_back(world.xyz[i]);
+    frame_memory_ = std::move(m);
   }
   timer.Lap("undistort");
   return r;

@@ -57,17 +57,29 @@ class Pipeline {
   const PipelineOptions& options() const { return o_; }
 
  private:
-  // What the camera branch keeps of a track's last frame: the image and the object at t0.
+  // What the camera branch keeps of a track's last frame: the image and the object's returns.
   struct CameraMemory {
     cv::Mat gray;
     Iso3 T_W_C;
     double t = 0;
+    // The object's returns as measured (world frame) and their times since that frame's t0:
+    // they are carried to the image time with the best velocity known when they are used.
     std::vector<Vec3> points_world;
+    std::vector<double> points_dt;
     std::optional<cv::Rect2d> roi;   // the 2D detection in that image, when there was one
+  };
+
+  // The previous frame's image and static returns, for the camera's own motion (camera_ego).
+  struct FrameMemory {
+    cv::Mat gray;
+    Iso3 T_W_C;
+    double t = 0;
+    std::vector<Vec3> static_world;
   };
 
   PipelineOptions o_;
   SensorRig rig_;
+  std::optional<FrameMemory> frame_memory_;
   Iso3 T_B_L_;
   std::map<int, CameraMemory> camera_memory_;
   const PoseStream* poses_;

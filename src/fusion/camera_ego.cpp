@@ -1,0 +1,144 @@
+#include "fusion/camera_ego.hpp"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace lidvel::fusion {
+
+CameraEgoMotion EstimateCameraEgoMotion(const cv::Mat& g0, const cv::Mat& g1, const std::vector<Vec3>& statics,
+                                        const Iso3& T_W_C0, const Iso3& T_W_C1_ins, const CameraIntrinsics& K,
+                                        const CameraEgoOptions& o) {
+  CameraEgoMotion out;
+  out.T_W_Ccur = T_W_C1_ins;
+  if (g0.empty() || g1.empty() || g0.size() != g1.size()) {
+    out.reason = "no_image";
+    return out;
+  }
+  // A sparse depth image of the static returns in image k−1 (nearest return per pixel).
+  const Iso3 T_C0_W = T_W_C0.inverse();
+  cv::Mat depth(g0.size(), CV_32F, cv::Scalar(0));
+  cv::Mat mask;
+  for (const Vec3& p : statics) {
+    const Vec3 c = T_C0_W * p;
+    if (c.z() < o.min_depth_m || c.z() > o.max_depth_m) continue;
+    const int u = static_cast<int>(std::lround(K.fx * c.x() / c.z() + K.cx));
+    const int v = static_cast<int>(std::lround(K.fy * c.y() / c.z() + K.cy));
+    if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+    float& d = depth.at<float>(v, u);
+    if (d == 0 || c.z() < d) d = static_cast<float>(c.z());
+  }
+  const int r = std::max(1, static_cast<int>(std::lround(o.depth_radius_px)));
+  cv::dilate(depth > 0, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+  // Corners on the half-resolution image: the sensor noise makes full-resolution Shi–Tomasi
+  // return a flood of weak maxima whose sorting dominates the cost (≈ 25× slower here).
+  cv::Mat h0, h1, half_mask;
+  cv::resize(g0, h0, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+  cv::resize(g1, h1, h0.size(), 0, 0, cv::INTER_AREA);
+  cv::resize(mask, half_mask, h0.size(), 0, 0, cv::INTER_NEAREST);
+  std::vector<cv::Point2f> p0;
+  cv::goodFeaturesToTrack(h0, p0, o.max_corners, o.corner_quality, 0.5 * o.corner_min_distance_px, half_mask);
+  for (cv::Point2f& q : p0) q = 2.0f * q + cv::Point2f(0.5f, 0.5f);
+  // Each corner's depth: the returns within the radius, if they agree (not across a depth edge).
+  std::vector<cv::Point3f> X;
+  std::vector<cv::Point2f> q0;
+  for (const cv::Point2f& q : p0) {
+    float lo = 1e9f, hi = 0, best = 0, best_d2 = 1e9f;
+    for (int dv = -r; dv <= r; ++dv)
+      for (int du = -r; du <= r; ++du) {
+        const int u = static_cast<int>(std::lround(q.x)) + du, v = static_cast<int>(std::lround(q.y)) + dv;
+        if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+        const float d = depth.at<float>(v, u);
+        if (d <= 0) continue;
+        lo = std::min(lo, d);
+        hi = std::max(hi, d);
+        const float d2 = static_cast<float>((u - q.x) * (u - q.x) + (v - q.y) * (v - q.y));
+        if (d2 < best_d2) best_d2 = d2, best = d;
+      }
+    if (best <= 0 || hi > lo * (1 + o.depth_consistency)) continue;
+    X.emplace_back(static_cast<float>(best * (q.x - K.cx) / K.fx), static_cast<float>(best * (q.y - K.cy) / K.fy), best);
+    q0.push_back(q);
+  }
+  if (static_cast<int>(q0.size()) < o.min_inliers) {
+    out.reason = "few_static_features";
+    return out;
+  }
+  std::vector<cv::Point2f> q1, back;
+  std::vector<uchar> s1, s2;
+  std::vector<float> err;
+  const cv::Size win(o.lk_window_px, o.lk_window_px);
+  // Tracked on the half-resolution pair too (sub-pixel there is still a fifth of a pixel here, and
+  // the PnP averages over the corners), in its coordinates.
+  std::vector<cv::Point2f> hq0(q0.size());
+  for (size_t i = 0; i < q0.size(); ++i) hq0[i] = 0.5f * (q0[i] - cv::Point2f(0.5f, 0.5f));
+  cv::calcOpticalFlowPyrLK(h0, h1, hq0, q1, s1, err, win, o.lk_levels - 1);
+  cv::calcOpticalFlowPyrLK(h1, h0, q1, back, s2, err, win, o.lk_levels - 1);
+  for (size_t i = 0; i < q0.size(); ++i) {
+    q1[i] = 2.0f * q1[i] + cv::Point2f(0.5f, 0.5f);
+    back[i] = 2.0f * back[i] + cv::Point2f(0.5f, 0.5f);
+  }
+  std::vector<cv::Point3f> Xk;
+  std::vector<cv::Point2f> qk;
+  for (size_t i = 0; i < q0.size(); ++i)
+    if (s1[i] && s2[i] && std::hypot(back[i].x - q0[i].x, back[i].y - q0[i].y) <= o.forward_backward_px) {
+      Xk.push_back(X[i]);
+      qk.push_back(q1[i]);
+    }
+  if (static_cast<int>(qk.size()) < o.min_inliers) {
+    out.reason = "few_static_features";
+    return out;
+  }
+  // PnP of camera k against the points in camera k−1's frame, from the INS guess.
+  const Iso3 T_C1_C0_ins = T_W_C1_ins.inverse() * T_W_C0;
+  cv::Mat R_cv, rvec, tvec;
+  cv::eigen2cv(Eigen::Matrix3d(T_C1_C0_ins.linear()), R_cv);
+  cv::Rodrigues(R_cv, rvec);
+  const Vec3 t_ins = T_C1_C0_ins.translation();
+  tvec = (cv::Mat_<double>(3, 1) << t_ins.x(), t_ins.y(), t_ins.z());
+  const cv::Mat Kcv = (cv::Mat_<double>(3, 3) << K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1);
+  // From the INS guess, Levenberg–Marquardt with shrinking inlier gates (the guess is good to a
+  // fraction of a degree, so no minimal-set RANSAC is needed): 8 px, 3 px, then ransac_px.
+  std::vector<int> inliers(Xk.size());
+  for (size_t i = 0; i < Xk.size(); ++i) inliers[i] = static_cast<int>(i);
+  for (const double gate : {8.0, 3.0, o.ransac_px}) {
+    std::vector<cv::Point3f> Xi;
+    std::vector<cv::Point2f> qi;
+    for (int i : inliers) {
+      Xi.push_back(Xk[static_cast<size_t>(i)]);
+      qi.push_back(qk[static_cast<size_t>(i)]);
+    }
+    if (static_cast<int>(Xi.size()) < o.min_inliers) break;
+    cv::solvePnPRefineLM(Xi, qi, Kcv, cv::noArray(), rvec, tvec);
+    std::vector<cv::Point2f> proj;
+    cv::projectPoints(Xk, rvec, tvec, Kcv, cv::noArray(), proj);
+    inliers.clear();
+    for (size_t i = 0; i < Xk.size(); ++i)
+      if (std::hypot(proj[i].x - qk[i].x, proj[i].y - qk[i].y) <= gate) inliers.push_back(static_cast<int>(i));
+  }
+  if (static_cast<int>(inliers.size()) < o.min_inliers) {
+    out.reason = "pnp_failed";
+    return out;
+  }
+  cv::Rodrigues(rvec, R_cv);
+  Mat3 R;
+  cv::cv2eigen(R_cv, R);
+  Iso3 T_C1_C0 = Iso3::Identity();
+  T_C1_C0.linear() = R;
+  T_C1_C0.translation() = Vec3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+  // Against the INS: a large disagreement means the PnP locked onto something moving.
+  const Iso3 d = T_C1_C0_ins.inverse() * T_C1_C0;
+  const double angle = Eigen::AngleAxisd(d.linear()).angle();
+  if (angle > o.max_correction_deg * kDegToRad || d.translation().norm() > o.max_correction_m) {
+    out.reason = "disagrees_with_ins";
+    return out;
+  }
+  out.T_W_Ccur = T_W_C0 * T_C1_C0.inverse();
+  out.inliers = static_cast<int>(inliers.size());
+  out.valid = true;
+  return out;
+}
+
+}  // namespace lidvel::fusion
