@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "common/error.hpp"
+#include "detect/extract.hpp"
 #include "ego/ego_motion.hpp"
 #include "eval/crispness.hpp"
 #include "undistort/undistort.hpp"
@@ -80,4 +81,33 @@ TEST(Crispness, KernelAndHandCases) {
   // Shifted: the two self-pairs give G(0), the two cross pairs G(0.1).
   EXPECT_NEAR(eval::Crispness({a, b}), 0.5 * (eval::CrispnessKernel(0) + eval::CrispnessKernel(0.1)), 1e-12);
   EXPECT_NEAR(eval::Chamfer(a, b), 0.1, 1e-12);
+}
+
+TEST(Extract, TheLocalGroundDecidesWhatIsTooLowNotTheBoxBottom) {
+  // A 4×2 m box whose bottom the detector put 0.10 m too high (z = 0.10); the road is at z = 0.
+  // Ground returns ring the box; the object's returns start 6 cm above the road (a sill).
+  PointCloud c;
+  for (int i = 0; i < 40; ++i) {
+    const double a = 2 * std::numbers::pi * i / 40;
+    c.push_back(Vec3(10 + 3.5 * std::cos(a), 2.2 * std::sin(a), 0.0), 0, 0.0, 0);   // the ring of road
+  }
+  const int first_object = static_cast<int>(c.size());
+  for (double z : {0.06, 0.08, 0.3, 1.0}) c.push_back(Vec3(10.5, 0.2, z), 0, 0.05, 0);
+  c.push_back(Vec3(10.2, -0.3, 0.01), 0, 0.05, 0);   // road seen under the margin: ground
+  detect::ObjectQuery q;
+  q.box.bottom_center = Vec3(10, 0, 0.10);
+  q.box.l = 4;
+  q.box.w = 2;
+  q.box.h = 1.5;
+  q.velocity = Vec3::Zero();
+  detect::ExtractOptions o;   // clearance 0.05 m above the local ground
+  const auto idx = detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o);
+  ASSERT_EQ(idx.size(), 1u);
+  // Against the box bottom (0.10 + 0.05) the sill returns at 0.06 and 0.08 would have been lost.
+  EXPECT_EQ(idx[0], (std::vector<int>{first_object, first_object + 1, first_object + 2, first_object + 3}));
+  // Without enough ground around, the box bottom stands in for the ground.
+  PointCloud lone;
+  for (int k = first_object; k < static_cast<int>(c.size()); ++k) lone.push_back(c.xyz[k], 0, 0.05, 0);
+  const auto idx2 = detect::ExtractObjectPoints(lone, 0.0, Vec3::Zero(), {q}, o);
+  EXPECT_EQ(idx2[0], (std::vector<int>{2, 3}));
 }

@@ -131,7 +131,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
       }
     }
   }
-  const auto object_points = detect::ExtractObjectPoints(world, in.t0, queries, o_.extract);
+  const auto object_points = detect::ExtractObjectPoints(world, in.t0, ctx.sensor_world, queries, o_.extract);
   timer.Lap("associate");
 
   // The camera's motion since the previous image, measured on the static scene; the INS poses
