@@ -1,5 +1,7 @@
 #include "ego/ego_motion.hpp"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -54,6 +56,35 @@ PointCloud ToWorld(const PointCloud& in, double t0, double t1, const PoseStream&
     for (size_t i = r.begin(); i != r.end(); ++i) out.xyz[i] = seg.At(t0 + in.t[i]) * (T_B_L * in.xyz[i]);
   });
   return out;
+}
+
+PoseStream SmoothPoses(const PoseStream& poses, double window_s, int min_samples) {
+  if (window_s <= 0 || poses.empty()) return poses;
+  const auto& in = poses.samples();
+  std::vector<StampedPose> out = in;
+  const double h = 0.5 * window_s;
+  size_t lo = 0, hi = 0;
+  for (size_t i = 0; i < in.size(); ++i) {
+    while (in[lo].t < in[i].t - h) ++lo;
+    while (hi + 1 < in.size() && in[hi + 1].t <= in[i].t + h) ++hi;
+    const int n = static_cast<int>(hi - lo + 1);
+    if (n < min_samples) continue;
+    // Quadratic in s = (t − t_i)/h; the value at s = 0 is the first coefficient.
+    Eigen::MatrixXd A(n, 3);
+    Eigen::MatrixXd Y(n, 6);
+    const Mat3 Ri_t = in[i].T.linear().transpose();
+    for (int k = 0; k < n; ++k) {
+      const StampedPose& p = in[lo + static_cast<size_t>(k)];
+      const double sk = (p.t - in[i].t) / h;
+      A.row(k) << 1.0, sk, sk * sk;
+      Y.row(k).head<3>() = p.T.translation().transpose();
+      Y.row(k).tail<3>() = LogSO3(Ri_t * p.T.linear()).transpose();
+    }
+    const Eigen::MatrixXd C = A.colPivHouseholderQr().solve(Y);
+    out[i].T.translation() = C.row(0).head<3>().transpose();
+    out[i].T.linear() = in[i].T.linear() * ExpSO3(C.row(0).tail<3>().transpose());
+  }
+  return PoseStream(std::move(out));
 }
 
 }  // namespace lidvel::ego

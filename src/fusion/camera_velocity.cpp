@@ -106,8 +106,44 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   std::vector<uchar> st1, st2;
   std::vector<float> err;
   const cv::Size win(o.lk_window_px, o.lk_window_px);
-  cv::calcOpticalFlowPyrLK(g0, g1, p0, p1, st1, err, win, o.lk_levels);
-  cv::calcOpticalFlowPyrLK(g1, g0, p1, back, st2, err, win, o.lk_levels);
+  // Start each track where the lidar velocity (v_depth) and the camera poses put it: a near,
+  // fast object moves tens of pixels between images, beyond what the pyramid finds on its own.
+  // Corners without a nearby return start from the median of the predicted displacements.
+  p1.resize(p0.size());
+  {
+    const Iso3 T_C1_W = cur.T_W_C.inverse();
+    std::vector<int> have;
+    std::vector<float> dx, dy;
+    for (size_t i = 0; i < p0.size(); ++i) {
+      const FeatureDepth fd = NearestDepth(pp, p0[i] + off, 3 * o.mask_radius_px + 2);
+      p1[i] = p0[i];
+      if (fd.depth <= 0) continue;
+      const Vec3 X1 = T_C1_W * (BackProject(p0[i] + off, fd.depth, prev.T_W_C, K) + dt * v_depth);
+      if (X1.z() <= 0.5) continue;
+      p1[i] = cv::Point2f(static_cast<float>(K.fx * X1.x() / X1.z() + K.cx), static_cast<float>(K.fy * X1.y() / X1.z() + K.cy)) - off;
+      dx.push_back(p1[i].x - p0[i].x);
+      dy.push_back(p1[i].y - p0[i].y);
+      have.push_back(static_cast<int>(i));
+    }
+    if (!dx.empty()) {
+      std::nth_element(dx.begin(), dx.begin() + static_cast<long>(dx.size() / 2), dx.end());
+      std::nth_element(dy.begin(), dy.begin() + static_cast<long>(dy.size() / 2), dy.end());
+      const cv::Point2f med(dx[dx.size() / 2], dy[dy.size() / 2]);
+      std::vector<bool> set(p0.size(), false);
+      for (int i : have) set[static_cast<size_t>(i)] = true;
+      for (size_t i = 0; i < p0.size(); ++i)
+        if (!set[i]) p1[i] = p0[i] + med;
+    }
+  }
+  const std::vector<cv::Point2f> p1_start = p1;
+  cv::calcOpticalFlowPyrLK(g0, g1, p0, p1, st1, err, win, o.lk_levels,
+                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01), cv::OPTFLOW_USE_INITIAL_FLOW);
+  // The way back starts from the same prediction, reversed — not from p0, which would make the
+  // forward–backward check pass by construction.
+  back.resize(p0.size());
+  for (size_t i = 0; i < p0.size(); ++i) back[i] = p1[i] - (p1_start[i] - p0[i]);
+  cv::calcOpticalFlowPyrLK(g1, g0, p1, back, st2, err, win, o.lk_levels,
+                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01), cv::OPTFLOW_USE_INITIAL_FLOW);
   std::vector<cv::Point2f> a, b;
   for (size_t i = 0; i < p0.size(); ++i) {
     if (!st1[i] || !st2[i]) continue;

@@ -42,6 +42,10 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
   const std::string ego_model = run["options"]["ego"]["model"].get<std::string>();
   ego::EgoOptions ego_opts;
   if (ego_model == "frame_constant_velocity") ego_opts.model = ego::EgoOptions::Model::kFrameConstantVelocity;
+  // The raw cloud as the run saw it: the same pose smoothing (runs written before the option: none).
+  const auto& ego_json = run["options"]["ego"];
+  const PoseStream poses =
+      ego::SmoothPoses(ds.poses(), ego_json.contains("smoothing_window_s") ? ego_json["smoothing_window_s"].get<double>() : 0.0);
 
   const Trajectories truth(ds.gt_objects());
   std::map<int, std::vector<TrackRow>> tracks_by_frame;
@@ -60,7 +64,7 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
     const fs::path cloud_path = run_dir / "clouds" / (FrameName(f.frame) + ".pcd");
     if (!fs::exists(cloud_path)) continue;  // skipped by the run
     const double t_ref = reference == "frame_end" ? f.t1 : reference == "camera" ? f.t0 + cam_offset : f.t0;
-    const PointCloud raw = ego::ToWorld(ds.LoadCloud(k), f.t0, f.t1, ds.poses(), ds.info().T_B_L, ego_opts);
+    const PointCloud raw = ego::ToWorld(ds.LoadCloud(k), f.t0, f.t1, poses, ds.info().T_B_L, ego_opts);
     const std::vector<int32_t> labels = ds.LoadLabels(k);
     if (labels.size() != raw.size())
       throw InputError((dataset_dir / "gt" / "labels" / (FrameName(f.frame) + ".bin")).string(), "frame " + std::to_string(f.frame),

@@ -8,6 +8,7 @@
 
 #include "common/error.hpp"
 #include "common/progress.hpp"
+#include "ego/ego_motion.hpp"
 #include "io/dataset.hpp"
 #include "io/detections_yaml.hpp"
 #include "io/run_output.hpp"
@@ -30,9 +31,10 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   const double period = 1.0 / ds.info().frame_rate_hz;
   std::map<int, std::vector<detect::CornerBox>> boxes;
   Detection2dDirectory boxes_2d;
+  const PoseStream poses = ego::SmoothPoses(ds.poses(), options.ego.smoothing_window_s);
   pipeline::DetectorInputs det_inputs;
   det_inputs.truth = &ds.gt_objects();
-  det_inputs.poses = &ds.poses();
+  det_inputs.poses = &poses;
   det_inputs.T_B_L = ds.info().T_B_L;
   det_inputs.has_camera = ds.info().camera.has_value();
   const bool file = options.detector == "file";
@@ -44,7 +46,7 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
     boxes_2d = ReadDetection2dDirectory(ds.dir() / "detections_2d", frame_t0, period);
     det_inputs.boxes_2d = &boxes_2d.boxes;
   }
-  pipeline::Pipeline pipe(options, rig, &ds.poses(), pipeline::MakeDetector(options, det_inputs));
+  pipeline::Pipeline pipe(options, rig, &poses, pipeline::MakeDetector(options, det_inputs));
   std::map<std::string, int> counters;
   if (boxes_2d.unmatched_files > 0) counters["detections_2d_files_without_frame"] = boxes_2d.unmatched_files;
   const bool needs_image = options.method == "fusion" || options.detector == "onnx" || options.detector_2d == "onnx";

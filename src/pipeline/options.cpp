@@ -96,6 +96,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps),
       Flag("lidar_with_centroid", o.lidar_with_centroid),
       Choice<Model>("ego.model", o.ego.model, {{"per_point", Model::kPerPoint}, {"frame_constant_velocity", Model::kFrameConstantVelocity}}),
+      Num("ego.smoothing_window_s", o.ego.smoothing_window_s),
       Num("oracle.center_sigma_m", o.oracle.center_sigma_m),
       Num("oracle.size_sigma_m", o.oracle.size_sigma_m),
       Num("oracle.heading_sigma_deg", o.oracle.heading_sigma_deg),
