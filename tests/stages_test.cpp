@@ -111,3 +111,31 @@ TEST(Extract, TheLocalGroundDecidesWhatIsTooLowNotTheBoxBottom) {
   const auto idx2 = detect::ExtractObjectPoints(lone, 0.0, Vec3::Zero(), {q}, o);
   EXPECT_EQ(idx2[0], (std::vector<int>{2, 3}));
 }
+
+TEST(Ego, PoseSmoothingKeepsSmoothMotionAndRemovesSampleNoise) {
+  // 200 Hz along x(t) = 5t + t² with yaw(t) = 0.3t: a quadratic the local fit reproduces exactly.
+  // Alternating ±1 cm / ±0.02° on every other sample is what it must remove: a quadratic fit over
+  // n samples with an alternating ±e passes less than e·3/n of it (n = 41 in 0.2 s here).
+  std::vector<StampedPose> clean, noisy;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = 0.005 * i, sgn = i % 2 ? 1.0 : -1.0;
+    const Iso3 T = MakePose(Vec3(5 * t + t * t, 0, 0), Eigen::AngleAxisd(0.3 * t, Vec3::UnitZ()).toRotationMatrix());
+    clean.push_back({t, T});
+    noisy.push_back({t, MakePose(T.translation() + Vec3(0, 0.01 * sgn, 0),
+                                 T.linear() * Eigen::AngleAxisd(sgn * 0.02 * kDegToRad, Vec3::UnitX()).toRotationMatrix())});
+  }
+  const PoseStream exact = ego::SmoothPoses(PoseStream(clean), 0.2);
+  const PoseStream smoothed = ego::SmoothPoses(PoseStream(noisy), 0.2);
+  for (int i = 20; i <= 180; i += 7) {
+    const double t = 0.005 * i;
+    EXPECT_LT((exact.At(t).translation() - clean[i].T.translation()).norm(), 1e-9);
+    EXPECT_LT((smoothed.At(t).translation() - clean[i].T.translation()).norm(), 0.01 * 3 / 41.0);
+    const double angle = Eigen::AngleAxisd(smoothed.At(t).linear().transpose() * clean[i].T.linear()).angle();
+    EXPECT_LT(angle, 0.02 * kDegToRad * 3 / 41.0);
+  }
+  // A pose per frame (10 Hz) has too few samples in 0.2 s: left as it is.
+  std::vector<StampedPose> sparse;
+  for (int i = 0; i < 10; ++i) sparse.push_back(noisy[static_cast<size_t>(20 * i)]);
+  const PoseStream kept = ego::SmoothPoses(PoseStream(sparse), 0.2);
+  for (size_t i = 0; i < sparse.size(); ++i) EXPECT_EQ(kept.samples()[i].T.matrix(), sparse[i].T.matrix());
+}
