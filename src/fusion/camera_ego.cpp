@@ -72,10 +72,24 @@ CameraEgoMotion EstimateCameraEgoMotion(const cv::Mat& g0, const cv::Mat& g1, co
   const cv::Size win(o.lk_window_px, o.lk_window_px);
   // Tracked on the half-resolution pair too (sub-pixel there is still a fifth of a pixel here, and
   // the PnP averages over the corners), in its coordinates.
-  std::vector<cv::Point2f> hq0(q0.size());
-  for (size_t i = 0; i < q0.size(); ++i) hq0[i] = 0.5f * (q0[i] - cv::Point2f(0.5f, 0.5f));
-  cv::calcOpticalFlowPyrLK(h0, h1, hq0, q1, s1, err, win, o.lk_levels - 1);
-  cv::calcOpticalFlowPyrLK(h1, h0, q1, back, s2, err, win, o.lk_levels - 1);
+  // Each track starts where the INS relative pose puts it (a turning ego rotates the whole image
+  // by tens of pixels per frame); the way back starts from the same prediction reversed.
+  const Iso3 T_C1_C0_guess = T_W_C1_ins.inverse() * T_W_C0;
+  std::vector<cv::Point2f> hq0(q0.size()), start(q0.size());
+  q1.resize(q0.size());
+  back.resize(q0.size());
+  for (size_t i = 0; i < q0.size(); ++i) {
+    hq0[i] = 0.5f * (q0[i] - cv::Point2f(0.5f, 0.5f));
+    const Vec3 Y = T_C1_C0_guess * Vec3(X[i].x, X[i].y, X[i].z);
+    const cv::Point2f pred = Y.z() > 0.5 ? cv::Point2f(static_cast<float>(K.fx * Y.x() / Y.z() + K.cx), static_cast<float>(K.fy * Y.y() / Y.z() + K.cy))
+                                         : q0[i];
+    start[i] = 0.5f * (pred - cv::Point2f(0.5f, 0.5f));
+    q1[i] = start[i];
+  }
+  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  cv::calcOpticalFlowPyrLK(h0, h1, hq0, q1, s1, err, win, o.lk_levels - 1, term, cv::OPTFLOW_USE_INITIAL_FLOW);
+  for (size_t i = 0; i < q0.size(); ++i) back[i] = q1[i] - (start[i] - hq0[i]);
+  cv::calcOpticalFlowPyrLK(h1, h0, q1, back, s2, err, win, o.lk_levels - 1, term, cv::OPTFLOW_USE_INITIAL_FLOW);
   for (size_t i = 0; i < q0.size(); ++i) {
     q1[i] = 2.0f * q1[i] + cv::Point2f(0.5f, 0.5f);
     back[i] = 2.0f * back[i] + cv::Point2f(0.5f, 0.5f);
@@ -92,7 +106,7 @@ CameraEgoMotion EstimateCameraEgoMotion(const cv::Mat& g0, const cv::Mat& g1, co
     return out;
   }
   // PnP of camera k against the points in camera k−1's frame, from the INS guess.
-  const Iso3 T_C1_C0_ins = T_W_C1_ins.inverse() * T_W_C0;
+  const Iso3& T_C1_C0_ins = T_C1_C0_guess;
   cv::Mat R_cv, rvec, tvec;
   cv::eigen2cv(Eigen::Matrix3d(T_C1_C0_ins.linear()), R_cv);
   cv::Rodrigues(R_cv, rvec);

@@ -41,7 +41,7 @@ std::string RunBench(const fs::path& dataset_in, const fs::path& work, bool prog
     sim::GenerateDataset(ResolveSuite("demo").front(), dataset, {true, progress});
   }
   out += fmt::format("Time per stage on {} (ms per frame; 2-core machine)\n\n", dataset.string());
-  out += fmt::format("| method | detector | ego | detect | associate | velocity | track | undistort | frame mean | frame p95 |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  out += fmt::format("| method | detector | ego | detect | associate | camera ego-motion | velocity (+ camera) | track | undistort | frame mean | frame p95 |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& [method, det] : std::vector<std::pair<std::string, std::string>>{
            {"lidar", "oracle"}, {"fusion", "oracle"}, {"lidar", "cluster"}}) {
     pipeline::PipelineOptions o;
@@ -56,8 +56,8 @@ std::string RunBench(const fs::path& dataset_in, const fs::path& work, bool prog
     const nlohmann::json j = nlohmann::json::parse(in);
     const auto& t = j["time_per_stage"];
     auto ms = [&](const char* k) { return t.contains(k) ? t[k]["mean_ms"].get<double>() : 0.0; };
-    out += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", method, det, ms("ego"), ms("detect"),
-                       ms("associate"), ms("velocity"), ms("track"), ms("undistort"), ms("frame"),
+    out += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", method, det, ms("ego"),
+                       ms("detect"), ms("associate"), ms("camera_ego"), ms("velocity"), ms("track"), ms("undistort"), ms("frame"),
                        t["frame"]["p95_ms"].get<double>());
   }
   out += "\nLidar solver, the paper's cost on the same points and voxel sets (µs per solve)\n\n"
