@@ -1,5 +1,7 @@
 #include "fusion/camera_ego.hpp"
 
+#include "fusion/klt.hpp"
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
@@ -66,40 +68,25 @@ CameraEgoMotion EstimateCameraEgoMotion(const cv::Mat& g0, const cv::Mat& g1, co
     out.reason = "few_static_features";
     return out;
   }
-  std::vector<cv::Point2f> q1, back;
-  std::vector<uchar> s1, s2;
-  std::vector<float> err;
-  const cv::Size win(o.lk_window_px, o.lk_window_px);
   // Tracked on the half-resolution pair too (sub-pixel there is still a fifth of a pixel here, and
-  // the PnP averages over the corners), in its coordinates.
-  // Each track starts where the INS relative pose puts it (a turning ego rotates the whole image
-  // by tens of pixels per frame); the way back starts from the same prediction reversed.
+  // the PnP averages over the corners), in its coordinates. Each track starts where the INS
+  // relative pose puts it (a turning ego rotates the whole image by tens of pixels per frame).
   const Iso3 T_C1_C0_guess = T_W_C1_ins.inverse() * T_W_C0;
   std::vector<cv::Point2f> hq0(q0.size()), start(q0.size());
-  q1.resize(q0.size());
-  back.resize(q0.size());
   for (size_t i = 0; i < q0.size(); ++i) {
     hq0[i] = 0.5f * (q0[i] - cv::Point2f(0.5f, 0.5f));
     const Vec3 Y = T_C1_C0_guess * Vec3(X[i].x, X[i].y, X[i].z);
     const cv::Point2f pred = Y.z() > 0.5 ? cv::Point2f(static_cast<float>(K.fx * Y.x() / Y.z() + K.cx), static_cast<float>(K.fy * Y.y() / Y.z() + K.cy))
                                          : q0[i];
     start[i] = 0.5f * (pred - cv::Point2f(0.5f, 0.5f));
-    q1[i] = start[i];
   }
-  const cv::TermCriteria term(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-  cv::calcOpticalFlowPyrLK(h0, h1, hq0, q1, s1, err, win, o.lk_levels - 1, term, cv::OPTFLOW_USE_INITIAL_FLOW);
-  for (size_t i = 0; i < q0.size(); ++i) back[i] = q1[i] - (start[i] - hq0[i]);
-  cv::calcOpticalFlowPyrLK(h1, h0, q1, back, s2, err, win, o.lk_levels - 1, term, cv::OPTFLOW_USE_INITIAL_FLOW);
-  for (size_t i = 0; i < q0.size(); ++i) {
-    q1[i] = 2.0f * q1[i] + cv::Point2f(0.5f, 0.5f);
-    back[i] = 2.0f * back[i] + cv::Point2f(0.5f, 0.5f);
-  }
+  const KltTracks tracks = TrackForwardBackward(h0, h1, hq0, start, o.lk_window_px, o.lk_levels - 1, 0.5 * o.forward_backward_px);
   std::vector<cv::Point3f> Xk;
   std::vector<cv::Point2f> qk;
   for (size_t i = 0; i < q0.size(); ++i)
-    if (s1[i] && s2[i] && std::hypot(back[i].x - q0[i].x, back[i].y - q0[i].y) <= o.forward_backward_px) {
+    if (tracks.ok[i]) {
       Xk.push_back(X[i]);
-      qk.push_back(q1[i]);
+      qk.push_back(2.0f * tracks.p1[i] + cv::Point2f(0.5f, 0.5f));
     }
   if (static_cast<int>(qk.size()) < o.min_inliers) {
     out.reason = "few_static_features";

@@ -1,5 +1,7 @@
 #include "fusion/camera_velocity.hpp"
 
+#include "fusion/klt.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
@@ -102,14 +104,10 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
     out.reason = "few_features";
     return out;
   }
-  std::vector<cv::Point2f> p1, back;
-  std::vector<uchar> st1, st2;
-  std::vector<float> err;
-  const cv::Size win(o.lk_window_px, o.lk_window_px);
   // Start each track where the lidar velocity (v_depth) and the camera poses put it: a near,
   // fast object moves tens of pixels between images, beyond what the pyramid finds on its own.
   // Corners without a nearby return start from the median of the predicted displacements.
-  p1.resize(p0.size());
+  std::vector<cv::Point2f> p1(p0.size());
   {
     const Iso3 T_C1_W = cur.T_W_C.inverse();
     std::vector<int> have;
@@ -135,22 +133,12 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
         if (!set[i]) p1[i] = p0[i] + med;
     }
   }
-  const std::vector<cv::Point2f> p1_start = p1;
-  cv::calcOpticalFlowPyrLK(g0, g1, p0, p1, st1, err, win, o.lk_levels,
-                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01), cv::OPTFLOW_USE_INITIAL_FLOW);
-  // The way back starts from the same prediction, reversed — not from p0, which would make the
-  // forward–backward check pass by construction.
-  back.resize(p0.size());
-  for (size_t i = 0; i < p0.size(); ++i) back[i] = p1[i] - (p1_start[i] - p0[i]);
-  cv::calcOpticalFlowPyrLK(g1, g0, p1, back, st2, err, win, o.lk_levels,
-                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01), cv::OPTFLOW_USE_INITIAL_FLOW);
+  const KltTracks tracks = TrackForwardBackward(g0, g1, p0, p1, o.lk_window_px, o.lk_levels, o.forward_backward_px);
   std::vector<cv::Point2f> a, b;
   for (size_t i = 0; i < p0.size(); ++i) {
-    if (!st1[i] || !st2[i]) continue;
-    const double fb = std::hypot(back[i].x - p0[i].x, back[i].y - p0[i].y);
-    if (fb > o.forward_backward_px) continue;
+    if (!tracks.ok[i]) continue;
     a.push_back(p0[i] + off);
-    b.push_back(p1[i] + off);
+    b.push_back(tracks.p1[i] + off);
   }
   if (static_cast<int>(a.size()) < o.min_features) {
     out.reason = "few_features";
