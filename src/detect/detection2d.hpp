@@ -2,6 +2,7 @@
 // 2D detections (SPEC §3.2, §5): image boxes from a file or a network, associated with the 3D
 // boxes by the IoU of the 3D box projected into the image (Hungarian assignment). A matched 2D box
 // becomes the object's camera ROI; an unmatched one can seed a 3D box from its frustum.
+#include <algorithm>
 #include <optional>
 #include <string>
 #include <vector>

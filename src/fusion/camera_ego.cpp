@@ -71,11 +71,11 @@ CameraEgoMotion EstimateCameraEgoMotion(const cv::Mat& g0, const cv::Mat& g1, co
   // Tracked on the half-resolution pair too (sub-pixel there is still a fifth of a pixel here, and
   // the PnP averages over the corners), in its coordinates. Each track starts where the INS
   // relative pose puts it (a turning ego rotates the whole image by tens of pixels per frame).
-  const Iso3 T_C1_C0_guess = T_W_C1_ins.inverse() * T_W_C0;
+  const Iso3 T_C1_C0_ins = T_W_C1_ins.inverse() * T_W_C0;
   std::vector<cv::Point2f> hq0(q0.size()), start(q0.size());
   for (size_t i = 0; i < q0.size(); ++i) {
     hq0[i] = 0.5f * (q0[i] - cv::Point2f(0.5f, 0.5f));
-    const Vec3 Y = T_C1_C0_guess * Vec3(X[i].x, X[i].y, X[i].z);
+    const Vec3 Y = T_C1_C0_ins * Vec3(X[i].x, X[i].y, X[i].z);
     const cv::Point2f pred = Y.z() > 0.5 ? cv::Point2f(static_cast<float>(K.fx * Y.x() / Y.z() + K.cx), static_cast<float>(K.fy * Y.y() / Y.z() + K.cy))
                                          : q0[i];
     start[i] = 0.5f * (pred - cv::Point2f(0.5f, 0.5f));
@@ -93,7 +93,6 @@ CameraEgoMotion EstimateCameraEgoMotion(const cv::Mat& g0, const cv::Mat& g1, co
     return out;
   }
   // PnP of camera k against the points in camera k−1's frame, from the INS guess.
-  const Iso3& T_C1_C0_ins = T_C1_C0_guess;
   cv::Mat R_cv, rvec, tvec;
   cv::eigen2cv(Eigen::Matrix3d(T_C1_C0_ins.linear()), R_cv);
   cv::Rodrigues(R_cv, rvec);

@@ -104,41 +104,41 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
     out.reason = "few_features";
     return out;
   }
+  // Each corner's depth in image k−1 from its nearest lidar return, looked up once.
+  std::vector<FeatureDepth> depth0(p0.size());
+  for (size_t i = 0; i < p0.size(); ++i) depth0[i] = NearestDepth(pp, p0[i] + off, 3 * o.mask_radius_px + 2);
   // Start each track where the lidar velocity (v_depth) and the camera poses put it: a near,
   // fast object moves tens of pixels between images, beyond what the pyramid finds on its own.
   // Corners without a nearby return start from the median of the predicted displacements.
+  const Iso3 T_Ccur_W = cur.T_W_C.inverse();
   std::vector<cv::Point2f> p1(p0.size());
-  {
-    const Iso3 T_C1_W = cur.T_W_C.inverse();
-    std::vector<int> have;
-    std::vector<float> dx, dy;
-    for (size_t i = 0; i < p0.size(); ++i) {
-      const FeatureDepth fd = NearestDepth(pp, p0[i] + off, 3 * o.mask_radius_px + 2);
-      p1[i] = p0[i];
-      if (fd.depth <= 0) continue;
-      const Vec3 X1 = T_C1_W * (BackProject(p0[i] + off, fd.depth, prev.T_W_C, K) + dt * v_depth);
-      if (X1.z() <= 0.5) continue;
-      p1[i] = cv::Point2f(static_cast<float>(K.fx * X1.x() / X1.z() + K.cx), static_cast<float>(K.fy * X1.y() / X1.z() + K.cy)) - off;
-      dx.push_back(p1[i].x - p0[i].x);
-      dy.push_back(p1[i].y - p0[i].y);
-      have.push_back(static_cast<int>(i));
-    }
-    if (!dx.empty()) {
-      std::nth_element(dx.begin(), dx.begin() + static_cast<long>(dx.size() / 2), dx.end());
-      std::nth_element(dy.begin(), dy.begin() + static_cast<long>(dy.size() / 2), dy.end());
-      const cv::Point2f med(dx[dx.size() / 2], dy[dy.size() / 2]);
-      std::vector<bool> set(p0.size(), false);
-      for (int i : have) set[static_cast<size_t>(i)] = true;
-      for (size_t i = 0; i < p0.size(); ++i)
-        if (!set[i]) p1[i] = p0[i] + med;
-    }
+  std::vector<bool> predicted(p0.size(), false);
+  std::vector<float> dx, dy;
+  for (size_t i = 0; i < p0.size(); ++i) {
+    p1[i] = p0[i];
+    if (depth0[i].depth <= 0) continue;
+    const Vec3 X1 = T_Ccur_W * (BackProject(p0[i] + off, depth0[i].depth, prev.T_W_C, K) + dt * v_depth);
+    if (X1.z() <= 0.5) continue;
+    p1[i] = cv::Point2f(static_cast<float>(K.fx * X1.x() / X1.z() + K.cx), static_cast<float>(K.fy * X1.y() / X1.z() + K.cy)) - off;
+    predicted[i] = true;
+    dx.push_back(p1[i].x - p0[i].x);
+    dy.push_back(p1[i].y - p0[i].y);
+  }
+  if (!dx.empty()) {
+    std::nth_element(dx.begin(), dx.begin() + static_cast<long>(dx.size() / 2), dx.end());
+    std::nth_element(dy.begin(), dy.begin() + static_cast<long>(dy.size() / 2), dy.end());
+    const cv::Point2f med(dx[dx.size() / 2], dy[dy.size() / 2]);
+    for (size_t i = 0; i < p0.size(); ++i)
+      if (!predicted[i]) p1[i] = p0[i] + med;
   }
   const KltTracks tracks = TrackForwardBackward(g0, g1, p0, p1, o.lk_window_px, o.lk_levels, o.forward_backward_px);
   std::vector<cv::Point2f> a, b;
+  std::vector<size_t> source;   // the corner each surviving track started from
   for (size_t i = 0; i < p0.size(); ++i) {
     if (!tracks.ok[i]) continue;
     a.push_back(p0[i] + off);
     b.push_back(tracks.p1[i] + off);
+    source.push_back(i);
   }
   if (static_cast<int>(a.size()) < o.min_features) {
     out.reason = "few_features";
@@ -150,22 +150,20 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
     out.reason = "few_features";
     return out;
   }
-  // Each feature's depth in image k−1 from its nearest lidar return; its depth in image k from
-  // that 3D point carried by v_depth into camera k (the lidar's radial velocity is accurate; a
-  // depth taken from the returns of frame k could come from another surface of the object).
-  const Iso3 T_Ccur_W = cur.T_W_C.inverse();
+  // Back-projection at the corner's depth in image k−1; its depth in image k from that 3D point
+  // carried by v_depth into camera k (the lidar's radial velocity is accurate; a depth taken from
+  // the returns of frame k could come from another surface of the object).
   std::vector<Vec3> vel;
-  std::vector<double> depth_rel;   // each feature's relative depth uncertainty
+  std::vector<double> depth_rel;   // each kept feature's relative depth uncertainty, beside vel
   for (size_t i = 0; i < a.size(); ++i) {
     if (!inlier[i]) continue;
-    const FeatureDepth fd = NearestDepth(pp, a[i], 3 * o.mask_radius_px + 2);
-    const double d0 = fd.depth;
-    if (d0 <= 0) continue;
-    depth_rel.push_back(std::max(o.depth_sigma_rel, fd.spread / d0));
-    const Vec3 X0 = BackProject(a[i], d0, prev.T_W_C, K);
+    const FeatureDepth& fd = depth0[source[i]];
+    if (fd.depth <= 0) continue;
+    const Vec3 X0 = BackProject(a[i], fd.depth, prev.T_W_C, K);
     const double d1 = (T_Ccur_W * (X0 + dt * v_depth)).z();
     if (d1 <= 0.5) continue;
     vel.push_back((BackProject(b[i], d1, cur.T_W_C, K) - X0) / dt);
+    depth_rel.push_back(std::max(o.depth_sigma_rel, fd.spread / fd.depth));
   }
   const int n = static_cast<int>(vel.size());
   if (n < o.min_features) {

@@ -97,11 +97,13 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   ctx.t0 = in.t0;
   ctx.t1 = in.t1;
   ctx.points_world = &world;
-  ctx.sensor_world = (poses_->At(in.t0) * T_B_L_).translation();
+  const Iso3 T_W_B0 = poses_->At(in.t0);
+  const Iso3 T_W_C = T_W_B0 * rig_.T_B_C;   // camera pose at the image time
+  ctx.sensor_world = (T_W_B0 * T_B_L_).translation();
   ctx.image = in.image;
   if (rig_.camera) {
     ctx.camera = &*rig_.camera;
-    ctx.T_W_C = poses_->At(in.t0) * rig_.T_B_C;
+    ctx.T_W_C = T_W_C;
   }
   const std::vector<detect::Detection> dets = detector_->Detect(ctx);
   timer.Lap("detect");
@@ -112,7 +114,6 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     if (in.image->channels() == 3) cv::cvtColor(*in.image, gray, cv::COLOR_BGR2GRAY);
     else gray = *in.image;
   }
-  const Iso3 T_W_C = poses_->At(in.t0) * rig_.T_B_C;
   tracker_.Predict(t_meas);
   const std::vector<int> assoc = tracker_.Associate(dets);
   std::vector<detect::ObjectQuery> queries(dets.size());
