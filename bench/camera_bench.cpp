@@ -72,11 +72,9 @@ void CameraStage(benchmark::State& state, bool with_ego) {
       const auto e = fusion::EstimateCameraEgoMotion(s.gray[0], s.gray[1], s.statics, s.T_W_C[0], s.T_W_C[1], s.K, {});
       ego_valid = e.valid;
     }
-    for (int i = 0; i < 6; ++i) {
-      const auto r = fusion::EstimateCameraVelocity({&s.gray[0], s.T_W_C[0], s.pts[0][i]}, {&s.gray[1], s.T_W_C[1], s.pts[1][i]},
-                                                    s.K, 0.1, s.v[i], o);
-      valid += r.valid;
-    }
+    std::vector<fusion::CameraRequest> requests;
+    for (int i = 0; i < 6; ++i) requests.push_back({{&s.gray[0], s.T_W_C[0], s.pts[0][i], {}}, {&s.gray[1], s.T_W_C[1], s.pts[1][i], {}}, 0.1, s.v[i]});
+    for (const auto& r : fusion::EstimateCameraVelocities(requests, s.K, o)) valid += r.valid;
   }
   state.counters["objects_measured"] = valid;
   if (with_ego) state.counters["ego_measured"] = ego_valid;

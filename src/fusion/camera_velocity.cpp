@@ -7,6 +7,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
+#include <tbb/parallel_for.h>
 
 namespace lidvel::fusion {
 
@@ -217,6 +218,16 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   out.v = mean;
   out.features = m;
   out.valid = true;
+  return out;
+}
+
+std::vector<CameraVelocity> EstimateCameraVelocities(const std::vector<CameraRequest>& requests, const CameraIntrinsics& K,
+                                                     const CameraVelocityOptions& o) {
+  std::vector<CameraVelocity> out(requests.size());
+  tbb::parallel_for(size_t{0}, requests.size(), [&](size_t i) {
+    const CameraRequest& q = requests[i];
+    out[i] = EstimateCameraVelocity(q.prev, q.cur, K, q.dt_s, q.v_depth, o);
+  });
   return out;
 }
 

@@ -19,8 +19,8 @@ struct CameraVelocityOptions {
   // forward–backward check and the RANSAC remove what does not track.
   double corner_quality = 0.001;
   double corner_min_distance_px = 4.0;
-  int lk_window_px = 21;
-  int lk_levels = 3;
+  int lk_window_px = 11;
+  int lk_levels = 2;
   double forward_backward_px = 0.7;     // a track must come back to within this
   double ransac_px = 1.0;               // similarity RANSAC inlier threshold
   int min_features = 8;                 // fewer surviving tracks: no camera measurement
@@ -62,5 +62,17 @@ struct CameraVelocity {
 // image k−1 to image k for its depth there; only its component along the viewing ray matters.
 CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
                                       double dt_s, const Vec3& v_depth, const CameraVelocityOptions& options);
+
+// One object's camera measurement to make: its two views, the time between the images, v_depth.
+struct CameraRequest {
+  CameraView prev, cur;
+  double dt_s = 0;
+  Vec3 v_depth = Vec3::Zero();
+};
+
+// The camera stage of a frame: every object's EstimateCameraVelocity, the objects in parallel
+// (each result depends only on its own request, so the output does not depend on the scheduling).
+std::vector<CameraVelocity> EstimateCameraVelocities(const std::vector<CameraRequest>& requests, const CameraIntrinsics& K,
+                                                     const CameraVelocityOptions& options);
 
 }  // namespace lidvel::fusion

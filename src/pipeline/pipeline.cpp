@@ -149,6 +149,14 @@ FrameResult Pipeline::Process(const FrameInput& in) {
 
   // 3. A velocity measurement per detection.
   std::vector<track::BoxMeasurement> meas(dets.size());
+  // Camera measurements to make once every lidar velocity is known, and what each needs after.
+  struct CameraPending {
+    size_t detection;
+    Vec3 radial;                    // sensor → corrected centroid: the camera's tangential plane is across it
+    const track::Track* track;
+  };
+  std::vector<fusion::CameraRequest> camera_requests;
+  std::vector<CameraPending> camera_pending;
   std::vector<Vec3> centroids(dets.size(), Vec3::Zero());
   // The time each centroid describes: the mean point time of a raw cloud, t0 of a corrected one.
   std::vector<double> centroid_t(dets.size(), in.t0);
@@ -221,32 +229,8 @@ FrameResult Pipeline::Process(const FrameInput& in) {
               cur.relative_rotation_sigma_rad = o_.camera_ego.relative_rotation_sigma_deg * kDegToRad;
               cur.relative_translation_sigma_m = o_.camera_ego.relative_translation_sigma_m;
             }
-            const fusion::CameraVelocity cv = fusion::EstimateCameraVelocity(prev, cur, *rig_.camera, in.t0 - mem->second.t, lv.v, o_.camera);
-            const Vec3 radial = c_now - ctx.sensor_world;
-            bool consistent = cv.valid;
-            if (cv.valid) {
-              // Innovation gate in the tangential plane: a camera velocity that neither the lidar's
-              // nor (for an established track) the track's prediction can explain — features on
-              // the background or an occluder, a wrong depth — is dropped, not fused. Gating on the
-              // prediction also breaks the loop of a misplaced mask feeding a wrong velocity.
-              const auto B = fusion::TangentBasis(radial);
-              auto passes = [&](const Vec3& v_ref, const Mat3& cov_ref) {
-                const Eigen::Vector2d e = B * (cv.v - v_ref);
-                const Eigen::Matrix2d S = B * (cv.covariance + cov_ref) * B.transpose();
-                return e.dot(S.ldlt().solve(e)) <= o_.camera.gate_chi2;
-              };
-              consistent = passes(meas[d].velocity.value(), meas[d].velocity_covariance) &&
-                           (tr.hits < o_.tracker.min_hits || passes(tr.kf.velocity(), tr.kf.velocity_covariance()));
-            }
-            if (consistent) {
-              const fusion::Gaussian3 f = fusion::FuseInformation({meas[d].velocity.value(), meas[d].velocity_covariance},
-                                                                  {cv.v, cv.covariance}, radial);
-              meas[d].velocity = f.mean;
-              meas[d].velocity_covariance = f.covariance;
-              ++r.counters["camera_used"];
-            } else {
-              reason = cv.valid ? "inconsistent" : cv.reason;
-            }
+            camera_requests.push_back({prev, cur, in.t0 - mem->second.t, lv.v});
+            camera_pending.push_back({d, c_now - ctx.sensor_world, &tr});
           }
           if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
         }
@@ -266,6 +250,42 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         meas[d].velocity_covariance = Mat3::Identity() * o_.centroid_velocity_sigma_mps * o_.centroid_velocity_sigma_mps;
       }
     }
+  }
+  // The camera stage: every object's image measurement at once, then each gated and fused.
+  const std::vector<fusion::CameraVelocity> camera_results =
+      camera_requests.empty() ? std::vector<fusion::CameraVelocity>{} : fusion::EstimateCameraVelocities(camera_requests, *rig_.camera, o_.camera);
+  for (size_t q = 0; q < camera_pending.size(); ++q) {
+    const CameraPending& pend = camera_pending[q];
+    const fusion::CameraVelocity& cv = camera_results[q];
+    const Vec3& radial = pend.radial;
+    const auto& tr = *pend.track;
+    const size_t d = pend.detection;
+    std::string reason;
+    bool consistent = cv.valid;
+    if (cv.valid) {
+      // Innovation gate in the tangential plane: a camera velocity that neither the lidar's
+      // nor (for an established track) the track's prediction can explain — features on
+      // the background or an occluder, a wrong depth — is dropped, not fused. Gating on the
+      // prediction also breaks the loop of a misplaced mask feeding a wrong velocity.
+      const auto B = fusion::TangentBasis(radial);
+      auto passes = [&](const Vec3& v_ref, const Mat3& cov_ref) {
+        const Eigen::Vector2d e = B * (cv.v - v_ref);
+        const Eigen::Matrix2d S = B * (cv.covariance + cov_ref) * B.transpose();
+        return e.dot(S.ldlt().solve(e)) <= o_.camera.gate_chi2;
+      };
+      consistent = passes(meas[d].velocity.value(), meas[d].velocity_covariance) &&
+                   (tr.hits < o_.tracker.min_hits || passes(tr.kf.velocity(), tr.kf.velocity_covariance()));
+    }
+    if (consistent) {
+      const fusion::Gaussian3 f = fusion::FuseInformation({meas[d].velocity.value(), meas[d].velocity_covariance},
+                                                          {cv.v, cv.covariance}, radial);
+      meas[d].velocity = f.mean;
+      meas[d].velocity_covariance = f.covariance;
+      ++r.counters["camera_used"];
+    } else {
+      reason = cv.valid ? "inconsistent" : cv.reason;
+    }
+    if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
   }
   timer.Lap("velocity");
 
