@@ -1,6 +1,7 @@
-// Ego undistortion, object undistortion and crispness against hand-solved cases.
+// Ego undistortion, object extraction, object undistortion and crispness against hand-solved cases.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -110,6 +111,52 @@ TEST(Extract, TheLocalGroundDecidesWhatIsTooLowNotTheBoxBottom) {
   for (int k = first_object; k < static_cast<int>(c.size()); ++k) lone.push_back(c.xyz[k], 0, 0.05, 0);
   const auto idx2 = detect::ExtractObjectPoints(lone, 0.0, Vec3::Zero(), {q}, o);
   EXPECT_EQ(idx2[0], (std::vector<int>{2, 3}));
+}
+
+TEST(Extract, TheTrackBoxRescuesAFaceTheDetectionMissedAndLowReturnsUnderTheObjectAreClaimed) {
+  // A 4 m × 2 m car, length along y, its near side at x = 9 (sensor at the origin), seen as a
+  // 5 × 5 grid of returns on that side (z 0.3 … 1.1) and a row of 5 tyre/sill returns at z = 0.02.
+  // The road is at z = 0 all around. The detection is 0.40 m too far (centre x = 10.4): its box
+  // grown by the 0.25 m margin starts at x = 9.15 and misses the whole side; the track's
+  // predicted box (centre x = 10.0) holds it.
+  PointCloud c;
+  for (int i = 0; i < 48; ++i) {
+    const double a = 2 * std::numbers::pi * i / 48;
+    c.push_back(Vec3(10 + 3.6 * std::cos(a), 3.2 * std::sin(a), 0.0), 0, 0.0, 0);   // road ring
+  }
+  const int side = static_cast<int>(c.size());
+  for (int iy = 0; iy < 5; ++iy)
+    for (int iz = 0; iz < 5; ++iz) c.push_back(Vec3(9.0, -1.6 + 0.8 * iy, 0.3 + 0.2 * iz), 0, 0.05, 0);
+  const int low = static_cast<int>(c.size());
+  for (int iy = 0; iy < 5; ++iy) c.push_back(Vec3(9.01, -1.6 + 0.8 * iy, 0.02), 0, 0.05, 0);
+  const int road_in_front = static_cast<int>(c.size());
+  c.push_back(Vec3(8.8, 0.0, 0.01), 0, 0.05, 0);   // road 0.2 m in front of the side: not the car
+  detect::ObjectQuery q;
+  q.box.bottom_center = Vec3(10.4, 0, 0);
+  q.box.yaw = std::numbers::pi / 2;
+  q.box.l = 4;
+  q.box.w = 2;
+  q.box.h = 1.5;
+  q.velocity = Vec3::Zero();
+  detect::ExtractOptions o;
+  o.claim_low_points = false;
+  EXPECT_TRUE(detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o)[0].empty());
+  Box3 predicted = q.box;
+  predicted.bottom_center.x() = 10.0;
+  q.track_box = predicted;
+  std::vector<int> want_side;
+  for (int i = side; i < low; ++i) want_side.push_back(i);
+  EXPECT_EQ(detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o)[0], want_side);
+  // The low returns lie within the span of the side's own returns (grown by 5 cm): claimed,
+  // apart from the shape points when asked; the road in front is outside the span: not.
+  o.claim_low_points = true;
+  std::vector<std::vector<int>> low_points;
+  EXPECT_EQ(detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o, &low_points)[0], want_side);
+  ASSERT_EQ(low_points.size(), 1u);
+  EXPECT_EQ(low_points[0], (std::vector<int>{low, low + 1, low + 2, low + 3, low + 4}));
+  const auto merged = detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o)[0];
+  EXPECT_EQ(merged.size(), want_side.size() + 5);
+  EXPECT_EQ(std::count(merged.begin(), merged.end(), road_in_front), 0);
 }
 
 TEST(Ego, PoseSmoothingKeepsSmoothMotionAndRemovesSampleNoise) {

@@ -11,7 +11,7 @@ namespace lidvel::detect {
 constexpr double kReachSlack_s = 0.2;
 
 std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0, const Vec3& c_sensor, const std::vector<ObjectQuery>& qs,
-                                                  const ExtractOptions& o) {
+                                                  const ExtractOptions& o, std::vector<std::vector<int>>* low_out) {
   std::vector<std::vector<int>> out(qs.size());
   std::vector<double> reach(qs.size());
   for (size_t q = 0; q < qs.size(); ++q) {
@@ -44,6 +44,7 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
     std::nth_element(z.begin(), z.begin() + static_cast<long>(z.size() / 3), z.end());
     ground[q] = z[z.size() / 3];
   }
+  std::vector<char> assigned(c.size(), 1);
   for (size_t i = 0; i < c.size(); ++i) {
     int best = -1;
     double best_d = std::numeric_limits<double>::infinity();
@@ -55,11 +56,59 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
       if (d > reach[q] || d >= best_d) continue;
       const double m = Q.velocity ? o.margin_m : o.margin_no_velocity_m;
       const double clearance = o.ground_clearance_m + o.ground_clearance_per_m * (p - c_sensor).norm();
-      if (p.z() - ground[q] < clearance || !Q.box.Contains(p, m)) continue;
+      if (p.z() - ground[q] < clearance || !(Q.box.Contains(p, m) || (Q.track_box && Q.track_box->Contains(p, m)))) continue;
       best = static_cast<int>(q);
       best_d = d;
     }
     if (best >= 0) out[static_cast<size_t>(best)].push_back(static_cast<int>(i));
+    else assigned[i] = 0;
+  }
+  if (low_out) low_out->assign(qs.size(), {});
+  if (!o.claim_low_points) return out;
+  // Returns at ground height under the object itself (tyres, sills): the object hides the ground
+  // there, so a low return inside the footprint its own returns span (motion-compensated, in the
+  // box's axes) is the object's. The visible ground ends at the object's faces, outside that span;
+  // the span is grown by the range noise (a face seen edge-on spans no width at all).
+  struct Span {
+    double x0 = 1e18, x1 = -1e18, y0 = 1e18, y1 = -1e18;
+  };
+  std::vector<Span> span(qs.size());
+  auto local = [&](size_t q, size_t i) {
+    const ObjectQuery& Q = qs[q];
+    Vec3 p = c.xyz[i];
+    if (Q.velocity) p -= (t0 + c.t[i] - Q.t_box) * *Q.velocity;
+    return std::pair<Vec3, Vec3>(p, Q.box.ToLocal(p));
+  };
+  for (size_t q = 0; q < qs.size(); ++q) {
+    if (!qs[q].velocity || static_cast<int>(out[q].size()) < o.low_min_points) continue;
+    for (int i : out[q]) {
+      const Vec3 l = local(q, static_cast<size_t>(i)).second;
+      span[q].x0 = std::min(span[q].x0, l.x()), span[q].x1 = std::max(span[q].x1, l.x());
+      span[q].y0 = std::min(span[q].y0, l.y()), span[q].y1 = std::max(span[q].y1, l.y());
+    }
+  }
+  std::vector<std::vector<int>> low(qs.size());
+  for (size_t i = 0; i < c.size(); ++i) {
+    if (assigned[i]) continue;
+    for (size_t q = 0; q < qs.size(); ++q) {
+      if (span[q].x0 > span[q].x1) continue;
+      const auto [p, l] = local(q, i);
+      const double e = o.low_span_margin_m;
+      if (l.x() < span[q].x0 - e || l.x() > span[q].x1 + e || l.y() < span[q].y0 - e || l.y() > span[q].y1 + e) continue;
+      const double above = p.z() - ground[q];
+      if (above < -o.low_below_ground_m || above >= o.ground_clearance_m + o.ground_clearance_per_m * (p - c_sensor).norm()) continue;
+      low[q].push_back(static_cast<int>(i));
+      break;
+    }
+  }
+  if (low_out) {
+    *low_out = std::move(low);
+    return out;
+  }
+  for (size_t q = 0; q < qs.size(); ++q) {
+    if (low[q].empty()) continue;
+    out[q].insert(out[q].end(), low[q].begin(), low[q].end());
+    std::sort(out[q].begin(), out[q].end());
   }
   return out;
 }

@@ -124,6 +124,11 @@ FrameResult Pipeline::Process(const FrameInput& in) {
       const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
       if (tr.hits >= 2) {
         queries[d].velocity = tr.kf.velocity();
+        if (tr.hits >= o_.tracker.min_hits) {
+          Box3 b = tr.kf.box();   // predicted to t_meas
+          b.bottom_center += (dets[d].t - t_meas) * tr.kf.velocity();
+          queries[d].track_box = b;
+        }
       } else if (t_meas > tr.last_update_t) {
         // The second sighting: the box displacement is the first velocity guess (σ ≈ √2 σ_box / dt).
         Vec3 v = (dets[d].box.bottom_center - tr.kf.box().bottom_center) / (t_meas - tr.last_update_t);
@@ -132,7 +137,8 @@ FrameResult Pipeline::Process(const FrameInput& in) {
       }
     }
   }
-  const auto object_points = detect::ExtractObjectPoints(world, in.t0, ctx.sensor_world, queries, o_.extract);
+  std::vector<std::vector<int>> low_points;
+  const auto object_points = detect::ExtractObjectPoints(world, in.t0, ctx.sensor_world, queries, o_.extract, &low_points);
   timer.Lap("associate");
 
   // The camera's motion since the previous image, measured on the static scene; the INS poses
@@ -288,6 +294,14 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
   }
   timer.Lap("velocity");
+  // The low returns under each object, left out of its velocity (and of its camera mask), are
+  // corrected with it.
+  std::vector<std::vector<int>> corrected_points = object_points;
+  for (size_t d = 0; d < dets.size(); ++d) {
+    if (low_points[d].empty()) continue;
+    corrected_points[d].insert(corrected_points[d].end(), low_points[d].begin(), low_points[d].end());
+    std::sort(corrected_points[d].begin(), corrected_points[d].end());
+  }
 
   // 4. Tracking.
   std::vector<int> ids_before;
@@ -340,16 +354,16 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     rep.velocity_covariance = tr->kf.velocity_covariance();
     rep.box = tr->kf.box();
     rep.box.bottom_center -= (t_meas - r.t_ref) * rep.velocity;
-    rep.points = static_cast<int>(object_points[d].size());
+    rep.points = static_cast<int>(corrected_points[d].size());
     rep.velocity_measured = meas[d].velocity.has_value();
     // Moving: fast enough, and significantly so (the horizontal speed beyond its own uncertainty).
     const Eigen::Vector2d vh = rep.velocity.head<2>();
     const double significance = vh.dot(rep.velocity_covariance.topLeftCorner<2, 2>().ldlt().solve(vh));
     rep.corrected = o_.method != "none" && vh.norm() >= o_.undistort.moving_speed_mps &&
                     significance >= o_.undistort.moving_significance_chi2;
-    if (rep.corrected) undistort::UndistortPoints(r.corrected_world, object_points[d], in.t0, r.t_ref, rep.velocity);
+    if (rep.corrected) undistort::UndistortPoints(r.corrected_world, corrected_points[d], in.t0, r.t_ref, rep.velocity);
     std::vector<Vec3> pts;
-    for (int i : object_points[d]) {
+    for (int i : corrected_points[d]) {
       r.point_track[static_cast<size_t>(i)] = rep.track_id;
       pts.push_back(r.corrected_world.xyz[i]);
     }
@@ -363,7 +377,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   }
   if (use_camera && !gray.empty() && o_.camera_ego.enabled) {
     std::vector<bool> on_object(world.size(), false);
-    for (const auto& idx : object_points)
+    for (const auto& idx : corrected_points)
       for (int i : idx) on_object[static_cast<size_t>(i)] = true;
     FrameMemory m{gray, T_W_C, in.t0, {}};
     m.static_world.reserve(world.size());
