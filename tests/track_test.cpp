@@ -66,6 +66,36 @@ TEST(Kalman, HandWorkedPredictAndVelocityUpdate) {
   EXPECT_NEAR(kf.P()(8, 8), Pn(1, 1), 1e-9);
 }
 
+TEST(Kalman, AVelocityFarBeyondTheGateIsDownWeightedByItsMahalanobisDistance) {
+  // As above, but the velocity measurement reads 12 m/s: d² = 12²/(4 + 4) = 18 > 11.34, so its
+  // variance is scaled by 18/11.34 before the same hand-solved (x, vx) update.
+  KalmanOptions o;
+  o.accel_sigma_mps2 = 0;
+  o.init_velocity_sigma_mps = 2.0;
+  KalmanBox kf(Box(0, 0), 0.0, o);
+  kf.Predict(0.5);
+  BoxMeasurement m = Box(1.4, 0);
+  m.velocity = Vec3(12, 0, 0);
+  m.velocity_covariance = Mat3::Identity() * 4.0;
+  kf.Update(m);
+  const double scale = 18.0 / 11.34;
+  Eigen::Matrix2d P, R;
+  P << 1.0225, 2, 2, 4;
+  R << 0.0225, 0, 0, 4 * scale;
+  const Eigen::Matrix2d K = P * (P + R).inverse();
+  const Eigen::Vector2d x = K * Eigen::Vector2d(1.4, 12);
+  EXPECT_NEAR(kf.x()(0), x(0), 1e-9);
+  EXPECT_NEAR(kf.x()(8), x(1), 1e-9);
+  // The plain update (the position pulls hardest here: 1.4 m in 0.5 s) gives 3.064 m/s, the
+  // robust one 2.926 m/s (numbers from the same 2×2 solve).
+  o.velocity_gate_chi2 = 0;
+  KalmanBox plain(Box(0, 0), 0.0, o);
+  plain.Predict(0.5);
+  plain.Update(m);
+  EXPECT_NEAR(plain.x()(8), 3.0642202, 1e-6);
+  EXPECT_NEAR(kf.x()(8), 2.9256068, 1e-6);
+}
+
 TEST(Kalman, HeadingFlipIsCorrected) {
   KalmanOptions o;
   KalmanBox kf(Box(0, 0, 0.1), 0.0, o);

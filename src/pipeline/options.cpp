@@ -209,6 +209,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("tracker.kalman.box_size_sigma_m", o.tracker.kalman.box_size_sigma_m),
       Num("tracker.kalman.score_sigma", o.tracker.kalman.score_sigma),
       Num("tracker.kalman.init_velocity_sigma_mps", o.tracker.kalman.init_velocity_sigma_mps),
+      Num("tracker.kalman.velocity_gate_chi2", o.tracker.kalman.velocity_gate_chi2),
       Choice<Ref>("undistort.reference", o.undistort.reference,
                   {{"frame_start", Ref::kFrameStart}, {"frame_end", Ref::kFrameEnd}, {"camera", Ref::kCamera}}),
       Num("undistort.camera_time_offset_s", o.undistort.camera_time_offset_s),

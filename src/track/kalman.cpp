@@ -77,6 +77,15 @@ void KalmanBox::Update(BoxMeasurement m) {
     for (int k = 0; k < 3; ++k) H(8 + k, 8 + k) = 1;
     z.tail<3>() = *m.velocity;
     R.bottomRightCorner<3, 3>() = m.velocity_covariance;
+    // Heavy tails: a velocity measurement whose innovation is beyond the gate (Mahalanobis d²
+    // against χ²₃) has its covariance scaled by d²/gate — Huber's weight in the innovation's own
+    // metric: it still pulls, by no more than a measurement at the gate would.
+    if (o_.velocity_gate_chi2 > 0) {
+      const Vec3 e = *m.velocity - x_.segment<3>(8);
+      const Mat3 Sv = P_.block<3, 3>(8, 8) + m.velocity_covariance;
+      const double d2 = e.dot(Sv.ldlt().solve(e));
+      if (d2 > o_.velocity_gate_chi2) R.bottomRightCorner<3, 3>() *= d2 / o_.velocity_gate_chi2;
+    }
   }
   h = H * x_;
   const Eigen::MatrixXd S = H * P_ * H.transpose() + R;

@@ -21,6 +21,7 @@ struct KalmanOptions {
   double box_size_sigma_m = 0.10;
   double score_sigma = 0.2;
   double init_velocity_sigma_mps = 10.0; // a new track without a velocity measurement
+  double velocity_gate_chi2 = 11.34;    // robust velocity update beyond this d² (χ²₃ 99 %); ≤ 0: plain KF
 };
 
 struct BoxMeasurement {
