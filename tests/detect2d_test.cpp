@@ -182,3 +182,27 @@ TEST(CameraAided, FrustumKeepsTheDominantNearCluster) {
   const auto wall = detect::FrustumPoints(pts, height, {80, 80, 120, 120}, Iso3::Identity(), K, o, g);
   EXPECT_EQ(wall.size(), 60u);
 }
+
+TEST(ClusterMerge, AFaceAndTheCabinBehindItAtTheSameBearingsAreOneCar) {
+  // Sensor at the origin. A car seen head-on at 40 m: its front face (x = 40, y ±0.9) and, 1.5 m
+  // behind across the unlit hood, its cabin (x = 41.5 … 42.5, y ±0.8) — one object. A car in the
+  // next lane (y = 3.5) at the same range is at other bearings, and a wall 10 m behind is too far
+  // back: both stay apart.
+  auto grid = [](double x0, double x1, double y0, double y1) {
+    std::vector<Vec3> pts;
+    for (double x = x0; x <= x1 + 1e-9; x += 0.25)
+      for (double y = y0; y <= y1 + 1e-9; y += 0.2) pts.emplace_back(x, y, 0.8);
+    return pts;
+  };
+  std::vector<std::vector<Vec3>> clusters = {grid(40, 40, -0.9, 0.9), grid(41.5, 42.5, -0.8, 0.8),
+                                             grid(40, 41, 2.6, 4.4), grid(52, 52, -1.2, 1.2)};
+  detect::ClusterOptions o;
+  detect::MergeAlongRays(clusters, Vec3::Zero(), o);
+  ASSERT_EQ(clusters.size(), 3u);
+  EXPECT_EQ(clusters[0].size(), 10u + 5u * 9u);   // the face (10 points) and the cabin (5 × 9)
+  // The same two parts 3 m apart in range: beyond merge_gap_m, two clusters.
+  std::vector<std::vector<Vec3>> apart = {grid(40, 40, -0.9, 0.9), grid(43, 44, -0.8, 0.8)};
+  detect::MergeAlongRays(apart, Vec3::Zero(), o);
+  EXPECT_EQ(apart.size(), 2u);
+}
+

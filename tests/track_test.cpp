@@ -142,3 +142,38 @@ TEST(Tracker, BirthAssociationAndDeath) {
   EXPECT_TRUE(tr.Reportable(tr.tracks()[0]));
   EXPECT_NEAR(tr.tracks()[0].kf.velocity().x(), 10.0, 1.0);  // 1 m per 0.1 s
 }
+
+TEST(Tracker, TwoPartsOfAConfirmedTrackMergeIntoOneDetectionButAStrangerDoesNot) {
+  // A confirmed car track at (10, 0), heading along x, 4.5 × 1.8 m. This frame the cluster
+  // detector returns its front and rear halves (2 m boxes centred at x = 11.2 and 8.8, both inside
+  // the predicted box) and, 3 m to the side, a pedestrian: the halves become one box spanning
+  // x 7.8 … 12.2 (their union, 4.4 m long), the pedestrian stays.
+  TrackerOptions o;
+  o.min_hits = 1;
+  Tracker tr(o);
+  auto det = [](double x, double y, double l, double w) {
+    detect::Detection d;
+    d.box = Box(x, y).box;
+    d.box.l = l;
+    d.box.w = w;
+    return d;
+  };
+  tr.Predict(0);
+  std::vector<detect::Detection> first = {det(10, 0, 4.5, 1.8)};
+  tr.Update(tr.Associate(first), {Box(10, 0)}, first);
+  tr.Predict(0.1);
+  const auto out = tr.MergeSplitDetections({det(11.2, 0.1, 2.0, 1.6), det(10, 3, 0.6, 0.6), det(8.8, -0.1, 2.0, 1.6)});
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_NEAR(out[0].box.bottom_center.y(), 3.0, 1e-12);   // the pedestrian, first and unchanged
+  const Box3& m = out[1].box;
+  EXPECT_NEAR(m.l, 4.4, 1e-9);
+  EXPECT_NEAR(m.w, 1.8, 1e-9);   // y from −0.9 to 0.9
+  EXPECT_NEAR(m.bottom_center.x(), 10.0, 1e-9);
+  EXPECT_NEAR(m.bottom_center.y(), 0.0, 1e-9);
+  // Two boxes whose union would be far longer than the track's are two objects: left alone.
+  EXPECT_EQ(tr.MergeSplitDetections({det(11.9, 0, 4.5, 1.8), det(8.1, 0, 4.5, 1.8)}).size(), 2u);
+  o.merge_split_detections = false;
+  Tracker off(o);
+  EXPECT_EQ(off.MergeSplitDetections({det(11.2, 0.1, 2.0, 1.6), det(8.8, -0.1, 2.0, 1.6)}).size(), 2u);
+}
+

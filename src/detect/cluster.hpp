@@ -21,6 +21,13 @@ struct ClusterOptions {
   double center_sigma_m = 0.3;
   double center_sigma_along_m = 1.5;
   double max_length_m = 13.0, max_width_m = 3.5, min_height_m = 0.5, max_box_height_m = 4.3;
+  // A car seen end-on returns its near face and, a gap of unlit hood or boot behind, its cabin:
+  // two clusters at the same bearings. They are one object when one lies behind the other
+  // (bearing intervals overlapping by this fraction of the narrower), at most merge_gap_m apart
+  // in range, and their union still fits a car's footprint. merge_gap_m ≤ 0: no merging.
+  double merge_gap_m = 2.0;
+  double merge_bearing_overlap = 0.5;
+  double merge_max_length_m = 5.5, merge_max_width_m = 2.3;
 };
 
 // The ground plane n·p + d = 0 (n up, unit) of a frame: RANSAC on the returns below the sensor,
@@ -31,6 +38,10 @@ Eigen::Vector4d FitGroundPlane(const PointCloud& points_world, const Vec3& senso
 // the ground plane) at time t, or nothing when it fails the size gates of `options`.
 std::optional<Detection> FootprintBox(const std::vector<Vec3>& points, const Eigen::Vector4d& plane, double t,
                                       const ClusterOptions& options);
+
+// Merges, nearest first, the clusters (points, world frame) that are parts of one object seen
+// along the sensor's rays (see ClusterOptions::merge_gap_m).
+void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor_world, const ClusterOptions& options);
 
 class ClusterDetector final : public Detector {
  public:

@@ -70,12 +70,15 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
   ec.setInputCloud(obj);
   ec.extract(clusters);
 
+  std::vector<std::vector<Vec3>> parts;
   for (const pcl::PointIndices& c : clusters) {
-    std::vector<Vec3> pts;
-    pts.reserve(c.indices.size());
-    for (int k : c.indices) pts.push_back(in.xyz[back[static_cast<size_t>(k)]]);
-    if (auto d = FootprintBox(pts, plane, 0.5 * (f.t0 + f.t1), options_)) out.push_back(*d);
+    parts.emplace_back();
+    parts.back().reserve(c.indices.size());
+    for (int k : c.indices) parts.back().push_back(in.xyz[back[static_cast<size_t>(k)]]);
   }
+  MergeAlongRays(parts, s, options_);
+  for (const auto& pts : parts)
+    if (auto d = FootprintBox(pts, plane, 0.5 * (f.t0 + f.t1), options_)) out.push_back(*d);
   return out;
 }
 

@@ -105,7 +105,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     ctx.camera = &*rig_.camera;
     ctx.T_W_C = T_W_C;
   }
-  const std::vector<detect::Detection> dets = detector_->Detect(ctx);
+  std::vector<detect::Detection> dets = detector_->Detect(ctx);
   timer.Lap("detect");
   const double t_meas = 0.5 * (in.t0 + in.t1);
   const bool use_camera = o_.method == "fusion";
@@ -115,6 +115,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     else gray = *in.image;
   }
   tracker_.Predict(t_meas);
+  dets = tracker_.MergeSplitDetections(std::move(dets));
   const std::vector<int> assoc = tracker_.Associate(dets);
   std::vector<detect::ObjectQuery> queries(dets.size());
   for (size_t d = 0; d < dets.size(); ++d) {
@@ -189,7 +190,11 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         P.push_back(world.xyz[i]);
         dt.push_back(world.t[i]);
       }
-      const velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(P, dt, o_.lidar, queries[d].velocity);
+      // At a track's second sighting the guess is only the box displacement (a cluster's box slides
+      // with the view by metres): the estimator searches for the crispest velocity instead.
+      const bool settled = tracker_.tracks()[static_cast<size_t>(assoc[d])].hits >= 2;
+      const velocity::LidarVelocity lv =
+          velocity::EstimateLidarVelocity(P, dt, o_.lidar, settled ? queries[d].velocity : std::nullopt);
       // Centroid of this frame's points corrected to t0 with velocity v.
       auto centroids_corrected = [&](const Vec3& v) {
         Vec3 c = Vec3::Zero();

@@ -12,6 +12,50 @@ void Tracker::Predict(double t) {
   for (Track& tr : tracks_) tr.kf.Predict(t);
 }
 
+std::vector<detect::Detection> Tracker::MergeSplitDetections(std::vector<detect::Detection> dets) const {
+  if (!o_.merge_split_detections) return dets;
+  std::vector<bool> used(dets.size(), false);
+  std::vector<detect::Detection> merged;
+  for (const Track& tr : tracks_) {
+    if (!Reportable(tr)) continue;
+    const Box3 pred = tr.kf.box();
+    std::vector<size_t> inside;
+    for (size_t d = 0; d < dets.size(); ++d)
+      if (!used[d] && pred.Contains(dets[d].box.center())) inside.push_back(d);
+    if (inside.size() < 2) continue;
+    // The union in the track's axes.
+    const double c = std::cos(pred.yaw), s = std::sin(pred.yaw);
+    double u0 = 1e18, u1 = -1e18, v0 = 1e18, v1 = -1e18, top = -1e18, bottom = 1e18;
+    for (size_t d : inside)
+      for (int k = 0; k < 4; ++k) {
+        const Vec3 p = dets[d].box.Corners()[static_cast<size_t>(k)];
+        const double u = c * p.x() + s * p.y(), v = -s * p.x() + c * p.y();
+        u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+        bottom = std::min(bottom, dets[d].box.bottom_center.z());
+        top = std::max(top, dets[d].box.bottom_center.z() + dets[d].box.h);
+      }
+    if (u1 - u0 > pred.l + o_.merge_slack_m || v1 - v0 > pred.w + o_.merge_slack_m) continue;
+    size_t best = inside.front();
+    for (size_t d : inside)
+      if (dets[d].score > dets[best].score) best = d;
+    detect::Detection m = dets[best];
+    const double uc = 0.5 * (u0 + u1), vc = 0.5 * (v0 + v1);
+    m.box.bottom_center = Vec3(c * uc - s * vc, s * uc + c * vc, bottom);
+    m.box.yaw = pred.yaw;
+    m.box.l = u1 - u0;
+    m.box.w = v1 - v0;
+    m.box.h = top - bottom;
+    for (size_t d : inside) used[d] = true;
+    merged.push_back(m);
+  }
+  if (merged.empty()) return dets;
+  std::vector<detect::Detection> out;
+  for (size_t d = 0; d < dets.size(); ++d)
+    if (!used[d]) out.push_back(dets[d]);
+  out.insert(out.end(), merged.begin(), merged.end());
+  return out;
+}
+
 std::vector<int> Tracker::Associate(const std::vector<detect::Detection>& dets) const {
   Eigen::MatrixXd cost(dets.size(), tracks_.size());
   for (size_t d = 0; d < dets.size(); ++d)

@@ -16,6 +16,11 @@ struct TrackerOptions {
   double gate_distance_m = 2.5;    // fast or small objects may not overlap their prediction: centre gate
   int min_hits = 3;                // a track is reported after this many updates (AB3DMOT)
   int max_age = 2;                 // deleted after this many frames without a detection
+  // Detections whose centres all lie inside one confirmed track's predicted box are parts of that
+  // object (a cluster split at a gap in its returns): merged into one box before association,
+  // when their union is no longer than the track's box plus merge_slack_m.
+  bool merge_split_detections = true;
+  double merge_slack_m = 1.0;
 };
 
 struct Track {
@@ -37,6 +42,9 @@ class Tracker {
   explicit Tracker(TrackerOptions options) : o_(std::move(options)) {}
 
   void Predict(double t);
+  // After Predict: the detections with the parts of one confirmed track's object merged (see
+  // TrackerOptions::merge_split_detections); the others unchanged and in order.
+  std::vector<detect::Detection> MergeSplitDetections(std::vector<detect::Detection> detections) const;
   // For each detection, the index of its track in tracks(), or -1.
   std::vector<int> Associate(const std::vector<detect::Detection>& detections) const;
   // Updates matched tracks, starts tracks for unmatched detections (returns their indices in

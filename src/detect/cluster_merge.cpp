@@ -1,0 +1,77 @@
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/imgproc.hpp>
+
+#include "detect/cluster.hpp"
+
+namespace lidvel::detect {
+
+namespace {
+
+struct RayExtent {
+  double bearing_lo, bearing_hi;   // relative to a reference bearing, rad
+  double range_lo, range_hi;       // horizontal range from the sensor, m
+};
+
+RayExtent Extent(const std::vector<Vec3>& pts, const Vec3& s, double ref) {
+  RayExtent e{1e9, -1e9, 1e18, -1e18};
+  for (const Vec3& p : pts) {
+    const Eigen::Vector2d d = (p - s).head<2>();
+    const double b = WrapAngle(std::atan2(d.y(), d.x()) - ref), r = d.norm();
+    e.bearing_lo = std::min(e.bearing_lo, b), e.bearing_hi = std::max(e.bearing_hi, b);
+    e.range_lo = std::min(e.range_lo, r), e.range_hi = std::max(e.range_hi, r);
+  }
+  return e;
+}
+
+// Length and width of the minimum-area rectangle of the footprint.
+std::pair<double, double> FootprintSize(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  std::vector<cv::Point2f> xy;
+  xy.reserve(a.size() + b.size());
+  for (const auto* v : {&a, &b})
+    for (const Vec3& p : *v) xy.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+  const cv::RotatedRect r = cv::minAreaRect(xy);
+  return {std::max(r.size.width, r.size.height), std::min(r.size.width, r.size.height)};
+}
+
+}  // namespace
+
+void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor, const ClusterOptions& o) {
+  if (o.merge_gap_m <= 0) return;
+  // Greedy, nearest pairs first, until no pair qualifies: a union the size gates refuse is not made.
+  for (bool merged = true; merged;) {
+    merged = false;
+    std::vector<Vec3> centre(clusters.size(), Vec3::Zero());
+    for (size_t i = 0; i < clusters.size(); ++i) {
+      for (const Vec3& p : clusters[i]) centre[i] += p;
+      centre[i] /= static_cast<double>(std::max<size_t>(1, clusters[i].size()));
+    }
+    double best = 1e18;
+    size_t bi = 0, bj = 0;
+    for (size_t i = 0; i < clusters.size(); ++i)
+      for (size_t j = i + 1; j < clusters.size(); ++j) {
+        const double dc = (centre[i] - centre[j]).head<2>().norm();
+        if (dc > o.merge_max_length_m + o.merge_gap_m || dc >= best) continue;
+        const Eigen::Vector2d d = (centre[i] - sensor).head<2>();
+        const double ref = std::atan2(d.y(), d.x());
+        const RayExtent a = Extent(clusters[i], sensor, ref), b = Extent(clusters[j], sensor, ref);
+        // The same bearings (the smaller interval mostly inside the other), one behind the other.
+        const double overlap = std::min(a.bearing_hi, b.bearing_hi) - std::max(a.bearing_lo, b.bearing_lo);
+        const double smaller = std::min(a.bearing_hi - a.bearing_lo, b.bearing_hi - b.bearing_lo);
+        if (overlap < o.merge_bearing_overlap * std::max(smaller, 1e-3)) continue;
+        const double gap = std::max(b.range_lo - a.range_hi, a.range_lo - b.range_hi);
+        if (gap > o.merge_gap_m) continue;
+        const auto [l, w] = FootprintSize(clusters[i], clusters[j]);
+        if (l > o.merge_max_length_m || w > o.merge_max_width_m) continue;
+        best = dc, bi = i, bj = j;
+      }
+    if (best < 1e18) {
+      clusters[bi].insert(clusters[bi].end(), clusters[bj].begin(), clusters[bj].end());
+      clusters.erase(clusters.begin() + static_cast<long>(bj));
+      merged = true;
+    }
+  }
+}
+
+}  // namespace lidvel::detect
