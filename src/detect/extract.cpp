@@ -15,7 +15,7 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
   std::vector<std::vector<int>> out(qs.size());
   std::vector<double> reach(qs.size());
   for (size_t q = 0; q < qs.size(); ++q) {
-    const double m = qs[q].velocity ? o.margin_m : o.margin_no_velocity_m;
+    const double m = qs[q].velocity && !qs[q].velocity_rough ? o.margin_m : o.margin_no_velocity_m;
     const double smear = qs[q].velocity ? qs[q].velocity->norm() * kReachSlack_s : 0.0;
     reach[q] = 0.5 * std::hypot(qs[q].box.l, qs[q].box.w) + m + smear;
   }
@@ -54,7 +54,7 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
       if (Q.velocity) p -= (t0 + c.t[i] - Q.t_box) * *Q.velocity;
       const double d = (p - Q.box.bottom_center).head<2>().norm();
       if (d > reach[q] || d >= best_d) continue;
-      const double m = Q.velocity ? o.margin_m : o.margin_no_velocity_m;
+      const double m = Q.velocity && !Q.velocity_rough ? o.margin_m : o.margin_no_velocity_m;
       const double clearance = o.ground_clearance_m + o.ground_clearance_per_m * (p - c_sensor).norm();
       if (p.z() - ground[q] < clearance || !(Q.box.Contains(p, m) || (Q.track_box && Q.track_box->Contains(p, m)))) continue;
       best = static_cast<int>(q);

@@ -36,6 +36,7 @@ struct ObjectQuery {
   Box3 box;
   double t_box = 0;                  // absolute time the box describes
   std::optional<Vec3> velocity;      // world-frame guess, m/s
+  bool velocity_rough = false;       // a guess from two boxes only: the wide margin still applies
   std::optional<Box3> track_box;     // the track's prediction at t_box, when it has one
 };
 

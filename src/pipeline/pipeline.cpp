@@ -135,6 +135,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         Vec3 v = (dets[d].box.bottom_center - tr.kf.box().bottom_center) / (t_meas - tr.last_update_t);
         v.z() = 0;
         queries[d].velocity = v;
+        queries[d].velocity_rough = true;
       }
     }
   }
@@ -190,11 +191,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         P.push_back(world.xyz[i]);
         dt.push_back(world.t[i]);
       }
-      // At a track's second sighting the guess is only the box displacement (a cluster's box slides
-      // with the view by metres): the estimator searches for the crispest velocity instead.
-      const bool settled = tracker_.tracks()[static_cast<size_t>(assoc[d])].hits >= 2;
-      const velocity::LidarVelocity lv =
-          velocity::EstimateLidarVelocity(P, dt, o_.lidar, settled ? queries[d].velocity : std::nullopt);
+      const velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(P, dt, o_.lidar, queries[d].velocity);
       // Centroid of this frame's points corrected to t0 with velocity v.
       auto centroids_corrected = [&](const Vec3& v) {
         Vec3 c = Vec3::Zero();
