@@ -141,6 +141,11 @@ TEST(Extract, TheTrackBoxRescuesAFaceTheDetectionMissedAndLowReturnsUnderTheObje
   detect::ExtractOptions o;
   o.claim_low_points = false;
   EXPECT_TRUE(detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o)[0].empty());
+  // A guess from two boxes only (a track's second sighting) keeps the wide margin of a new
+  // object (1.0 m): the side 1.4 m from the centre is then inside 10.4 − 1 − 1.0.
+  q.velocity_rough = true;
+  EXPECT_EQ(detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o)[0].size(), 25u);
+  q.velocity_rough = false;
   Box3 predicted = q.box;
   predicted.bottom_center.x() = 10.0;
   q.track_box = predicted;
