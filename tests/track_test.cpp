@@ -177,3 +177,29 @@ TEST(Tracker, TwoPartsOfAConfirmedTrackMergeIntoOneDetectionButAStrangerDoesNot)
   EXPECT_EQ(off.MergeSplitDetections({det(11.2, 0.1, 2.0, 1.6), det(8.8, -0.1, 2.0, 1.6)}).size(), 2u);
 }
 
+TEST(Tracker, OneClusterOverTwoConfirmedTracksIsSplitIntoTheirPredictions) {
+  // Two confirmed cars 2.6 m apart (centres (10, 0) and (12.6, 2.6)); this frame one 7 × 5 m box
+  // covers both predicted centres: it becomes the two predicted boxes. A box little larger than
+  // one car that merely reaches the other's centre stays as it is.
+  TrackerOptions o;
+  o.min_hits = 1;
+  Tracker tr(o);
+  auto det = [](double x, double y, double l, double w) {
+    detect::Detection d;
+    d.box = Box(x, y).box;
+    d.box.l = l;
+    d.box.w = w;
+    return d;
+  };
+  tr.Predict(0);
+  std::vector<detect::Detection> first = {det(10, 0, 4.5, 1.8), det(12.6, 2.6, 4.5, 1.8)};
+  tr.Update(tr.Associate(first), {Box(10, 0), Box(12.6, 2.6)}, first);
+  tr.Predict(0.1);
+  const auto out = tr.MergeSplitDetections({det(11.3, 1.3, 7.0, 5.0)});
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_NEAR(out[0].box.bottom_center.x(), 10.0, 1e-9);
+  EXPECT_NEAR(out[1].box.bottom_center.y(), 2.6, 1e-9);
+  EXPECT_NEAR(out[1].box.l, 4.5, 1e-9);
+  EXPECT_EQ(tr.MergeSplitDetections({det(11.0, 1.2, 4.5, 2.4)}).size(), 1u);   // 10.8 m² < 1.5 × 8.1 m²
+}
+

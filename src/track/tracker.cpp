@@ -1,5 +1,7 @@
 #include "track/tracker.hpp"
 
+#include <algorithm>
+
 #include "track/hungarian.hpp"
 
 namespace lidvel::track {
@@ -47,6 +49,31 @@ std::vector<detect::Detection> Tracker::MergeSplitDetections(std::vector<detect:
     m.box.h = top - bottom;
     for (size_t d : inside) used[d] = true;
     merged.push_back(m);
+  }
+  // The converse: one detection over the predicted centres of two or more confirmed tracks (two
+  // objects close enough to form one cluster) stands for each of them at its predicted box.
+  for (size_t d = 0; d < dets.size(); ++d) {
+    if (used[d]) continue;
+    std::vector<const Track*> covered;
+    for (const Track& tr : tracks_)
+      if (Reportable(tr) && dets[d].box.Contains(tr.kf.box().center(), o_.merge_slack_m * 0.5)) covered.push_back(&tr);
+    if (covered.size() < 2) continue;
+    // Two tracks on one object (overlapping predictions) are not two objects: no split.
+    bool apart = true;
+    for (size_t a = 0; a < covered.size(); ++a)
+      for (size_t b = a + 1; b < covered.size(); ++b) apart &= Iou3d(covered[a]->kf.box(), covered[b]->kf.box()) < 0.1;
+    // ... and a detection the size of one of them is that one (the other merely close by).
+    double largest = 0;
+    for (const Track* tr : covered) largest = std::max(largest, tr->kf.box().l * tr->kf.box().w);
+    if (!apart || dets[d].box.l * dets[d].box.w < 1.5 * largest) continue;
+    used[d] = true;
+    for (const Track* tr : covered) {
+      detect::Detection part = dets[d];
+      part.box = tr->kf.box();
+      part.cls = tr->cls;
+      part.roi.reset();
+      merged.push_back(part);
+    }
   }
   if (merged.empty()) return dets;
   std::vector<detect::Detection> out;

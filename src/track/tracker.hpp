@@ -18,7 +18,10 @@ struct TrackerOptions {
   int max_age = 2;                 // deleted after this many frames without a detection
   // Detections whose centres all lie inside one confirmed track's predicted box are parts of that
   // object (a cluster split at a gap in its returns): merged into one box before association,
-  // when their union is no longer than the track's box plus merge_slack_m.
+  // when their union is no longer than the track's box plus merge_slack_m. Conversely, one
+  // detection holding the predicted centres of two or more confirmed, non-overlapping tracks
+  // (grown by half the slack) and at least 1.5× the footprint of the largest is split into their
+  // predicted boxes.
   bool merge_split_detections = true;
   double merge_slack_m = 1.0;
 };
