@@ -191,7 +191,21 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         P.push_back(world.xyz[i]);
         dt.push_back(world.t[i]);
       }
-      const velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(P, dt, o_.lidar, queries[d].velocity);
+      velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(P, dt, o_.lidar, queries[d].velocity);
+      if (queries[d].velocity_rough && o_.second_sighting_search) {
+        // A track's second sighting starts from two boxes' displacement only: the search for the
+        // crispest velocity may find a better basin, taken when it stays within the boxes' own
+        // noise of that displacement (χ²₂ 99.9 %; beyond, an alias of the scan pattern is likelier).
+        const velocity::LidarVelocity ls = velocity::EstimateLidarVelocity(P, dt, o_.lidar, std::nullopt);
+        const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
+        const double sc = dets[d].center_sigma_m > 0 ? dets[d].center_sigma_m : o_.tracker.kalman.box_center_sigma_m;
+        const double along = std::max(sc, dets[d].center_sigma_along_m);
+        const Eigen::Vector2d a(std::cos(dets[d].box.yaw), std::sin(dets[d].box.yaw));
+        const double span = std::max(1e-3, t_meas - tr.last_update_t);
+        const Eigen::Matrix2d S = 2 * (sc * sc * Eigen::Matrix2d::Identity() + (along * along - sc * sc) * a * a.transpose()) / (span * span);
+        const Eigen::Vector2d e = (ls.v - *queries[d].velocity).head<2>();
+        if (ls.valid && e.dot(S.ldlt().solve(e)) <= 13.8) lv = ls;
+      }
       // Centroid of this frame's points corrected to t0 with velocity v.
       auto centroids_corrected = [&](const Vec3& v) {
         Vec3 c = Vec3::Zero();
