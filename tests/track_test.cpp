@@ -143,6 +143,31 @@ TEST(Tracker, BirthAssociationAndDeath) {
   EXPECT_NEAR(tr.tracks()[0].kf.velocity().x(), 10.0, 1.0);  // 1 m per 0.1 s
 }
 
+namespace {
+detect::Detection Det(double x, double y, double l, double w) {
+  detect::Detection d;
+  d.box = Box(x, y).box;
+  d.box.l = l;
+  d.box.w = w;
+  return d;
+}
+
+// Tracks of 4.5 × 1.8 m cars at the given centres, seen once at t = 0 and predicted to t = 0.1.
+Tracker ConfirmedTracks(const TrackerOptions& o, const std::vector<std::pair<double, double>>& centres) {
+  Tracker tr(o);
+  tr.Predict(0);
+  std::vector<detect::Detection> dets;
+  std::vector<BoxMeasurement> meas;
+  for (const auto& [x, y] : centres) {
+    dets.push_back(Det(x, y, 4.5, 1.8));
+    meas.push_back(Box(x, y));
+  }
+  tr.Update(tr.Associate(dets), meas, dets);
+  tr.Predict(0.1);
+  return tr;
+}
+}  // namespace
+
 TEST(Tracker, TwoPartsOfAConfirmedTrackMergeIntoOneDetectionButAStrangerDoesNot) {
   // A confirmed car track at (10, 0), heading along x, 4.5 × 1.8 m. This frame the cluster
   // detector returns its front and rear halves (2 m boxes centred at x = 11.2 and 8.8, both inside
@@ -150,19 +175,8 @@ TEST(Tracker, TwoPartsOfAConfirmedTrackMergeIntoOneDetectionButAStrangerDoesNot)
   // x 7.8 … 12.2 (their union, 4.4 m long), the pedestrian stays.
   TrackerOptions o;
   o.min_hits = 1;
-  Tracker tr(o);
-  auto det = [](double x, double y, double l, double w) {
-    detect::Detection d;
-    d.box = Box(x, y).box;
-    d.box.l = l;
-    d.box.w = w;
-    return d;
-  };
-  tr.Predict(0);
-  std::vector<detect::Detection> first = {det(10, 0, 4.5, 1.8)};
-  tr.Update(tr.Associate(first), {Box(10, 0)}, first);
-  tr.Predict(0.1);
-  const auto out = tr.MergeSplitDetections({det(11.2, 0.1, 2.0, 1.6), det(10, 3, 0.6, 0.6), det(8.8, -0.1, 2.0, 1.6)});
+  Tracker tr = ConfirmedTracks(o, {{10, 0}});
+  const auto out = tr.MergeSplitDetections({Det(11.2, 0.1, 2.0, 1.6), Det(10, 3, 0.6, 0.6), Det(8.8, -0.1, 2.0, 1.6)});
   ASSERT_EQ(out.size(), 2u);
   EXPECT_NEAR(out[0].box.bottom_center.y(), 3.0, 1e-12);   // the pedestrian, first and unchanged
   const Box3& m = out[1].box;
@@ -171,10 +185,10 @@ TEST(Tracker, TwoPartsOfAConfirmedTrackMergeIntoOneDetectionButAStrangerDoesNot)
   EXPECT_NEAR(m.bottom_center.x(), 10.0, 1e-9);
   EXPECT_NEAR(m.bottom_center.y(), 0.0, 1e-9);
   // Two boxes whose union would be far longer than the track's are two objects: left alone.
-  EXPECT_EQ(tr.MergeSplitDetections({det(11.9, 0, 4.5, 1.8), det(8.1, 0, 4.5, 1.8)}).size(), 2u);
+  EXPECT_EQ(tr.MergeSplitDetections({Det(11.9, 0, 4.5, 1.8), Det(8.1, 0, 4.5, 1.8)}).size(), 2u);
   o.merge_split_detections = false;
   Tracker off(o);
-  EXPECT_EQ(off.MergeSplitDetections({det(11.2, 0.1, 2.0, 1.6), det(8.8, -0.1, 2.0, 1.6)}).size(), 2u);
+  EXPECT_EQ(off.MergeSplitDetections({Det(11.2, 0.1, 2.0, 1.6), Det(8.8, -0.1, 2.0, 1.6)}).size(), 2u);
 }
 
 TEST(Tracker, OneClusterOverTwoConfirmedTracksIsSplitIntoTheirPredictions) {
@@ -183,23 +197,12 @@ TEST(Tracker, OneClusterOverTwoConfirmedTracksIsSplitIntoTheirPredictions) {
   // one car that merely reaches the other's centre stays as it is.
   TrackerOptions o;
   o.min_hits = 1;
-  Tracker tr(o);
-  auto det = [](double x, double y, double l, double w) {
-    detect::Detection d;
-    d.box = Box(x, y).box;
-    d.box.l = l;
-    d.box.w = w;
-    return d;
-  };
-  tr.Predict(0);
-  std::vector<detect::Detection> first = {det(10, 0, 4.5, 1.8), det(12.6, 2.6, 4.5, 1.8)};
-  tr.Update(tr.Associate(first), {Box(10, 0), Box(12.6, 2.6)}, first);
-  tr.Predict(0.1);
-  const auto out = tr.MergeSplitDetections({det(11.3, 1.3, 7.0, 5.0)});
+  Tracker tr = ConfirmedTracks(o, {{10, 0}, {12.6, 2.6}});
+  const auto out = tr.MergeSplitDetections({Det(11.3, 1.3, 7.0, 5.0)});
   ASSERT_EQ(out.size(), 2u);
   EXPECT_NEAR(out[0].box.bottom_center.x(), 10.0, 1e-9);
   EXPECT_NEAR(out[1].box.bottom_center.y(), 2.6, 1e-9);
   EXPECT_NEAR(out[1].box.l, 4.5, 1e-9);
-  EXPECT_EQ(tr.MergeSplitDetections({det(11.0, 1.2, 4.5, 2.4)}).size(), 1u);   // 10.8 m² < 1.5 × 8.1 m²
+  EXPECT_EQ(tr.MergeSplitDetections({Det(11.0, 1.2, 4.5, 2.4)}).size(), 1u);   // 10.8 m² < 1.5 × 8.1 m²
 }
 
