@@ -15,6 +15,8 @@
 
 namespace lidvel::pipeline {
 
+constexpr double kChi2Two999 = 13.8;   // χ² with 2 degrees of freedom at 99.9 %
+
 namespace {
 
 class StageTimer {
@@ -204,7 +206,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         const double span = std::max(1e-3, t_meas - tr.last_update_t);
         const Eigen::Matrix2d S = 2 * (sc * sc * Eigen::Matrix2d::Identity() + (along * along - sc * sc) * a * a.transpose()) / (span * span);
         const Eigen::Vector2d e = (ls.v - *queries[d].velocity).head<2>();
-        if (ls.valid && e.dot(S.ldlt().solve(e)) <= 13.8) lv = ls;
+        if (ls.valid && e.dot(S.ldlt().solve(e)) <= kChi2Two999) lv = ls;
       }
       // Centroid of this frame's points corrected to t0 with velocity v.
       auto centroids_corrected = [&](const Vec3& v) {
