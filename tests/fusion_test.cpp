@@ -85,7 +85,7 @@ TEST(CameraVelocity, RemovesATurningEgosRotation) {
   }
   const Vec3 v_true = sim::Evaluate(car.motion, 0.2).velocity;
   CameraVelocityOptions o;
-  const CameraVelocity cv = EstimateCameraVelocity({&gray[1], T_W_C[1], pts[1]}, {&gray[2], T_W_C[2], pts[2]},
+  const CameraVelocity cv = EstimateCameraVelocity({&gray[1], T_W_C[1], pts[1], {}}, {&gray[2], T_W_C[2], pts[2], {}},
                                                    sc.camera->intrinsics, 0.1, v_true, o);
   ASSERT_TRUE(cv.valid) << cv.reason;
   Vec3 c = Vec3::Zero();
@@ -104,11 +104,11 @@ TEST(CameraVelocity, DegradedInputsAreRefusedWithAReason) {
   const std::vector<Vec3> pts = {Vec3(10, 0, 0)};
   CameraVelocityOptions o;
   const Iso3 T = MakePose(Vec3::Zero(), RotationFromRpyDeg(-90, 0, -90));
-  EXPECT_EQ(EstimateCameraVelocity({&black, T, pts}, {&black, T, pts}, K, 0.1, Vec3::Zero(), o).reason, "black_image");
-  EXPECT_EQ(EstimateCameraVelocity({nullptr, T, pts}, {&black, T, pts}, K, 0.1, Vec3::Zero(), o).reason, "no_image");
+  EXPECT_EQ(EstimateCameraVelocity({&black, T, pts, {}}, {&black, T, pts, {}}, K, 0.1, Vec3::Zero(), o).reason, "black_image");
+  EXPECT_EQ(EstimateCameraVelocity({nullptr, T, pts, {}}, {&black, T, pts, {}}, K, 0.1, Vec3::Zero(), o).reason, "no_image");
   cv::Mat grey(240, 320, CV_8U, cv::Scalar(128));
   const std::vector<Vec3> behind = {Vec3(-10, 0, 0), Vec3(-11, 0, 0)};
-  EXPECT_EQ(EstimateCameraVelocity({&grey, T, behind}, {&grey, T, behind}, K, 0.1, Vec3::Zero(), o).reason, "outside_image");
+  EXPECT_EQ(EstimateCameraVelocity({&grey, T, behind, {}}, {&grey, T, behind, {}}, K, 0.1, Vec3::Zero(), o).reason, "outside_image");
 }
 
 TEST(CameraEgo, TheStaticSceneMeasuresTheCameraMotionBetterThanTheIns) {

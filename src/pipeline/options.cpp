@@ -11,29 +11,36 @@ namespace lidvel::pipeline {
 
 namespace {
 
+OptionRef MakeRef(const std::string& name, OptionRef::Kind kind) {
+  OptionRef r;
+  r.name = name;
+  r.kind = kind;
+  return r;
+}
+
 OptionRef Num(const std::string& name, double& v) {
-  OptionRef r{name, OptionRef::Kind::kNumber};
+  OptionRef r = MakeRef(name, OptionRef::Kind::kNumber);
   r.get_number = [&v] { return v; };
   r.set_number = [&v](double x) { v = x; };
   return r;
 }
 
 OptionRef Int(const std::string& name, int& v) {
-  OptionRef r{name, OptionRef::Kind::kInteger};
+  OptionRef r = MakeRef(name, OptionRef::Kind::kInteger);
   r.get_number = [&v] { return static_cast<double>(v); };
   r.set_number = [&v](double x) { v = static_cast<int>(x); };
   return r;
 }
 
 OptionRef Seed(const std::string& name, uint64_t& v) {
-  OptionRef r{name, OptionRef::Kind::kInteger};
+  OptionRef r = MakeRef(name, OptionRef::Kind::kInteger);
   r.get_number = [&v] { return static_cast<double>(v); };
   r.set_number = [&v](double x) { v = static_cast<uint64_t>(x); };
   return r;
 }
 
 OptionRef Text(const std::string& name, std::string& v, std::vector<std::string> choices) {
-  OptionRef r{name, OptionRef::Kind::kChoice};
+  OptionRef r = MakeRef(name, OptionRef::Kind::kChoice);
   r.choices = choices;
   r.get_text = [&v] { return v; };
   r.set_text = [&v, choices, name](const std::string& x) {
@@ -45,14 +52,14 @@ OptionRef Text(const std::string& name, std::string& v, std::vector<std::string>
 }
 
 OptionRef FreeText(const std::string& name, std::string& v) {
-  OptionRef r{name, OptionRef::Kind::kText};
+  OptionRef r = MakeRef(name, OptionRef::Kind::kText);
   r.get_text = [&v] { return v; };
   r.set_text = [&v](const std::string& x) { v = x; };
   return r;
 }
 
 OptionRef Flag(const std::string& name, bool& v) {
-  OptionRef r{name, OptionRef::Kind::kChoice};
+  OptionRef r = MakeRef(name, OptionRef::Kind::kChoice);
   r.choices = {"true", "false"};
   r.get_text = [&v] { return std::string(v ? "true" : "false"); };
   r.set_text = [&v, name](const std::string& x) {
@@ -64,7 +71,7 @@ OptionRef Flag(const std::string& name, bool& v) {
 
 template <typename E>
 OptionRef Choice(const std::string& name, E& v, const std::vector<std::pair<std::string, E>>& table) {
-  OptionRef r{name, OptionRef::Kind::kChoice};
+  OptionRef r = MakeRef(name, OptionRef::Kind::kChoice);
   for (const auto& [s, e] : table) r.choices.push_back(s);
   r.get_text = [&v, table] {
     for (const auto& [s, e] : table)

@@ -119,7 +119,7 @@ std::vector<int> Tracker::Update(const std::vector<int>& assoc, const std::vecto
   tracks_ = std::move(survivors);
   for (size_t d = 0; d < dets.size(); ++d) {
     if (assoc[d] >= 0) continue;
-    Track tr{next_id_++, dets[d].cls, KalmanBox(meas[d], dets[d].t, o_.kalman)};
+    Track tr{.id = next_id_++, .cls = dets[d].cls, .kf = KalmanBox(meas[d], dets[d].t, o_.kalman)};
     tr.last_update_t = dets[d].t;
     born.push_back(static_cast<int>(tracks_.size()));
     tracks_.push_back(std::move(tr));

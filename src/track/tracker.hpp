@@ -33,10 +33,10 @@ struct Track {
   int hits = 1;
   int misses = 0;
   bool updated = true;             // matched in the current frame
-  std::optional<Vec3> last_centroid;  // of its points, for the centroid method
+  std::optional<Vec3> last_centroid{};  // of its points, for the centroid method
   double last_centroid_t = 0;
   double last_update_t = 0;        // time of the last matched detection
-  std::vector<Vec3> last_points;   // its last raw object cloud (the held baseline)
+  std::vector<Vec3> last_points{};   // its last raw object cloud (the held baseline)
   double last_points_t = 0;
 };
 
