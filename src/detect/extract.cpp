@@ -10,12 +10,31 @@ namespace lidvel::detect {
 // frame (10 Hz frames are 0.1 s; this leaves room for 5 Hz).
 constexpr double kReachSlack_s = 0.2;
 
+namespace {
+
+// Point i moved to the query box's time along the query's velocity guess.
+Vec3 AtBoxTime(const ObjectQuery& Q, const PointCloud& c, size_t i, double t0) {
+  return Q.velocity ? Vec3(c.xyz[i] - (t0 + c.t[i] - Q.t_box) * *Q.velocity) : c.xyz[i];
+}
+
+// The box growth: narrow with a track's velocity guess, wide for a new object or a two-box guess.
+double Margin(const ObjectQuery& Q, const ExtractOptions& o) {
+  return Q.velocity && !Q.velocity_rough ? o.margin_m : o.margin_no_velocity_m;
+}
+
+// Height above the local ground below which a return is ground.
+double Clearance(const Vec3& p, const Vec3& sensor, const ExtractOptions& o) {
+  return o.ground_clearance_m + o.ground_clearance_per_m * (p - sensor).norm();
+}
+
+}  // namespace
+
 std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0, const Vec3& c_sensor, const std::vector<ObjectQuery>& qs,
                                                   const ExtractOptions& o, std::vector<std::vector<int>>* low_out) {
   std::vector<std::vector<int>> out(qs.size());
   std::vector<double> reach(qs.size());
   for (size_t q = 0; q < qs.size(); ++q) {
-    const double m = qs[q].velocity && !qs[q].velocity_rough ? o.margin_m : o.margin_no_velocity_m;
+    const double m = Margin(qs[q], o);
     const double smear = qs[q].velocity ? qs[q].velocity->norm() * kReachSlack_s : 0.0;
     reach[q] = 0.5 * std::hypot(qs[q].box.l, qs[q].box.w) + m + smear;
   }
@@ -28,8 +47,7 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
       const Vec3& p = c.xyz[i];
       if (std::abs(p.z() - Q.box.bottom_center.z()) > o.ground_search_m) continue;
       if ((p - Q.box.bottom_center).head<2>().norm() > reach[q] + o.ground_ring_m) continue;
-      Vec3 pm = p;
-      if (Q.velocity) pm -= (t0 + c.t[i] - Q.t_box) * *Q.velocity;
+      const Vec3 pm = AtBoxTime(Q, c, i, t0);
       if (!Q.box.Contains(Vec3(pm.x(), pm.y(), Q.box.bottom_center.z() + 0.5 * Q.box.h), o.margin_m + o.ground_ring_m) ||
           Q.box.Contains(Vec3(pm.x(), pm.y(), Q.box.bottom_center.z() + 0.5 * Q.box.h), o.margin_m))
         continue;
@@ -50,13 +68,12 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
     double best_d = std::numeric_limits<double>::infinity();
     for (size_t q = 0; q < qs.size(); ++q) {
       const ObjectQuery& Q = qs[q];
-      Vec3 p = c.xyz[i];
-      if (Q.velocity) p -= (t0 + c.t[i] - Q.t_box) * *Q.velocity;
+      const Vec3 p = AtBoxTime(Q, c, i, t0);
       const double d = (p - Q.box.bottom_center).head<2>().norm();
       if (d > reach[q] || d >= best_d) continue;
-      const double m = Q.velocity && !Q.velocity_rough ? o.margin_m : o.margin_no_velocity_m;
-      const double clearance = o.ground_clearance_m + o.ground_clearance_per_m * (p - c_sensor).norm();
-      if (p.z() - ground[q] < clearance || !(Q.box.Contains(p, m) || (Q.track_box && Q.track_box->Contains(p, m)))) continue;
+      const double m = Margin(Q, o);
+      if (p.z() - ground[q] < Clearance(p, c_sensor, o) || !(Q.box.Contains(p, m) || (Q.track_box && Q.track_box->Contains(p, m))))
+        continue;
       best = static_cast<int>(q);
       best_d = d;
     }
@@ -74,10 +91,8 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
   };
   std::vector<Span> span(qs.size());
   auto local = [&](size_t q, size_t i) {
-    const ObjectQuery& Q = qs[q];
-    Vec3 p = c.xyz[i];
-    if (Q.velocity) p -= (t0 + c.t[i] - Q.t_box) * *Q.velocity;
-    return std::pair<Vec3, Vec3>(p, Q.box.ToLocal(p));
+    const Vec3 p = AtBoxTime(qs[q], c, i, t0);
+    return std::pair<Vec3, Vec3>(p, qs[q].box.ToLocal(p));
   };
   for (size_t q = 0; q < qs.size(); ++q) {
     if (!qs[q].velocity || static_cast<int>(out[q].size()) < o.low_min_points) continue;
@@ -96,7 +111,7 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
       const double e = o.low_span_margin_m;
       if (l.x() < span[q].x0 - e || l.x() > span[q].x1 + e || l.y() < span[q].y0 - e || l.y() > span[q].y1 + e) continue;
       const double above = p.z() - ground[q];
-      if (above < -o.low_below_ground_m || above >= o.ground_clearance_m + o.ground_clearance_per_m * (p - c_sensor).norm()) continue;
+      if (above < -o.low_below_ground_m || above >= Clearance(p, c_sensor, o)) continue;
       low[q].push_back(static_cast<int>(i));
       break;
     }

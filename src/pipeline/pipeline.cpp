@@ -200,11 +200,8 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         // noise of that displacement (χ²₂ 99.9 %; beyond, an alias of the scan pattern is likelier).
         const velocity::LidarVelocity ls = velocity::EstimateLidarVelocity(P, dt, o_.lidar, std::nullopt);
         const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
-        const double sc = dets[d].center_sigma_m > 0 ? dets[d].center_sigma_m : o_.tracker.kalman.box_center_sigma_m;
-        const double along = std::max(sc, dets[d].center_sigma_along_m);
-        const Eigen::Vector2d a(std::cos(dets[d].box.yaw), std::sin(dets[d].box.yaw));
         const double span = std::max(1e-3, t_meas - tr.last_update_t);
-        const Eigen::Matrix2d S = 2 * (sc * sc * Eigen::Matrix2d::Identity() + (along * along - sc * sc) * a * a.transpose()) / (span * span);
+        const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(meas[d], o_.tracker.kalman.box_center_sigma_m) / (span * span);
         const Eigen::Vector2d e = (ls.v - *queries[d].velocity).head<2>();
         if (ls.valid && e.dot(S.ldlt().solve(e)) <= kChi2Two999) lv = ls;
       }

@@ -49,6 +49,16 @@ void KalmanBox::Predict(double t) {
   P_ = F * P_ * F.transpose() + Q;
 }
 
+Eigen::Matrix2d CenterCovarianceXY(const BoxMeasurement& m, double default_sigma_m) {
+  const double sc = m.center_sigma_m > 0 ? m.center_sigma_m : default_sigma_m;
+  Eigen::Matrix2d C = sc * sc * Eigen::Matrix2d::Identity();
+  if (m.center_sigma_along_m > sc) {
+    const Eigen::Vector2d a(std::cos(m.box.yaw), std::sin(m.box.yaw));
+    C += (m.center_sigma_along_m * m.center_sigma_along_m - sc * sc) * a * a.transpose();
+  }
+  return C;
+}
+
 void KalmanBox::Update(BoxMeasurement m) {
   // Heading flip: a box reported facing backwards is the same box; keep within ±90° of the state.
   double dyaw = WrapAngle(m.box.yaw - x_(3));
@@ -64,12 +74,8 @@ void KalmanBox::Update(BoxMeasurement m) {
   z(6) = m.box.h;
   z(7) = m.score;
   const double sc = m.center_sigma_m > 0 ? m.center_sigma_m : o_.box_center_sigma_m;
-  R.diagonal().head<3>().setConstant(sc * sc);
-  if (m.center_sigma_along_m > sc) {
-    // A box fitted to the visible part of an object slides along its length as the view changes.
-    const Eigen::Vector2d a(std::cos(m.box.yaw), std::sin(m.box.yaw));
-    R.topLeftCorner<2, 2>() += (m.center_sigma_along_m * m.center_sigma_along_m - sc * sc) * a * a.transpose();
-  }
+  R.topLeftCorner<2, 2>() = CenterCovarianceXY(m, o_.box_center_sigma_m);
+  R(2, 2) = sc * sc;
   R(3, 3) = std::pow(o_.box_yaw_sigma_deg * std::numbers::pi / 180, 2);
   R.diagonal().segment<3>(4).setConstant(o_.box_size_sigma_m * o_.box_size_sigma_m);
   R(7, 7) = o_.score_sigma * o_.score_sigma;

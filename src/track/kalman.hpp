@@ -33,6 +33,11 @@ struct BoxMeasurement {
   Mat3 velocity_covariance = Mat3::Identity();
 };
 
+// A measured box centre's horizontal covariance: σ² (the measurement's own centre σ, else
+// `default_sigma_m`) in every direction, and its larger σ along the box's length when it has one
+// (a box fitted to the visible part of an object slides along its length as the view changes).
+Eigen::Matrix2d CenterCovarianceXY(const BoxMeasurement& m, double default_sigma_m);
+
 class KalmanBox {
  public:
   KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& options);
