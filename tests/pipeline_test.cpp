@@ -45,11 +45,15 @@ class EndToEnd : public ::testing::Test {
     for (const std::string m : {"none", "centroid", "held", "lidar", "fusion"}) {
       pipeline::PipelineOptions o;
       o.method = m;
-      io::RunSettings rs;
-      rs.progress = false;
-      io::RunDataset(dataset(), run(m), o, rs);
-      evals_[m] = io::EvaluateRun(dataset(), run(m));
+      evals_[m] = RunAndEvaluate(dataset(), run(m), o);
     }
+  }
+  // The pipeline on `ds` into `out` (no progress output), scored against the truth.
+  static io::RunEvaluation RunAndEvaluate(const fs::path& ds, const fs::path& out, const pipeline::PipelineOptions& o) {
+    io::RunSettings rs;
+    rs.progress = false;
+    io::RunDataset(ds, out, o, rs);
+    return io::EvaluateRun(ds, out);
   }
   static void TearDownTestSuite() { delete tmp_; }
   static fs::path dataset() { return tmp_->path() / "dataset"; }
@@ -170,10 +174,7 @@ TEST_F(EndToEnd, PosesThatDoNotCoverAFrameAreAnError) {
 TEST_F(EndToEnd, ClusterDetectorTracksTheMovingCars) {
   pipeline::PipelineOptions o;
   o.detector = "cluster";
-  io::RunSettings rs;
-  rs.progress = false;
-  io::RunDataset(dataset(), tmp_->path() / "cluster", o, rs);
-  const auto e = io::EvaluateRun(dataset(), tmp_->path() / "cluster");
+  const auto e = RunAndEvaluate(dataset(), tmp_->path() / "cluster", o);
   EXPECT_GT(e.tracking.matched, 0.7 * e.tracking.gt_object_frames);
   EXPECT_EQ(e.tracking.id_switches, 0);
   EXPECT_LT(eval::Summarize(e.records).mpe, 0.5 * eval::Summarize(e.records).mpe_raw);
@@ -247,10 +248,7 @@ TEST_F(EndToEnd, FileDetectorFromBoxesOnDisk) {
   }
   pipeline::PipelineOptions o;
   o.detector = "file";
-  io::RunSettings rs;
-  rs.progress = false;
-  io::RunDataset(ds_dir, tmp_->path() / "file_run", o, rs);
-  const auto e = io::EvaluateRun(ds_dir, tmp_->path() / "file_run");
+  const auto e = RunAndEvaluate(ds_dir, tmp_->path() / "file_run", o);
   EXPECT_GT(e.tracking.matched, 0.8 * e.tracking.gt_object_frames);
   EXPECT_EQ(e.tracking.id_switches, 0);
   const auto s = eval::Summarize(e.records);
@@ -258,7 +256,7 @@ TEST_F(EndToEnd, FileDetectorFromBoxesOnDisk) {
   // Without the directory: a clear error naming it.
   fs::remove_all(ds_dir / "detections");
   try {
-    io::RunDataset(ds_dir, tmp_->path() / "file_run2", o, rs);
+    RunAndEvaluate(ds_dir, tmp_->path() / "file_run2", o);
     ADD_FAILURE();
   } catch (const InputError& err) {
     EXPECT_NE(std::string(err.what()).find("detections"), std::string::npos);
@@ -298,10 +296,7 @@ TEST_F(EndToEnd, TwoDimensionalDetectionsAloneTrackThroughTheFrustum) {
   WriteTruth2dDetections(ds_dir);
   pipeline::PipelineOptions o;
   o.detector = "file";
-  io::RunSettings rs;
-  rs.progress = false;
-  io::RunDataset(ds_dir, tmp_->path() / "run_2d", o, rs);
-  const auto e = io::EvaluateRun(ds_dir, tmp_->path() / "run_2d");
+  const auto e = RunAndEvaluate(ds_dir, tmp_->path() / "run_2d", o);
   EXPECT_GT(e.tracking.matched, 0.8 * e.tracking.gt_object_frames);
   EXPECT_EQ(e.tracking.id_switches, 0);
   const auto s = eval::Summarize(e.records);
@@ -314,8 +309,7 @@ TEST_F(EndToEnd, TwoDimensionalDetectionsAloneTrackThroughTheFrustum) {
   o.detector = "oracle";
   o.detector_2d = "file";
   o.method = "fusion";
-  io::RunDataset(ds_dir, tmp_->path() / "run_2d_fusion", o, rs);
-  const auto ef = io::EvaluateRun(ds_dir, tmp_->path() / "run_2d_fusion");
+  const auto ef = RunAndEvaluate(ds_dir, tmp_->path() / "run_2d_fusion", o);
   const auto sf = eval::Summarize(ef.records);
   const auto lidar = eval::Summarize(evals_["lidar"].records);
   EXPECT_LE(sf.v_rmse_tangential, lidar.v_rmse_tangential);
@@ -326,7 +320,7 @@ TEST_F(EndToEnd, TwoDimensionalDetectionsAloneTrackThroughTheFrustum) {
   // detector_2d file without the directory: a clear error naming it.
   fs::remove_all(ds_dir / "detections_2d");
   try {
-    io::RunDataset(ds_dir, tmp_->path() / "run_2d_missing", o, rs);
+    RunAndEvaluate(ds_dir, tmp_->path() / "run_2d_missing", o);
     ADD_FAILURE();
   } catch (const InputError& err) {
     EXPECT_NE(std::string(err.what()).find("detections_2d"), std::string::npos) << err.what();
