@@ -9,24 +9,38 @@
 
 namespace lidvel::io {
 
-std::vector<detect::CornerBox> ReadDetection3dYaml(const std::string& path) {
+namespace {
+
+// The published layout's objects: ob_num, then ob1 … obN, each a mapping with exactly `keys`;
+// read(y, node, "obK") makes one object of each.
+template <typename T, typename Read>
+std::vector<T> ReadObjects(const std::string& path, const std::vector<std::string>& keys, Read read) {
   const YAML::Node root = LoadYamlFile(path);
   const YamlContext y(path);
   if (!root.IsMap()) y.Fail("<root>", "expected a mapping with ob_num and ob1, ob2, ...");
   const long n = y.Integer(root, "ob_num", "", 0, true, 0, 10000);
-  std::vector<detect::CornerBox> out;
+  std::vector<T> out;
   for (long k = 1; k <= n; ++k) {
     const std::string key = "ob" + std::to_string(k);
     const YAML::Node ob = y.Map(root, key, "", true);
-    y.CheckKeys(ob, key, {"class", "confidence", "points"});
-    detect::CornerBox b;
-    b.cls = y.Text(ob, "class", key, "car");
-    b.score = y.Number(ob, "confidence", key, 1.0, false, 0, 1);
-    const auto p = y.Numbers(ob, "points", key, 24, true);
-    for (int i = 0; i < 8; ++i) b.corners[i] = Vec3(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
-    out.push_back(b);
+    y.CheckKeys(ob, key, keys);
+    out.push_back(read(y, ob, key));
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<detect::CornerBox> ReadDetection3dYaml(const std::string& path) {
+  return ReadObjects<detect::CornerBox>(path, {"class", "confidence", "points"},
+                                        [](const YamlContext& y, const YAML::Node& ob, const std::string& key) {
+                                          detect::CornerBox b;
+                                          b.cls = y.Text(ob, "class", key, "car");
+                                          b.score = y.Number(ob, "confidence", key, 1.0, false, 0, 1);
+                                          const auto p = y.Numbers(ob, "points", key, 24, true);
+                                          for (int i = 0; i < 8; ++i) b.corners[i] = Vec3(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+                                          return b;
+                                        });
 }
 
 std::string Detection3dYaml(const std::vector<detect::CornerBox>& boxes) {
@@ -56,27 +70,20 @@ std::map<int, std::vector<detect::CornerBox>> ReadDetectionDirectory(const std::
 }
 
 std::vector<detect::Box2D> ReadDetection2dYaml(const std::string& path) {
-  const YAML::Node root = LoadYamlFile(path);
-  const YamlContext y(path);
-  if (!root.IsMap()) y.Fail("<root>", "expected a mapping with ob_num and ob1, ob2, ...");
-  const long n = y.Integer(root, "ob_num", "", 0, true, 0, 10000);
-  std::vector<detect::Box2D> out;
-  for (long k = 1; k <= n; ++k) {
-    const std::string key = "ob" + std::to_string(k);
-    const YAML::Node ob = y.Map(root, key, "", true);
-    y.CheckKeys(ob, key, {"object_name", "confidence_score", "bbox_x1", "bbox_x2", "bbox_y1", "bbox_y2"});
-    detect::Box2D b;
-    b.cls = detect::CanonicalClass(y.Text(ob, "object_name", key, "car"));
-    b.score = y.Number(ob, "confidence_score", key, 1.0, false, 0, 1);
-    b.x1 = y.Number(ob, "bbox_x1", key, 0, true);
-    b.x2 = y.Number(ob, "bbox_x2", key, 0, true);
-    b.y1 = y.Number(ob, "bbox_y1", key, 0, true);
-    b.y2 = y.Number(ob, "bbox_y2", key, 0, true);
-    if (!(b.x2 > b.x1)) y.Fail(key + ".bbox_x2", fmt::format("bbox_x2 {} is not right of bbox_x1 {}", b.x2, b.x1));
-    if (!(b.y2 > b.y1)) y.Fail(key + ".bbox_y2", fmt::format("bbox_y2 {} is not below bbox_y1 {}", b.y2, b.y1));
-    out.push_back(b);
-  }
-  return out;
+  return ReadObjects<detect::Box2D>(
+      path, {"object_name", "confidence_score", "bbox_x1", "bbox_x2", "bbox_y1", "bbox_y2"},
+      [](const YamlContext& y, const YAML::Node& ob, const std::string& key) {
+        detect::Box2D b;
+        b.cls = detect::CanonicalClass(y.Text(ob, "object_name", key, "car"));
+        b.score = y.Number(ob, "confidence_score", key, 1.0, false, 0, 1);
+        b.x1 = y.Number(ob, "bbox_x1", key, 0, true);
+        b.x2 = y.Number(ob, "bbox_x2", key, 0, true);
+        b.y1 = y.Number(ob, "bbox_y1", key, 0, true);
+        b.y2 = y.Number(ob, "bbox_y2", key, 0, true);
+        if (!(b.x2 > b.x1)) y.Fail(key + ".bbox_x2", fmt::format("bbox_x2 {} is not right of bbox_x1 {}", b.x2, b.x1));
+        if (!(b.y2 > b.y1)) y.Fail(key + ".bbox_y2", fmt::format("bbox_y2 {} is not below bbox_y1 {}", b.y2, b.y1));
+        return b;
+      });
 }
 
 std::string Detection2dYaml(const std::vector<detect::Box2D>& boxes) {
