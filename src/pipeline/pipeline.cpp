@@ -243,14 +243,14 @@ FrameResult Pipeline::Process(const FrameInput& in) {
             // track's second sighting the track itself has no velocity yet).
             std::vector<Vec3> prev_t0(mem->second.points_world.size());
             for (size_t k = 0; k < prev_t0.size(); ++k) prev_t0[k] = mem->second.points_world[k] - mem->second.points_dt[k] * lv.v;
-            fusion::CameraView prev{&mem->second.gray, mem->second.T_W_C, prev_t0, mem->second.roi};
-            fusion::CameraView cur{&gray, T_W_C, pts_t0, RoiRect(dets[d].roi)};
+            fusion::CameraView prev{&mem->second.gray, mem->second.T_W_C, std::move(prev_t0), mem->second.roi};
+            fusion::CameraView cur{&gray, T_W_C, std::move(pts_t0), RoiRect(dets[d].roi)};
             if (ego_motion && ego_motion->valid && mem->second.t == frame_memory_->t) {
               cur.T_W_C = ego_motion->T_W_Ccur;
               cur.relative_rotation_sigma_rad = o_.camera_ego.relative_rotation_sigma_deg * kDegToRad;
               cur.relative_translation_sigma_m = o_.camera_ego.relative_translation_sigma_m;
             }
-            camera_requests.push_back({prev, cur, in.t0 - mem->second.t, lv.v});
+            camera_requests.push_back({std::move(prev), std::move(cur), in.t0 - mem->second.t, lv.v});
             camera_pending.push_back({d, c_now - ctx.sensor_world, &tr});
           }
           if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
