@@ -1,3 +1,5 @@
+#include <cstdlib>
+#include <cstdio>
 #include "pipeline/pipeline.hpp"
 
 #include <chrono>
@@ -211,6 +213,12 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         for (size_t k = 0; k < P.size(); ++k) c += P[k] - dt[k] * v;
         return Vec3(c / static_cast<double>(P.size()));
       };
+      if (std::getenv("LIDVEL_DUMP") && assoc[d] >= 0) { const auto& trd = tracker_.tracks()[static_cast<size_t>(assoc[d])];
+        char fn[256]; std::snprintf(fn, sizeof fn, "/tmp/dump/%d_%03d.txt", trd.id, (int)std::lround(in.t0*10));
+        if (FILE* f = std::fopen(fn, "w")) { for (size_t k = 0; k < P.size(); ++k) std::fprintf(f, "%.5f %.5f %.5f %.6f\n", P[k].x(), P[k].y(), P[k].z(), dt[k]); std::fclose(f); } }
+      if (std::getenv("LIDVEL_DBG") && assoc[d] >= 0 && lv.valid) { const auto& trd = tracker_.tracks()[static_cast<size_t>(assoc[d])];
+        const Mat3& C = lv.covariance; std::fprintf(stderr, "DBG %d %d %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %d\n", in.frame, trd.id, lv.v.x(), lv.v.y(), lv.v.z(),
+          C(0,0), C(0,1), C(0,2), C(1,1), C(1,2), C(2,2), lv.points); }
       if (lv.valid) {
         meas[d].velocity = lv.v;
         meas[d].velocity_covariance = lv.covariance;

@@ -57,6 +57,17 @@ SetMeans Means(const std::vector<int>& set, const std::vector<Vec3>& P, const st
   return m;
 }
 
+// The scan passes over a set: runs of point times without a gap longer than `gap_s`.
+int ScanPasses(const std::vector<int>& idx, const std::vector<double>& dt, double gap_s) {
+  std::vector<double> t;
+  t.reserve(idx.size());
+  for (int i : idx) t.push_back(dt[i]);
+  std::sort(t.begin(), t.end());
+  int passes = t.empty() ? 0 : 1;
+  for (size_t k = 1; k < t.size(); ++k) passes += t[k] - t[k - 1] > gap_s ? 1 : 0;
+  return passes;
+}
+
 }  // namespace
 
 PointSets VoxelSets(const std::vector<Vec3>& points, double h, double global_weight, int min_points) {
@@ -277,6 +288,7 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
     const int planar = static_cast<int>(planes.size());
     out.voxels = planar;
     for (const PlanarSet& ps : planes) {
+      if (o.min_plane_passes > 1 && ScanPasses(ps.idx, dt, o.pass_gap_s) < o.min_plane_passes) continue;
       const SetMeans m = Means(ps.idx, P, dt, w);
       const Vec3& nrm = ps.normal;
       // Decorrelate time from in-plane position: the scan sweeps across a patch, so where a point
@@ -332,7 +344,8 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
     if (!last)
       for (size_t i = 0; i < n; ++i) w[i] = res[i] > 0 ? RobustWeight(o.loss, res[i], o.planar_loss_scale_m) : 1.0;
   }
-  out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
+  const double floor_mps = std::hypot(o.covariance_floor_mps, o.covariance_speed_fraction * v.head<2>().norm());
+  out.covariance = 0.5 * (out.covariance + out.covariance.transpose()) + Mat3::Identity() * floor_mps * floor_mps;
   out.v = v;
   out.valid = v.allFinite() && out.covariance.allFinite();
   if (!out.valid) out.reason = "non-finite solution";

@@ -46,11 +46,15 @@ struct LidarVelocityOptions {
   int min_points = 20;               // fewer object points: no estimate
   int min_voxel_points = 4;
   int min_plane_points = 8;         // a voxel needs this many points for its normal
+  int min_plane_passes = 3;
+  double pass_gap_s = 1e-3;
   double min_time_span_s = 0.01;     // points spanning less time carry no velocity
   // Scale on the covariance σ̂²(JᵀJ)⁻¹: the planar model ignores the errors of the voxel normals,
   // of the partition and of the IRLS weights. Calibrated on the simulator so that single-frame
   // measurements have a mean NEES near 3 (README, "Covariance calibration").
   double covariance_inflation = 12.0;
+  double covariance_floor_mps = 0.0;
+  double covariance_speed_fraction = 0.0;
   // Without a guess (a new track), the planar cost starts from a search over horizontal
   // velocities for the one that leaves the fewest occupied small voxels (the crispest cloud).
   double search_max_speed_mps = 30.0;
