@@ -191,3 +191,31 @@ TEST(Ego, PoseSmoothingKeepsSmoothMotionAndRemovesSampleNoise) {
   const PoseStream kept = ego::SmoothPoses(PoseStream(sparse), 0.2);
   for (size_t i = 0; i < sparse.size(); ++i) EXPECT_EQ(kept.samples()[i].T.matrix(), sparse[i].T.matrix());
 }
+
+TEST(Extract, BoxCentreIsRefinedAcrossWhenBothSideEdgesAreSeen) {
+  // A car (l 4.5, w 1.8, yaw 0) seen from behind: its rear face spans y ∈ [0.3 − 0.9, 0.3 + 0.9]
+  // (every 5 cm), but the detector put the box centre at y = 0. Across the length the returns
+  // reach both edges: the centre moves to y = 0.3. Along the length they span only the face: kept.
+  Box3 box;
+  box.bottom_center = Vec3(20, 0, 0);
+  box.yaw = 0;
+  box.l = 4.5;
+  box.w = 1.8;
+  box.h = 1.5;
+  std::vector<Vec3> pts;
+  for (int i = 0; i <= 36; ++i)
+    for (double z : {0.4, 0.7, 1.0}) pts.emplace_back(17.75, 0.3 - 0.9 + 0.05 * i, z);
+  const detect::BoxRefineOptions o;
+  const detect::CentreRefinement r = detect::RefineBoxCentre(box, pts, o);
+  EXPECT_NEAR(r.shift.y(), 0.3, 1e-9);  // symmetric quantiles of a symmetric face
+  EXPECT_NEAR(r.shift.x(), 0.0, 1e-12);
+  EXPECT_EQ(r.sigma_across_m, o.centre_sigma_m);
+  EXPECT_LT(r.sigma_along_m, 0);
+  // Half the face hidden: the spread (0.9 m) is not the width, nothing is refined.
+  std::vector<Vec3> half;
+  for (const Vec3& p : pts)
+    if (p.y() > 0.3) half.push_back(p);
+  const detect::CentreRefinement h = detect::RefineBoxCentre(box, half, o);
+  EXPECT_EQ(h.shift, Vec3::Zero());
+  EXPECT_LT(h.sigma_across_m, 0);
+}

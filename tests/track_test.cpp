@@ -206,3 +206,18 @@ TEST(Tracker, OneClusterOverTwoConfirmedTracksIsSplitIntoTheirPredictions) {
   EXPECT_EQ(tr.MergeSplitDetections({Det(11.0, 1.2, 4.5, 2.4)}).size(), 1u);   // 10.8 m² < 1.5 × 8.1 m²
 }
 
+
+TEST(Kalman, RefinedCentreCovarianceIsRotatedIntoTheWorld) {
+  // A box heading along +y (yaw 90°): along its length is world y, across it world x.
+  track::BoxMeasurement m;
+  m.box.yaw = std::numbers::pi / 2;
+  m.center_sigma_along_m = 0.5;
+  Eigen::Matrix2d C = track::CenterCovarianceXY(m, 0.15);
+  EXPECT_NEAR(C(0, 0), 0.15 * 0.15, 1e-12);
+  EXPECT_NEAR(C(1, 1), 0.25, 1e-12);
+  EXPECT_NEAR(C(0, 1), 0.0, 1e-12);
+  m.refined_sigma_across_m = 0.08;   // both side edges seen
+  C = track::CenterCovarianceXY(m, 0.15);
+  EXPECT_NEAR(C(0, 0), 0.0064, 1e-12);
+  EXPECT_NEAR(C(1, 1), 0.25, 1e-12);
+}

@@ -90,3 +90,42 @@ TEST(Estimators, RefuseTooFewPointsOrTooShortASpan) {
   EXPECT_FALSE(r.valid);
   EXPECT_FALSE(r.reason.empty());
 }
+
+TEST(PlanarEstimator, APatchCrossedByTwoScanPassesCarriesNoVelocity) {
+  // A face at x = 30 moving +4 m/s, crossed by two slanted scan lines at different heights and
+  // times: z = 0.5 + 0.15 y at t = 20 ms and z = 0.8 − 0.15 y at t = 70 ms, the second 3 cm
+  // further back (the body bulges). Two crossing lines fit a plane and a normal velocity exactly,
+  // so the 3 cm would read as 0.6 m/s, with a small covariance. The estimator must not use a
+  // patch only two passes cross.
+  std::vector<Vec3> P;
+  std::vector<double> dt;
+  auto line = [&](double z0, double slope, double x_off, double t) {
+    for (int k = 0; k < 16; ++k) {
+      const double y = -0.8 + 0.1 * k;
+      P.emplace_back(30 + x_off + 4 * t, y, z0 + slope * y);
+      dt.push_back(t + 1e-6 * k);
+    }
+  };
+  line(0.5, 0.15, 0.0, 0.02);
+  line(0.8, -0.15, 0.03, 0.07);
+  LidarVelocityOptions o;
+  o.min_points = 20;
+  const Vec3 guess(3.5, 0, 0);  // a track's prediction, 0.5 m/s off
+  const LidarVelocity two = EstimateLidarVelocity(P, dt, o, guess);
+  ASSERT_TRUE(two.valid);
+  EXPECT_GT(std::sqrt(two.covariance(0, 0)), 5.0) << "v_x " << two.v.x();  // the weak prior only
+  EXPECT_NEAR(two.v.x(), guess.x(), 1e-6);
+  o.min_plane_passes = 1;  // the failure it prevents: the bulge read as motion
+  EXPECT_GT(std::abs(EstimateLidarVelocity(P, dt, o, guess).v.x() - 4.0), 0.4);
+  // A flat face crossed by three passes is measured.
+  P.clear();
+  dt.clear();
+  line(0.5, 0.15, 0.0, 0.02);
+  line(0.8, -0.15, 0.0, 0.07);
+  line(0.65, 0.1, 0.0, 0.045);
+  o.min_plane_passes = LidarVelocityOptions().min_plane_passes;
+  const LidarVelocity three = EstimateLidarVelocity(P, dt, o, guess);
+  ASSERT_TRUE(three.valid) << three.reason;
+  EXPECT_NEAR(three.v.x(), 4.0, 0.05);
+  EXPECT_LT(std::sqrt(three.covariance(0, 0)), 3.0);  // measured: far inside the prior (σ 17 after inflation)
+}

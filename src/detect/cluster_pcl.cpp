@@ -114,6 +114,7 @@ std::optional<Detection> FootprintBox(const std::vector<Vec3>& pts, const Eigen:
   d.cls = l > 6.0 ? "truck" : l > 2.6 ? "car" : l > 1.2 ? "cyclist" : "pedestrian";
   d.center_sigma_m = options.center_sigma_m;
   d.center_sigma_along_m = options.center_sigma_along_m;
+  d.fitted_to_points = true;
   d.score = std::min(0.95, 0.5 + 0.001 * static_cast<double>(pts.size()));
   return d;
 }

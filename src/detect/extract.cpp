@@ -128,4 +128,22 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
   return out;
 }
 
+CentreRefinement RefineBoxCentre(const Box3& box, const std::vector<Vec3>& points, const BoxRefineOptions& o) {
+  CentreRefinement out;
+  if (!o.enabled || static_cast<int>(points.size()) < o.min_points) return out;
+  const Vec3 axis[2] = {Vec3(std::cos(box.yaw), std::sin(box.yaw), 0), Vec3(-std::sin(box.yaw), std::cos(box.yaw), 0)};
+  const double size[2] = {box.l, box.w};
+  std::vector<double> s(points.size());
+  for (int a = o.along ? 0 : 1; a < 2; ++a) {
+    for (size_t i = 0; i < points.size(); ++i) s[i] = axis[a].dot(points[i] - box.bottom_center);
+    std::sort(s.begin(), s.end());
+    const size_t k = std::min(static_cast<size_t>(std::max(0, o.edge_rank)), s.size() / 4);
+    const double lo = s[k], hi = s[s.size() - 1 - k];
+    if (std::abs((hi - lo) - size[a]) > o.extent_tolerance_m) continue;
+    out.shift += 0.5 * (lo + hi) * axis[a];
+    (a == 0 ? out.sigma_along_m : out.sigma_across_m) = o.centre_sigma_m;
+  }
+  return out;
+}
+
 }  // namespace lidvel::detect

@@ -31,6 +31,7 @@ struct PipelineOptions {
   detect::OracleOptions oracle;
   detect::ClusterOptions cluster;
   detect::ExtractOptions extract;
+  detect::BoxRefineOptions refine;
   detect::OnnxOptions onnx;
   detect::CameraAidedOptions camera_aided;
   velocity::LidarVelocityOptions lidar;

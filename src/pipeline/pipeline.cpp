@@ -1,5 +1,3 @@
-#include <cstdlib>
-#include <cstdio>
 #include "pipeline/pipeline.hpp"
 
 #include <chrono>
@@ -213,12 +211,6 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         for (size_t k = 0; k < P.size(); ++k) c += P[k] - dt[k] * v;
         return Vec3(c / static_cast<double>(P.size()));
       };
-      if (std::getenv("LIDVEL_DUMP") && assoc[d] >= 0) { const auto& trd = tracker_.tracks()[static_cast<size_t>(assoc[d])];
-        char fn[256]; std::snprintf(fn, sizeof fn, "/tmp/dump/%d_%03d.txt", trd.id, (int)std::lround(in.t0*10));
-        if (FILE* f = std::fopen(fn, "w")) { for (size_t k = 0; k < P.size(); ++k) std::fprintf(f, "%.5f %.5f %.5f %.6f\n", P[k].x(), P[k].y(), P[k].z(), dt[k]); std::fclose(f); } }
-      if (std::getenv("LIDVEL_DBG") && assoc[d] >= 0 && lv.valid) { const auto& trd = tracker_.tracks()[static_cast<size_t>(assoc[d])];
-        const Mat3& C = lv.covariance; std::fprintf(stderr, "DBG %d %d %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %d\n", in.frame, trd.id, lv.v.x(), lv.v.y(), lv.v.z(),
-          C(0,0), C(0,1), C(0,2), C(1,1), C(1,2), C(2,2), lv.points); }
       if (lv.valid) {
         meas[d].velocity = lv.v;
         meas[d].velocity_covariance = lv.covariance;
@@ -236,6 +228,22 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         }
         centroids[d] = c_now;
         centroid_t[d] = in.t0;
+        if (o_.refine.enabled && !dets[d].fitted_to_points) {
+          std::vector<Vec3> at_box(P.size());
+          for (size_t k = 0; k < P.size(); ++k) at_box[k] = P[k] + (dets[d].t - in.t0 - dt[k]) * lv.v;
+          const detect::CentreRefinement cr = detect::RefineBoxCentre(meas[d].box, at_box, o_.refine);
+          if (cr.sigma_across_m > 0) {
+            // The offset less its running mean: the detector's level, the returns' changes.
+            const Vec3 across(-std::sin(meas[d].box.yaw), std::cos(meas[d].box.yaw), 0);
+            const double offset = across.dot(cr.shift);
+            RefineMemory& mem = refine_memory_[tr.id];
+            mem.n = std::min(mem.n + 1, o_.refine.offset_frames);
+            mem.mean_offset_m += (offset - mem.mean_offset_m) / mem.n;
+            meas[d].box.bottom_center += (offset - mem.mean_offset_m) * across;
+            meas[d].refined_sigma_across_m = cr.sigma_across_m;
+            ++r.counters["box_centre_refined"];
+          }
+        }
         if (use_camera) {
           // The camera's tangential velocity between the previous image and this one, fused in
           // information form; without a usable camera measurement the lidar's stands alone.
@@ -397,6 +405,11 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     bool alive = false;
     for (const auto& t : tracker_.tracks()) alive |= t.id == it->first;
     it = alive ? std::next(it) : camera_memory_.erase(it);
+  }
+  for (auto it = refine_memory_.begin(); it != refine_memory_.end();) {
+    bool alive = false;
+    for (const auto& t : tracker_.tracks()) alive |= t.id == it->first;
+    it = alive ? std::next(it) : refine_memory_.erase(it);
   }
   if (use_camera && !gray.empty() && o_.camera_ego.enabled) {
     std::vector<bool> on_object(world.size(), false);

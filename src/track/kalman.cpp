@@ -51,12 +51,10 @@ void KalmanBox::Predict(double t) {
 
 Eigen::Matrix2d CenterCovarianceXY(const BoxMeasurement& m, double default_sigma_m) {
   const double sc = m.center_sigma_m > 0 ? m.center_sigma_m : default_sigma_m;
-  Eigen::Matrix2d C = sc * sc * Eigen::Matrix2d::Identity();
-  if (m.center_sigma_along_m > sc) {
-    const Eigen::Vector2d a(std::cos(m.box.yaw), std::sin(m.box.yaw));
-    C += (m.center_sigma_along_m * m.center_sigma_along_m - sc * sc) * a * a.transpose();
-  }
-  return C;
+  const double along = m.refined_sigma_along_m > 0 ? m.refined_sigma_along_m : std::max(sc, m.center_sigma_along_m);
+  const double across = m.refined_sigma_across_m > 0 ? m.refined_sigma_across_m : sc;
+  const Eigen::Vector2d a(std::cos(m.box.yaw), std::sin(m.box.yaw)), b(-a.y(), a.x());
+  return along * along * a * a.transpose() + across * across * b * b.transpose();
 }
 
 void KalmanBox::Update(BoxMeasurement m) {

@@ -29,6 +29,8 @@ struct BoxMeasurement {
   double score = 1;
   double center_sigma_m = -1;           // > 0: this detector's own centre noise, else the option
   double center_sigma_along_m = -1;     // > 0: larger noise along the box's length (partial views)
+  double refined_sigma_along_m = -1;    // > 0: the centre along the length was refined from the returns (this σ)
+  double refined_sigma_across_m = -1;   // > 0: ... across the length
   std::optional<Vec3> velocity;         // world frame
   Mat3 velocity_covariance = Mat3::Identity();
 };

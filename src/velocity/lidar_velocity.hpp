@@ -52,7 +52,7 @@ struct LidarVelocityOptions {
   // Scale on the covariance σ̂²(JᵀJ)⁻¹: the planar model ignores the errors of the voxel normals,
   // of the partition and of the IRLS weights. Calibrated on the simulator so that single-frame
   // measurements have a mean NEES near 3 (README, "Covariance calibration").
-  double covariance_inflation = 12.0;
+  double covariance_inflation = 7.0;
   double covariance_floor_mps = 0.0;
   double covariance_speed_fraction = 0.0;
   // Without a guess (a new track), the planar cost starts from a search over horizontal
