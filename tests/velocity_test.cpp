@@ -129,3 +129,29 @@ TEST(PlanarEstimator, APatchCrossedByTwoScanPassesCarriesNoVelocity) {
   EXPECT_NEAR(three.v.x(), 4.0, 0.05);
   EXPECT_LT(std::sqrt(three.covariance(0, 0)), 3.0);  // measured: far inside the prior (σ 17 after inflation)
 }
+
+TEST(PlanarEstimator, ASurfaceSlidingAlongItselfAddsItsNormalErrorTimesTheSpeed) {
+  // A flat side x = 20 (normal along x) sliding along y at 5 m/s, seen in many passes: the normal
+  // velocity is measured tightly, but a normal off by σ_θ reads σ_θ · 5 m/s of the sliding as
+  // motion along x. With σ_θ = 0.04 the x variance grows by (0.04 · 5)² = 0.04 (m/s)²: the
+  // patch's own information dwarfs the prior, so M (a/σ̂²)² σ_θ² u² M → σ_θ² u². (The face lies in
+  // one 2 m root cell: patches are taken as independent, two halves would add half each.)
+  std::vector<Vec3> P;
+  std::vector<double> dt;
+  for (int pass = 0; pass < 8; ++pass)
+    for (int k = 0; k < 20; ++k) {
+      const double t = 0.01 * pass + 1e-5 * k;
+      P.emplace_back(20.0, 0.1 + 0.09 * k + 5 * t, 0.3 + 0.12 * (pass % 4));  // each height swept twice
+      dt.push_back(t);
+    }
+  LidarVelocityOptions o;
+  const Vec3 guess(0, 5, 0);
+  o.normal_sigma_rad = 0;
+  const LidarVelocity plain = EstimateLidarVelocity(P, dt, o, guess);
+  o.normal_sigma_rad = 0.04;
+  const LidarVelocity leak = EstimateLidarVelocity(P, dt, o, guess);
+  ASSERT_TRUE(plain.valid && leak.valid);
+  EXPECT_NEAR(leak.v.x(), 0.0, 0.02);
+  EXPECT_NEAR(leak.covariance(0, 0) - plain.covariance(0, 0), 0.04, 0.002);
+  EXPECT_NEAR(leak.covariance(1, 1), plain.covariance(1, 1), 1e-9);  // along the surface: nothing added
+}

@@ -182,6 +182,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("lidar.min_time_span_s", o.lidar.min_time_span_s),
       Num("lidar.covariance_inflation", o.lidar.covariance_inflation),
       Num("lidar.covariance_floor_mps", o.lidar.covariance_floor_mps),
+      Num("lidar.normal_sigma_rad", o.lidar.normal_sigma_rad),
       Num("lidar.covariance_speed_fraction", o.lidar.covariance_speed_fraction),
       Num("lidar.search_max_speed_mps", o.lidar.search_max_speed_mps),
       Num("lidar.search_voxel_m", o.lidar.search_voxel_m),

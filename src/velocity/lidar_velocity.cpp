@@ -276,6 +276,7 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
     Vec3 b = Vec3::Zero();
     struct Term { int i; double d; Vec3 dP; Vec3 normal; };  // d: the true δt (residuals)
     std::vector<Term> terms;
+    std::vector<std::pair<double, Vec3>> used_sets;   // (Σ w δt'², normal) of each patch used
     std::vector<PlanarSet> planes;
     {
       std::map<uint64_t, std::vector<int>> roots;
@@ -304,14 +305,17 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
         Ut += w[i] * uw * (dt[i] - m.t);
       }
       const Eigen::Vector2d c = o.decorrelate_time ? Eigen::Vector2d(UU.ldlt().solve(Ut)) : Eigen::Vector2d::Zero();
+      double a_set = 0;
       for (int i : ps.idx) {
         const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
         const double d = dt[i] - m.t - c.dot(uw);
         const Vec3 dP = P[i] - m.P;
+        a_set += w[i] * d * d;
         A += w[i] * d * d * nrm * nrm.transpose();
         b += w[i] * d * nrm * nrm.dot(dP);
         terms.push_back({i, dt[i] - m.t, dP, nrm});
       }
+      used_sets.emplace_back(a_set, nrm);
     }
     out.planar_voxels = planar;
     if (planar == 0) {
@@ -339,7 +343,16 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
     std::vector<double> res;
     const double s2_new = residual_variance(v, &res);
     const Mat3 info_new = A / s2_new + prior_info;
-    out.covariance = o.covariance_inflation * info_new.inverse();
+    const Mat3 M = info_new.inverse();
+    // A surface moving along itself: a normal off by δθ reads δθ·|v_along| of its sliding as
+    // normal motion. Each patch's share, through the solve: M (Σ (a_s/σ̂²)² σ_θ² u_s² n nᵀ) M.
+    Mat3 leak = Mat3::Zero();
+    for (const auto& [a_set, nrm] : used_sets) {
+      const double u = (v - nrm.dot(v) * nrm).norm();
+      const double g = a_set / s2_new * o.normal_sigma_rad * u;
+      leak += g * g * nrm * nrm.transpose();
+    }
+    out.covariance = o.covariance_inflation * M + M * leak * M;
     out.rms_residual_m = std::sqrt(s2_new);
     if (!last)
       for (size_t i = 0; i < n; ++i) w[i] = res[i] > 0 ? RobustWeight(o.loss, res[i], o.planar_loss_scale_m) : 1.0;

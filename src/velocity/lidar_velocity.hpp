@@ -49,11 +49,14 @@ struct LidarVelocityOptions {
   int min_plane_passes = 3;
   double pass_gap_s = 1e-3;
   double min_time_span_s = 0.01;     // points spanning less time carry no velocity
-  // Scale on the covariance σ̂²(JᵀJ)⁻¹: the planar model ignores the errors of the voxel normals,
-  // of the partition and of the IRLS weights. Calibrated on the simulator so that single-frame
-  // measurements have a mean NEES near 3 (README, "Covariance calibration").
-  double covariance_inflation = 7.0;
+  // Scale on the covariance σ̂²(JᵀJ)⁻¹: the planar model ignores the errors of the partition and
+  // of the IRLS weights. With `normal_sigma_rad`, fitted to the simulator's single-frame errors by
+  // maximum likelihood (README, "Covariance calibration").
+  double covariance_inflation = 3.0;
   double covariance_floor_mps = 0.0;
+  // σ of a patch normal's model error (a car's side is not flat): it turns the patch's sliding
+  // along itself into apparent normal motion, added to the covariance through the solve.
+  double normal_sigma_rad = 0.04;
   double covariance_speed_fraction = 0.0;
   // Without a guess (a new track), the planar cost starts from a search over horizontal
   // velocities for the one that leaves the fewest occupied small voxels (the crispest cloud).
