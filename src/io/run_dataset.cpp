@@ -110,7 +110,7 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   nlohmann::ordered_json j;
   j["tool"] = "lidvel";
   j["version"] = LIDVEL_VERSION;
-  j["dataset"] = fs::absolute(dataset_dir).string();
+  j["dataset"] = settings.recorded_dataset.empty() ? fs::absolute(dataset_dir).string() : settings.recorded_dataset;
   j["options"] = nlohmann::ordered_json::parse(pipeline::OptionsJson(options));
   j["frames"] = {{"total", ds.frames().size()}, {"processed", summary.frames_processed}, {"skipped", summary.frames_skipped}};
   j["skipped"] = skipped;

@@ -14,6 +14,7 @@ struct RunSettings {
   bool progress = true;
   bool strict = false;
   int max_frames = -1;             // −1: all
+  std::string recorded_dataset;    // non-empty: the dataset path run.json records (a staged suite's final path)
 };
 
 struct RunSummary {

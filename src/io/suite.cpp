@@ -66,6 +66,7 @@ std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const fs::path
       const fs::path run = root / "runs" / sc.name / Label(m, det);
       RunSettings rs;
       rs.progress = s.progress;
+      rs.recorded_dataset = fs::absolute(out / "datasets" / sc.name).string();  // where it lands on Commit()
       RunDataset(ds, run, o, rs);
       evals.push_back(EvaluateRun(ds, run));
       evals.back().method = Label(m, det);
