@@ -60,9 +60,9 @@ Vec3 BackProject(const cv::Point2f& q, double depth, const Iso3& T_W_C, const Ca
 
 }  // namespace
 
-ObjectTracks TrackObjectFeatures(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K, double dt,
-                                 const Vec3& v_depth, const CameraVelocityOptions& o) {
-  ObjectTracks out;
+CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
+                                      double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
+  CameraVelocity out;
   if (!prev.gray || !cur.gray || prev.gray->empty() || cur.gray->empty()) {
     out.reason = "no_image";
     return out;
@@ -76,10 +76,6 @@ ObjectTracks TrackObjectFeatures(const CameraView& prev, const CameraView& cur, 
     return out;
   }
   const Projected pp = Project(prev.object_points_world, prev.T_W_C, K);
-  if (!pp.depth.empty()) {
-    for (double d : pp.depth) out.mean_depth += d;
-    out.mean_depth /= static_cast<double>(pp.depth.size());
-  }
   const Projected pc = Project(cur.object_points_world, cur.T_W_C, K);
   if (pp.px.size() < 5 || pc.px.size() < 5) {
     out.reason = "outside_image";
@@ -155,36 +151,20 @@ ObjectTracks TrackObjectFeatures(const CameraView& prev, const CameraView& cur, 
     out.reason = "few_features";
     return out;
   }
-  for (size_t i = 0; i < a.size(); ++i) {
-    if (!inlier[i] || depth0[source[i]].depth <= 0) continue;
-    out.p0.push_back(a[i]);
-    out.p1.push_back(b[i]);
-    out.depth0.push_back(depth0[source[i]].depth);
-    out.spread0.push_back(depth0[source[i]].spread);
-  }
-  out.valid = true;
-  return out;
-}
-
-CameraVelocity VelocityFromTracks(const ObjectTracks& tracks, const CameraView& prev, const CameraView& cur,
-                                  const CameraIntrinsics& K, double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
-  CameraVelocity out;
-  if (!tracks.valid) {
-    out.reason = tracks.reason;
-    return out;
-  }
-  const Iso3 T_Ccur_W = cur.T_W_C.inverse();
   // Back-projection at the corner's depth in image k−1; its depth in image k from that 3D point
   // carried by v_depth into camera k (the lidar's radial velocity is accurate; a depth taken from
   // the returns of frame k could come from another surface of the object).
   std::vector<Vec3> vel;
   std::vector<double> depth_rel;   // each kept feature's relative depth uncertainty, beside vel
-  for (size_t i = 0; i < tracks.p0.size(); ++i) {
-    const Vec3 X0 = BackProject(tracks.p0[i], tracks.depth0[i], prev.T_W_C, K);
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (!inlier[i]) continue;
+    const FeatureDepth& fd = depth0[source[i]];
+    if (fd.depth <= 0) continue;
+    const Vec3 X0 = BackProject(a[i], fd.depth, prev.T_W_C, K);
     const double d1 = (T_Ccur_W * (X0 + dt * v_depth)).z();
     if (d1 <= 0.5) continue;
-    vel.push_back((BackProject(tracks.p1[i], d1, cur.T_W_C, K) - X0) / dt);
-    depth_rel.push_back(std::max(o.depth_sigma_rel, tracks.spread0[i] / tracks.depth0[i]));
+    vel.push_back((BackProject(b[i], d1, cur.T_W_C, K) - X0) / dt);
+    depth_rel.push_back(std::max(o.depth_sigma_rel, fd.spread / fd.depth));
   }
   const int n = static_cast<int>(vel.size());
   if (n < o.min_features) {
@@ -222,7 +202,9 @@ CameraVelocity VelocityFromTracks(const ObjectTracks& tracks, const CameraView& 
   // tangential velocity scales with depth, so a relative depth error scales it alike (J = v).
   // The depth error is the features' mean relative spread of nearby returns, not divided by m:
   // the features of one surface share it.
-  const double depth = tracks.mean_depth;
+  double depth = 0;
+  for (double d : pp.depth) depth += d;
+  depth /= static_cast<double>(pp.depth.size());
   const double flow_floor = o.flow_sigma_px * depth / std::min(K.fx, K.fy) / dt;
   const double rot = cur.relative_rotation_sigma_rad >= 0 ? cur.relative_rotation_sigma_rad
                                                            : std::sqrt(2.0) * o.pose_rotation_sigma_deg * kDegToRad;
@@ -237,11 +219,6 @@ CameraVelocity VelocityFromTracks(const ObjectTracks& tracks, const CameraView& 
   out.features = m;
   out.valid = true;
   return out;
-}
-
-CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
-                                      double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
-  return VelocityFromTracks(TrackObjectFeatures(prev, cur, K, dt, v_depth, o), prev, cur, K, dt, v_depth, o);
 }
 
 std::vector<CameraVelocity> EstimateCameraVelocities(const std::vector<CameraRequest>& requests, const CameraIntrinsics& K,

@@ -64,21 +64,6 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
                                       double dt_s, const Vec3& v_depth, const CameraVelocityOptions& options);
 
 // One object's camera measurement to make: its two views, the time between the images, v_depth.
-// The two halves of EstimateCameraVelocity. Tracking needs the current pose only to predict where
-// each feature lands (an INS pose is good enough), the back-projection needs the best one: so the
-// tracking can run while the camera's own motion is still being measured.
-struct ObjectTracks {
-  bool valid = false;
-  std::string reason;
-  std::vector<cv::Point2f> p0, p1;     // RANSAC-inlier tracks, full-image pixels, images k−1 and k
-  std::vector<double> depth0, spread0; // each start's depth from its nearest returns, and their spread
-  double mean_depth = 0;               // of the object's projected returns in image k−1
-};
-ObjectTracks TrackObjectFeatures(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K, double dt_s,
-                                 const Vec3& v_depth, const CameraVelocityOptions& options);
-CameraVelocity VelocityFromTracks(const ObjectTracks& tracks, const CameraView& prev, const CameraView& cur,
-                                  const CameraIntrinsics& K, double dt_s, const Vec3& v_depth, const CameraVelocityOptions& options);
-
 struct CameraRequest {
   CameraView prev, cur;
   double dt_s = 0;
