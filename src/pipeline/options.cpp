@@ -318,6 +318,13 @@ void ValidateOptions(const PipelineOptions& o) {
   positive("onnx.nms_iou", o.onnx.nms_iou);
   positive("camera_aided.depth_gap_m", o.camera_aided.depth_gap_m);
   if (o.oracle.miss_rate < 0 || o.oracle.miss_rate > 1) throw std::invalid_argument("option 'oracle.miss_rate' must be in [0, 1]");
+  positive("lidar.pass_gap_s", o.lidar.pass_gap_s);
+  if (o.lidar.min_plane_passes < 1) throw std::invalid_argument("option 'lidar.min_plane_passes' must be >= 1");
+  if (o.lidar.normal_sigma_rad < 0 || o.lidar.covariance_floor_mps < 0 || o.lidar.covariance_speed_fraction < 0)
+    throw std::invalid_argument("options 'lidar.normal_sigma_rad', 'lidar.covariance_floor_mps', 'lidar.covariance_speed_fraction' must be >= 0");
+  positive("refine.centre_sigma_m", o.refine.centre_sigma_m);
+  if (o.refine.offset_frames < 1) throw std::invalid_argument("option 'refine.offset_frames' must be >= 1");
+  if (o.refine.edge_rank < 0) throw std::invalid_argument("option 'refine.edge_rank' must be >= 0");
 }
 
 }  // namespace lidvel::pipeline
