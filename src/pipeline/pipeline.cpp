@@ -205,16 +205,17 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         const Eigen::Vector2d e = (ls.v - *queries[d].velocity).head<2>();
         if (ls.valid && e.dot(S.ldlt().solve(e)) <= kChi2Two999) lv = ls;
       }
-      // Centroid of this frame's points corrected to t0 with velocity v.
-      auto centroids_corrected = [&](const Vec3& v) {
-        Vec3 c = Vec3::Zero();
-        for (size_t k = 0; k < P.size(); ++k) c += P[k] - dt[k] * v;
-        return Vec3(c / static_cast<double>(P.size()));
-      };
       if (lv.valid) {
         meas[d].velocity = lv.v;
         meas[d].velocity_covariance = lv.covariance;
-        const Vec3 c_now = centroids_corrected(lv.v);
+        // This frame's points corrected to t0 with the lidar velocity, and their centroid.
+        std::vector<Vec3> pts_t0(P.size());
+        Vec3 c_now = Vec3::Zero();
+        for (size_t k = 0; k < P.size(); ++k) {
+          pts_t0[k] = P[k] - dt[k] * lv.v;
+          c_now += pts_t0[k];
+        }
+        c_now /= static_cast<double>(P.size());
         const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
         if (o_.lidar_with_centroid && tr.last_centroid && in.t0 > tr.last_centroid_t) {
           // The inter-frame cue: the displacement of the corrected clouds' centroids, an
@@ -230,25 +231,28 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         centroid_t[d] = in.t0;
         if (o_.refine.enabled && !dets[d].fitted_to_points) {
           std::vector<Vec3> at_box(P.size());
-          for (size_t k = 0; k < P.size(); ++k) at_box[k] = P[k] + (dets[d].t - in.t0 - dt[k]) * lv.v;
+          for (size_t k = 0; k < P.size(); ++k) at_box[k] = pts_t0[k] + (dets[d].t - in.t0) * lv.v;
           const detect::CentreRefinement cr = detect::RefineBoxCentre(meas[d].box, at_box, o_.refine);
-          if (cr.sigma_across_m > 0) {
-            // The offset less its running mean: the detector's level, the returns' changes.
-            const Vec3 across(-std::sin(meas[d].box.yaw), std::cos(meas[d].box.yaw), 0);
-            const double offset = across.dot(cr.shift);
-            RefineMemory& mem = refine_memory_[tr.id];
-            mem.n = std::min(mem.n + 1, o_.refine.offset_frames);
-            mem.mean_offset_m += (offset - mem.mean_offset_m) / mem.n;
-            meas[d].box.bottom_center += (offset - mem.mean_offset_m) * across;
-            meas[d].refined_sigma_across_m = cr.sigma_across_m;
-            ++r.counters["box_centre_refined"];
+          // Per refined axis of the box, the offset less its running mean: the detector's level,
+          // the returns' changes.
+          const double yaw = meas[d].box.yaw;
+          const Vec3 axes[2] = {Vec3(std::cos(yaw), std::sin(yaw), 0), Vec3(-std::sin(yaw), std::cos(yaw), 0)};
+          const double sigmas[2] = {cr.sigma_along_m, cr.sigma_across_m};
+          double* refined[2] = {&meas[d].refined_sigma_along_m, &meas[d].refined_sigma_across_m};
+          RefineMemory& mem = refine_memory_[tr.id];
+          for (int a = 0; a < 2; ++a) {
+            if (sigmas[a] <= 0) continue;
+            const double offset = axes[a].dot(cr.shift);
+            mem.n[a] = std::min(mem.n[a] + 1, o_.refine.offset_frames);
+            mem.mean_offset_m[a] += (offset - mem.mean_offset_m[a]) / mem.n[a];
+            meas[d].box.bottom_center += (offset - mem.mean_offset_m[a]) * axes[a];
+            *refined[a] = sigmas[a];
           }
+          if (cr.sigma_along_m > 0 || cr.sigma_across_m > 0) ++r.counters["box_centre_refined"];
         }
         if (use_camera) {
           // The camera's tangential velocity between the previous image and this one, fused in
           // information form; without a usable camera measurement the lidar's stands alone.
-          std::vector<Vec3> pts_t0(P.size());
-          for (size_t k = 0; k < P.size(); ++k) pts_t0[k] = P[k] - dt[k] * lv.v;
           const auto mem = camera_memory_.find(tr.id);
           std::string reason;
           if (!rig_.camera) reason = "no_camera";
@@ -401,16 +405,16 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     rep.refit = undistort::RefitBox(rep.box, pts);
     r.tracks.push_back(rep);
   }
-  for (auto it = camera_memory_.begin(); it != camera_memory_.end();) {
-    bool alive = false;
-    for (const auto& t : tracker_.tracks()) alive |= t.id == it->first;
-    it = alive ? std::next(it) : camera_memory_.erase(it);
-  }
-  for (auto it = refine_memory_.begin(); it != refine_memory_.end();) {
-    bool alive = false;
-    for (const auto& t : tracker_.tracks()) alive |= t.id == it->first;
-    it = alive ? std::next(it) : refine_memory_.erase(it);
-  }
+  // Per-track memories of tracks that have ended are dropped.
+  auto forget_ended = [&](auto& memory) {
+    for (auto it = memory.begin(); it != memory.end();) {
+      bool alive = false;
+      for (const auto& t : tracker_.tracks()) alive |= t.id == it->first;
+      it = alive ? std::next(it) : memory.erase(it);
+    }
+  };
+  forget_ended(camera_memory_);
+  forget_ended(refine_memory_);
   if (use_camera && !gray.empty() && o_.camera_ego.enabled) {
     std::vector<bool> on_object(world.size(), false);
     for (const auto& idx : corrected_points)

@@ -82,12 +82,12 @@ class Pipeline {
   std::optional<FrameMemory> frame_memory_;
   Iso3 T_B_L_;
   std::map<int, CameraMemory> camera_memory_;
-  // Per track, the running mean of the refined centre's offset from the detector's across the
-  // box: the refinement's frame-to-frame changes are precise, its level may be biased (the
-  // returns need not reach the box's edges evenly), so the level stays the detector's.
+  // Per track, the running mean of the refined centre's offset from the detector's, along and
+  // across the box: the refinement's frame-to-frame changes are precise, its level may be biased
+  // (the returns need not reach the box's edges evenly), so the level stays the detector's.
   struct RefineMemory {
-    double mean_offset_m = 0;
-    int n = 0;
+    double mean_offset_m[2] = {0, 0};
+    int n[2] = {0, 0};
   };
   std::map<int, RefineMemory> refine_memory_;
   const PoseStream* poses_;
