@@ -35,9 +35,10 @@ struct BoxMeasurement {
   Mat3 velocity_covariance = Mat3::Identity();
 };
 
-// A measured box centre's horizontal covariance: σ² (the measurement's own centre σ, else
-// `default_sigma_m`) in every direction, and its larger σ along the box's length when it has one
-// (a box fitted to the visible part of an object slides along its length as the view changes).
+// A measured box centre's horizontal covariance in the box's axes: σ (the measurement's own
+// centre σ, else `default_sigma_m`) across, its larger σ along the length when it has one (a box
+// fitted to the visible part of an object slides along its length as the view changes); a
+// centre refined from the returns along either axis takes that axis's refined σ instead.
 Eigen::Matrix2d CenterCovarianceXY(const BoxMeasurement& m, double default_sigma_m);
 
 class KalmanBox {

@@ -46,6 +46,8 @@ struct LidarVelocityOptions {
   int min_points = 20;               // fewer object points: no estimate
   int min_voxel_points = 4;
   int min_plane_points = 8;         // a voxel needs this many points for its normal
+  // A patch counts only when this many scan passes (runs of point times without a gap longer
+  // than pass_gap_s) cross it: two lines at two heights fit a plane and a normal velocity exactly.
   int min_plane_passes = 3;
   double pass_gap_s = 1e-3;
   double min_time_span_s = 0.01;     // points spanning less time carry no velocity
@@ -53,11 +55,11 @@ struct LidarVelocityOptions {
   // of the IRLS weights. With `normal_sigma_rad`, fitted to the simulator's single-frame errors by
   // maximum likelihood (README, "Covariance calibration").
   double covariance_inflation = 3.0;
-  double covariance_floor_mps = 0.0;
+  double covariance_floor_mps = 0.0;       // isotropic σ added to the covariance (0: off)
   // σ of a patch normal's model error (a car's side is not flat): it turns the patch's sliding
   // along itself into apparent normal motion, added to the covariance through the solve.
   double normal_sigma_rad = 0.04;
-  double covariance_speed_fraction = 0.0;
+  double covariance_speed_fraction = 0.0;  // ... and a σ of this fraction of the horizontal speed (0: off)
   // Without a guess (a new track), the planar cost starts from a search over horizontal
   // velocities for the one that leaves the fewest occupied small voxels (the crispest cloud).
   double search_max_speed_mps = 30.0;
