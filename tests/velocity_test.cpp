@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/rng.hpp"
+#include "io/scenario_yaml.hpp"
+#include "sim/library.hpp"
+#include "sim/simulator.hpp"
 #include "sim/synthetic.hpp"
 #include "velocity/lidar_velocity.hpp"
 
@@ -154,4 +158,58 @@ TEST(PlanarEstimator, ASurfaceSlidingAlongItselfAddsItsNormalErrorTimesTheSpeed)
   EXPECT_NEAR(leak.v.x(), 0.0, 0.02);
   EXPECT_NEAR(leak.covariance(0, 0) - plain.covariance(0, 0), 0.04, 0.002);
   EXPECT_NEAR(leak.covariance(1, 1), plain.covariance(1, 1), 1e-9);  // along the surface: nothing added
+}
+
+TEST(PlanarEstimator, ACellAcrossTwoSurfacesIsSplitNotReadAsMotion) {
+  // The crossing cars of the scenario library, noise-free (exact returns, true ego poses, true
+  // labels, the true velocity as the guess): every error left is the model's. A car's side is
+  // two surfaces, the body and the cabin set 6 cm back (and the wheels): a large cell holding
+  // both passes the ratio test, and as the car slides the scan passes sample the step at other
+  // places, which reads as normal motion — 0.1–0.4 m/s on these cars. With cells as thin as the
+  // range noise explains, the planes are exact and so is the radial velocity.
+  std::string text;
+  for (const auto& [name, yaml] : sim::EmbeddedScenarios())
+    if (name == "crossing_car") text = yaml;
+  ASSERT_FALSE(text.empty());
+  sim::Scenario sc = io::ParseScenario(text, "crossing_car");
+  sc.lidar.range_noise_m = 0;
+  sc.lidar.angle_noise_deg = 0;
+  sc.camera.reset();
+  const sim::Simulator sim(sc);
+  auto radial_errors = [&](double thickness_sigmas) {
+    LidarVelocityOptions o;
+    o.plane_thickness_sigmas = thickness_sigmas;
+    o.range_noise_m = 0.002;   // the noise this data has (none), floored
+    std::vector<double> err;
+    for (int k = 5; k < 15; ++k) {
+      const sim::SimFrame f = sim.RenderFrame(k);
+      const Vec3 sensor = (sim.TrueEgoPose(f.t0) * sim.T_B_L()).translation();
+      for (size_t b = 0; b < sim.world().bodies.size(); ++b) {
+        const sim::Body& body = sim.world().bodies[b];
+        if (!body.motion || body.cls != "car") continue;
+        std::vector<Vec3> P;
+        std::vector<double> dt;
+        for (size_t i = 0; i < f.cloud.size(); ++i)
+          if (f.labels[i] == body.label) {
+            P.push_back(sim.TrueEgoPose(f.t0 + f.cloud.t[i]) * sim.T_B_L() * f.cloud.xyz[i]);
+            dt.push_back(f.cloud.t[i]);
+          }
+        if (P.size() < 100) continue;
+        const Vec3 v_true = sim.ObjectAt(static_cast<int>(b), f.t0).velocity;
+        const LidarVelocity r = EstimateLidarVelocity(P, dt, o, v_true);
+        if (!r.valid) continue;
+        Vec3 ray = P.front() - sensor;
+        ray.z() = 0;
+        err.push_back(std::abs((r.v - v_true).dot(ray.normalized())));
+      }
+    }
+    std::sort(err.begin(), err.end());
+    return err;
+  };
+  const std::vector<double> ratio_only = radial_errors(0), thin = radial_errors(1.0);
+  ASSERT_GE(thin.size(), 20u);
+  ASSERT_GE(ratio_only.size(), 20u);
+  const double med_ratio_only = ratio_only[ratio_only.size() / 2], med_thin = thin[thin.size() / 2];
+  EXPECT_GT(med_ratio_only, 0.05) << "the steps read as motion";
+  EXPECT_LT(med_thin, 0.01);
 }

@@ -170,6 +170,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("lidar.planar_loss_scale_m", o.lidar.planar_loss_scale_m),
       Num("lidar.min_plane_extent_m", o.lidar.min_plane_extent_m),
       Flag("lidar.decorrelate_time", o.lidar.decorrelate_time),
+      Num("lidar.plane_thickness_sigmas", o.lidar.plane_thickness_sigmas),
       Num("lidar.prior_sigma_mps", o.lidar.prior_sigma_mps),
       Num("lidar.vertical_prior_sigma_mps", o.lidar.vertical_prior_sigma_mps),
       Num("lidar.range_noise_m", o.lidar.range_noise_m),
@@ -320,6 +321,7 @@ void ValidateOptions(const PipelineOptions& o) {
   if (o.oracle.miss_rate < 0 || o.oracle.miss_rate > 1) throw std::invalid_argument("option 'oracle.miss_rate' must be in [0, 1]");
   positive("lidar.pass_gap_s", o.lidar.pass_gap_s);
   if (o.lidar.min_plane_passes < 1) throw std::invalid_argument("option 'lidar.min_plane_passes' must be >= 1");
+  if (o.lidar.plane_thickness_sigmas < 0) throw std::invalid_argument("option 'lidar.plane_thickness_sigmas' must be >= 0");
   if (o.lidar.normal_sigma_rad < 0 || o.lidar.covariance_floor_mps < 0 || o.lidar.covariance_speed_fraction < 0)
     throw std::invalid_argument("options 'lidar.normal_sigma_rad', 'lidar.covariance_floor_mps', 'lidar.covariance_speed_fraction' must be >= 0");
   positive("refine.centre_sigma_m", o.refine.centre_sigma_m);

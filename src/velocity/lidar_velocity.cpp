@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "geometry/voxel_key.hpp"
@@ -159,8 +160,9 @@ struct PlanarSet {
 
 // Adaptive voxels: a voxel whose corrected points are planar is kept whole (a large flat patch
 // is the strongest constraint); a non-planar one is split in eight, down to `min_size`.
+// `thin`: whether a planar cell must also be as thin as the range noise explains.
 void PartitionPlanar(const std::vector<Vec3>& q, const std::vector<double>& w, std::vector<int> idx, const Vec3& lo,
-                     double size, double min_size, const LidarVelocityOptions& o, std::vector<PlanarSet>& out) {
+                     double size, double min_size, const LidarVelocityOptions& o, bool thin, std::vector<PlanarSet>& out) {
   if (static_cast<int>(idx.size()) < o.min_plane_points) return;
   double W = 0;
   Vec3 mean = Vec3::Zero();
@@ -174,7 +176,15 @@ void PartitionPlanar(const std::vector<Vec3>& q, const std::vector<double>& w, s
   for (int i : idx) C += w[i] * (q[i] - mean) * (q[i] - mean).transpose();
   Eigen::SelfAdjointEigenSolver<Mat3> es(C / W);
   const Vec3 ev = es.eigenvalues();
-  if (ev(0) < o.planarity_ratio * ev(1) && ev(1) >= o.min_plane_extent_m * o.min_plane_extent_m) {
+  // Thin as well as flat: a cell across two surfaces (a body side and the cabin set 6 cm back, a
+  // panel and a wheel) passes the ratio test when it is large, and the sliding of those steps
+  // through the scan passes reads as normal motion. Its spread across the plane must be what the
+  // range noise explains (the χ² 99 % bound for its points).
+  const double dof = std::max(1.0, static_cast<double>(idx.size()) - 3.0);
+  const double max_var = thin ? o.plane_thickness_sigmas * o.plane_thickness_sigmas * o.range_noise_m * o.range_noise_m *
+                                   (1.0 + 2.33 * std::sqrt(2.0 / dof))
+                              : std::numeric_limits<double>::infinity();
+  if (ev(0) < o.planarity_ratio * ev(1) && ev(0) <= max_var && ev(1) >= o.min_plane_extent_m * o.min_plane_extent_m) {
     out.push_back({std::move(idx), es.eigenvectors().col(0), es.eigenvectors().col(2), es.eigenvectors().col(1), mean});
     return;
   }
@@ -187,7 +197,7 @@ void PartitionPlanar(const std::vector<Vec3>& q, const std::vector<double>& w, s
     child[c].push_back(i);
   }
   for (int c = 0; c < 8; ++c)
-    PartitionPlanar(q, w, std::move(child[c]), lo + half * Vec3(c & 1, (c >> 1) & 1, (c >> 2) & 1), half, min_size, o, out);
+    PartitionPlanar(q, w, std::move(child[c]), lo + half * Vec3(c & 1, (c >> 1) & 1, (c >> 2) & 1), half, min_size, o, thin, out);
 }
 
 }  // namespace
@@ -277,15 +287,22 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
     struct Term { int i; double d; Vec3 dP; Vec3 normal; };  // d: the true δt (residuals)
     std::vector<Term> terms;
     std::vector<std::pair<double, Vec3>> used_sets;   // (Σ w δt'², normal) of each patch used
-    std::vector<PlanarSet> planes;
-    {
+    auto partition = [&](bool thin) {
+      std::vector<PlanarSet> planes;
       std::map<uint64_t, std::vector<int>> roots;
       for (size_t i = 0; i < n; ++i) roots[VoxelKey(q[i], o.coarse_voxel_size_m)].push_back(static_cast<int>(i));
       for (auto& [key, idx] : roots) {
         const Vec3 lo = (q[idx.front()] / o.coarse_voxel_size_m).array().floor().matrix() * o.coarse_voxel_size_m;
-        PartitionPlanar(q, w, std::move(idx), lo, o.coarse_voxel_size_m, o.voxel_size_m, o, planes);
+        PartitionPlanar(q, w, std::move(idx), lo, o.coarse_voxel_size_m, o.voxel_size_m, o, thin, planes);
       }
-    }
+      return planes;
+    };
+    // The first passes bring the velocity in with the ratio test alone (a cloud corrected with a
+    // wrong start is smeared far beyond the range noise); the thickness test from the third pass,
+    // unless it leaves no plane at all.
+    const bool thin = o.plane_thickness_sigmas > 0 && pass >= std::min(2, o.passes - 1);
+    std::vector<PlanarSet> planes = partition(thin);
+    if (thin && planes.empty()) planes = partition(false);
     const int planar = static_cast<int>(planes.size());
     out.voxels = planar;
     for (const PlanarSet& ps : planes) {

@@ -36,6 +36,9 @@ struct LidarVelocityOptions {
   double planar_loss_scale_m = 0.06; // point-to-plane residuals (≈ 3σ of the range noise)
   double planarity_ratio = 0.05;     // voxel is planar when λ_min < ratio · λ_mid ...
   double min_plane_extent_m = 0.05;
+  // A planar cell's spread across its plane must stay within this many range-noise σ (χ² 99 %
+  // bound for its point count), from the third pass on; 0: the ratio test alone.
+  double plane_thickness_sigmas = 1.0;
   bool decorrelate_time = true;      // regress out the in-plane position from δt (see the .cpp)  // ... and its second axis spans this much (a scan line is no plane)
   // Prior on the velocity around the initial guess: horizontal σ (weak: it only keeps directions
   // no visible surface constrains defined, and the covariance then says so) and vertical σ
@@ -52,8 +55,8 @@ struct LidarVelocityOptions {
   double pass_gap_s = 1e-3;
   double min_time_span_s = 0.01;     // points spanning less time carry no velocity
   // Scale on the covariance σ̂²(JᵀJ)⁻¹: the planar model ignores the errors of the partition and
-  // of the IRLS weights. With `normal_sigma_rad`, fitted to the simulator's single-frame errors by
-  // maximum likelihood (README, "Covariance calibration").
+  // of the IRLS weights. With `normal_sigma_rad`, calibrated on the simulator's single-frame
+  // errors and the tracks' NEES (README, "Covariance calibration").
   double covariance_inflation = 3.0;
   double covariance_floor_mps = 0.0;       // isotropic σ added to the covariance (0: off)
   // σ of a patch normal's model error (a car's side is not flat): it turns the patch's sliding
