@@ -119,7 +119,7 @@ int main(int argc, char** argv) {
       } else {
         ss.runs.push_back({"lidar", "cluster"});
         ss.overwrite = demo_overwrite;
-        scenarios = io::ResolveSuite("demo");
+        scenarios = {io::EmbeddedScenario("demo")};
         out = demo_out;
       }
       const std::string report = io::RunSuite(scenarios, out, ss);

@@ -1,12 +1,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include "common/error.hpp"
 #include "io/dataset.hpp"
 #include "io/pcd.hpp"
 #include "io/scenario_yaml.hpp"
+#include "io/suite.hpp"
 #include "test_util.hpp"
 
 using namespace lidvel;
@@ -230,4 +232,19 @@ TEST(DatasetWriter, UnwritableOrExistingOutputIsRefusedAndLeavesNothing) {
   }
   EXPECT_FALSE(std::filesystem::exists(tmp / "never"));
   EXPECT_FALSE(std::filesystem::exists(tmp / "never.partial"));
+}
+
+TEST(Suite, TheDemoScenarioIsTheEmbeddedOneWhateverTheWorkingDirectoryHolds) {
+  // `lidvel demo` and `lidvel bench` used to resolve "demo" as a path first: run where an earlier
+  // `lidvel demo -o demo` left its output, they stopped with "no scenario YAML files".
+  test::TempDir tmp("demo_cwd");
+  std::filesystem::create_directories(tmp / "demo");
+  const auto cwd = std::filesystem::current_path();
+  std::filesystem::current_path(tmp.path());
+  EXPECT_THROW(io::ResolveSuite("demo"), InputError);   // a directory argument stays a directory
+  const sim::Scenario s = io::EmbeddedScenario("demo");
+  std::filesystem::current_path(cwd);
+  EXPECT_EQ(s.name, "demo");
+  EXPECT_GT(s.objects.size(), 0u);
+  EXPECT_THROW(io::EmbeddedScenario("no_such_scenario"), InputError);
 }

@@ -33,6 +33,12 @@ std::vector<sim::Scenario> ResolveSuite(const std::string& name) {
   return out;
 }
 
+sim::Scenario EmbeddedScenario(const std::string& name) {
+  for (const auto& [n, text] : sim::EmbeddedScenarios())
+    if (n == name) return ParseScenario(text, "<embedded " + n + ".yaml>");
+  throw InputError(name, "", "scenario", "not an embedded scenario");
+}
+
 namespace {
 
 std::string Label(const std::string& method, const std::string& detector) {

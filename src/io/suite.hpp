@@ -21,6 +21,8 @@ struct SuiteSettings {
 
 // Scenarios of NAME (an embedded one, or "library" for all of them but the demo) or of a directory of YAMLs.
 std::vector<sim::Scenario> ResolveSuite(const std::string& name_or_dir);
+// The embedded scenario NAME only, whatever directories the working directory holds.
+sim::Scenario EmbeddedScenario(const std::string& name);
 // Writes OUT/{datasets,runs}/, OUT/metrics.json, OUT/records.csv, OUT/report.md; returns the report text.
 std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const std::filesystem::path& out, const SuiteSettings& s);
 
