@@ -37,7 +37,8 @@ struct LidarVelocityOptions {
   double planarity_ratio = 0.05;     // voxel is planar when λ_min < ratio · λ_mid ...
   double min_plane_extent_m = 0.05;
   // A planar cell's spread across its plane must stay within this many range-noise σ (χ² 99 %
-  // bound for its point count), from the third pass on; 0: the ratio test alone.
+  // bound for its point count), from the third pass on (the last, with fewer passes); 0: the ratio
+  // test alone. The σ is `range_noise_m`: set it to the sensor's.
   double plane_thickness_sigmas = 1.0;
   bool decorrelate_time = true;      // regress out the in-plane position from δt (see the .cpp)  // ... and its second axis spans this much (a scan line is no plane)
   // Prior on the velocity around the initial guess: horizontal σ (weak: it only keeps directions
