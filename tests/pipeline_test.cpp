@@ -177,7 +177,10 @@ TEST_F(EndToEnd, ClusterDetectorTracksTheMovingCars) {
   const auto e = RunAndEvaluate(dataset(), tmp_->path() / "cluster", o);
   EXPECT_GT(e.tracking.matched, 0.7 * e.tracking.gt_object_frames);
   EXPECT_EQ(e.tracking.id_switches, 0);
-  EXPECT_LT(eval::Summarize(e.records).mpe, 0.5 * eval::Summarize(e.records).mpe_raw);
+  // The oncoming car, met head-on at 30 m, starts with a velocity 8 m/s off: its smeared returns
+  // give the estimator started from the prediction no plane (or the wrong one). The recovery
+  // search brings it in (MPE 0.13 × raw; without it 0.30 ×).
+  EXPECT_LT(eval::Summarize(e.records).mpe, 0.2 * eval::Summarize(e.records).mpe_raw);
 }
 
 TEST(FileDetector, CornersGiveBackTheBox) {

@@ -102,6 +102,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Text("detector_2d", o.detector_2d, {"none", "file", "onnx"}),
       Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps),
       Flag("second_sighting_search", o.second_sighting_search),
+      Flag("recovery_search", o.recovery_search),
       Flag("lidar_with_centroid", o.lidar_with_centroid),
       Choice<Model>("ego.model", o.ego.model, {{"per_point", Model::kPerPoint}, {"frame_constant_velocity", Model::kFrameConstantVelocity}}),
       Num("ego.smoothing_window_s", o.ego.smoothing_window_s),

@@ -204,6 +204,31 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(meas[d], o_.tracker.kalman.box_center_sigma_m) / (span * span);
         const Eigen::Vector2d e = (ls.v - *queries[d].velocity).head<2>();
         if (ls.valid && e.dot(S.ldlt().solve(e)) <= kChi2Two999) lv = ls;
+      } else if (o_.recovery_search) {
+        // A track whose velocity is far off smears the returns beyond any plane, or onto the
+        // wrong one, and the estimate started from its prediction then finds nothing or
+        // contradicts it: the prediction would stand. The guess-free search is run instead, and
+        // taken when two consecutive frames' searches agree (an alias of the scan pattern does
+        // not repeat from frame to frame).
+        const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
+        auto disagree = [](const Vec3& a, const Mat3& ca, const Vec3& b, const Mat3& cb) {
+          const Eigen::Vector2d e = (a - b).head<2>();
+          const Eigen::Matrix2d S = (ca + cb).topLeftCorner<2, 2>();
+          return e.dot(S.ldlt().solve(e)) > kChi2Two999;
+        };
+        if (!lv.valid || lv.planes_used == 0 ||
+            disagree(lv.v, lv.covariance, tr.kf.velocity(), tr.kf.velocity_covariance())) {
+          const velocity::LidarVelocity ls = velocity::EstimateLidarVelocity(P, dt, o_.lidar, std::nullopt);
+          if (ls.valid && ls.planes_used > 0) {
+            const auto mem = search_memory_.find(tr.id);
+            if (mem != search_memory_.end() && tr.hits - mem->second.hits <= 5 &&
+                !disagree(ls.v, ls.covariance, mem->second.v, mem->second.covariance)) {
+              lv = ls;
+              ++r.counters["lidar_recovery_search"];
+            }
+            search_memory_[tr.id] = {tr.hits, ls.v, ls.covariance};
+          }
+        }
       }
       if (lv.valid) {
         meas[d].velocity = lv.v;
@@ -415,6 +440,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   };
   forget_ended(camera_memory_);
   forget_ended(refine_memory_);
+  forget_ended(search_memory_);
   if (use_camera && !gray.empty() && o_.camera_ego.enabled) {
     std::vector<bool> on_object(world.size(), false);
     for (const auto& idx : corrected_points)

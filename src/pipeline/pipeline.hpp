@@ -90,6 +90,14 @@ class Pipeline {
     int n[2] = {0, 0};
   };
   std::map<int, RefineMemory> refine_memory_;
+  // Per track, the last guess-free lidar velocity (the crispest-velocity search) taken because the
+  // estimate started from the prediction found nothing or disagreed with it.
+  struct SearchMemory {
+    int hits = 0;                     // the track's updates when it was made: consecutive frames differ by one
+    Vec3 v = Vec3::Zero();
+    Mat3 covariance = Mat3::Identity();
+  };
+  std::map<int, SearchMemory> search_memory_;
   const PoseStream* poses_;
   std::unique_ptr<detect::Detector> detector_;
   track::Tracker tracker_;

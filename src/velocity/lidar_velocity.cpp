@@ -335,6 +335,7 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
       used_sets.emplace_back(a_set, nrm);
     }
     out.planar_voxels = planar;
+    out.planes_used = static_cast<int>(used_sets.size());
     if (planar == 0) {
       // Coarse voxels may straddle several faces; finer passes may still find planes.
       if (!last) continue;

@@ -76,6 +76,7 @@ struct LidarVelocity {
   Vec3 v = Vec3::Zero();             // world frame, m/s
   Mat3 covariance = Mat3::Identity() * 1e4;
   int points = 0, voxels = 0, planar_voxels = 0, passes = 0;
+  int planes_used = 0;               // planar patches that entered the last pass
   double rms_residual_m = 0;
 };
 
