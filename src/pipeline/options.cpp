@@ -103,6 +103,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps),
       Flag("second_sighting_search", o.second_sighting_search),
       Flag("recovery_search", o.recovery_search),
+      Int("recovery_window_updates", o.recovery_window_updates),
       Flag("lidar_with_centroid", o.lidar_with_centroid),
       Choice<Model>("ego.model", o.ego.model, {{"per_point", Model::kPerPoint}, {"frame_constant_velocity", Model::kFrameConstantVelocity}}),
       Num("ego.smoothing_window_s", o.ego.smoothing_window_s),
@@ -315,6 +316,7 @@ void ValidateOptions(const PipelineOptions& o) {
   if (o.lidar.passes < 1) throw std::invalid_argument("option 'lidar.passes' must be >= 1");
   if (o.lidar.global_weight < 0) throw std::invalid_argument("option 'lidar.global_weight' must be >= 0");
   if (o.tracker.min_hits < 1) throw std::invalid_argument("option 'tracker.min_hits' must be >= 1");
+  if (o.recovery_window_updates < 1) throw std::invalid_argument("option 'recovery_window_updates' must be >= 1");
   if (o.tracker.max_age < 0) throw std::invalid_argument("option 'tracker.max_age' must be >= 0");
   if (o.onnx.input_width < 32 || o.onnx.input_height < 32) throw std::invalid_argument("option 'onnx.input_width/height' must be >= 32");
   positive("onnx.nms_iou", o.onnx.nms_iou);

@@ -208,8 +208,8 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         // A track whose velocity is far off smears the returns beyond any plane, or onto the
         // wrong one, and the estimate started from its prediction then finds nothing or
         // contradicts it: the prediction would stand. The guess-free search is run instead, and
-        // taken when two consecutive frames' searches agree (an alias of the scan pattern does
-        // not repeat from frame to frame).
+        // taken when it agrees with the track's previous search, a few updates back at most (an
+        // alias of the scan pattern does not repeat from frame to frame).
         const auto& tr = tracker_.tracks()[static_cast<size_t>(assoc[d])];
         auto disagree = [](const Vec3& a, const Mat3& ca, const Vec3& b, const Mat3& cb) {
           const Eigen::Vector2d e = (a - b).head<2>();
@@ -221,7 +221,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
           const velocity::LidarVelocity ls = velocity::EstimateLidarVelocity(P, dt, o_.lidar, std::nullopt);
           if (ls.valid && ls.planes_used > 0) {
             const auto mem = search_memory_.find(tr.id);
-            if (mem != search_memory_.end() && tr.hits - mem->second.hits <= 5 &&
+            if (mem != search_memory_.end() && tr.hits - mem->second.hits <= o_.recovery_window_updates &&
                 !disagree(ls.v, ls.covariance, mem->second.v, mem->second.covariance)) {
               lv = ls;
               ++r.counters["lidar_recovery_search"];
