@@ -131,7 +131,7 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
 CentreRefinement RefineBoxCentre(const Box3& box, const std::vector<Vec3>& points, const BoxRefineOptions& o) {
   CentreRefinement out;
   if (!o.enabled || static_cast<int>(points.size()) < o.min_points) return out;
-  const Vec3 axis[2] = {Vec3(std::cos(box.yaw), std::sin(box.yaw), 0), Vec3(-std::sin(box.yaw), std::cos(box.yaw), 0)};
+  const Vec3 axis[2] = {box.LengthAxis(), box.WidthAxis()};
   const double size[2] = {box.l, box.w};
   std::vector<double> s(points.size());
   for (int a = o.along ? 0 : 1; a < 2; ++a) {

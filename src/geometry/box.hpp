@@ -2,6 +2,7 @@
 // Oriented 3D boxes standing on their bottom face (yaw about world z), as the detectors, the
 // tracker and the ground truth use them. xyz is the centre of the bottom face (SPEC §6).
 #include <array>
+#include <cmath>
 
 #include "geometry/so3.hpp"
 
@@ -18,6 +19,9 @@ struct Box3 {
   bool Contains(const Vec3& p_world, double margin = 0.0) const;
   std::array<Vec3, 8> Corners() const;  // 0-3 bottom face, 4-7 top face, corner i joins i+4
   double Volume() const { return l * w * h; }
+  // Horizontal unit axes: along the length (the heading) and across it (90° to the left).
+  Vec3 LengthAxis() const { return Vec3(std::cos(yaw), std::sin(yaw), 0); }
+  Vec3 WidthAxis() const { return Vec3(-std::sin(yaw), std::cos(yaw), 0); }
 };
 
 // Intersection over union of two yaw-rotated boxes: polygon overlap of the footprints

@@ -260,8 +260,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
           const detect::CentreRefinement cr = detect::RefineBoxCentre(meas[d].box, at_box, o_.refine);
           // Per refined axis of the box, the offset less its running mean: the detector's level,
           // the returns' changes.
-          const double yaw = meas[d].box.yaw;
-          const Vec3 axes[2] = {Vec3(std::cos(yaw), std::sin(yaw), 0), Vec3(-std::sin(yaw), std::cos(yaw), 0)};
+          const Vec3 axes[2] = {meas[d].box.LengthAxis(), meas[d].box.WidthAxis()};
           const double sigmas[2] = {cr.sigma_along_m, cr.sigma_across_m};
           double* refined[2] = {&meas[d].refined_sigma_along_m, &meas[d].refined_sigma_across_m};
           RefineMemory& mem = refine_memory_[tr.id];

@@ -53,7 +53,7 @@ Eigen::Matrix2d CenterCovarianceXY(const BoxMeasurement& m, double default_sigma
   const double sc = m.center_sigma_m > 0 ? m.center_sigma_m : default_sigma_m;
   const double along = m.refined_sigma_along_m > 0 ? m.refined_sigma_along_m : std::max(sc, m.center_sigma_along_m);
   const double across = m.refined_sigma_across_m > 0 ? m.refined_sigma_across_m : sc;
-  const Eigen::Vector2d a(std::cos(m.box.yaw), std::sin(m.box.yaw)), b(-a.y(), a.x());
+  const Eigen::Vector2d a = m.box.LengthAxis().head<2>(), b = m.box.WidthAxis().head<2>();
   return along * along * a * a.transpose() + across * across * b * b.transpose();
 }
 
