@@ -19,6 +19,9 @@ constexpr double kChi2Two999 = 13.8;   // χ² with 2 degrees of freedom at 99.9
 
 namespace {
 
+// The squared Mahalanobis distance of a 2D difference e with covariance S (the χ²₂ gates).
+double Mahalanobis2(const Eigen::Vector2d& e, const Eigen::Matrix2d& S) { return e.dot(S.ldlt().solve(e)); }
+
 class StageTimer {
  public:
   explicit StageTimer(std::map<std::string, double>& out) : out_(out), t_(std::chrono::steady_clock::now()) {}
@@ -203,7 +206,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         const double span = std::max(1e-3, t_meas - tr.last_update_t);
         const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(meas[d], o_.tracker.kalman.box_center_sigma_m) / (span * span);
         const Eigen::Vector2d e = (ls.v - *queries[d].velocity).head<2>();
-        if (ls.valid && e.dot(S.ldlt().solve(e)) <= kChi2Two999) lv = ls;
+        if (ls.valid && Mahalanobis2(e, S) <= kChi2Two999) lv = ls;
       } else if (o_.recovery_search) {
         // A track whose velocity is far off smears the returns beyond any plane, or onto the
         // wrong one, and the estimate started from its prediction then finds nothing or
@@ -214,7 +217,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
         auto disagree = [](const Vec3& a, const Mat3& ca, const Vec3& b, const Mat3& cb) {
           const Eigen::Vector2d e = (a - b).head<2>();
           const Eigen::Matrix2d S = (ca + cb).topLeftCorner<2, 2>();
-          return e.dot(S.ldlt().solve(e)) > kChi2Two999;
+          return Mahalanobis2(e, S) > kChi2Two999;
         };
         if (!lv.valid || lv.planes_used == 0 ||
             disagree(lv.v, lv.covariance, tr.kf.velocity(), tr.kf.velocity_covariance())) {
@@ -336,7 +339,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
       auto passes = [&](const Vec3& v_ref, const Mat3& cov_ref) {
         const Eigen::Vector2d e = B * (cv.v - v_ref);
         const Eigen::Matrix2d S = B * (cv.covariance + cov_ref) * B.transpose();
-        return e.dot(S.ldlt().solve(e)) <= o_.camera.gate_chi2;
+        return Mahalanobis2(e, S) <= o_.camera.gate_chi2;
       };
       consistent = passes(meas[d].velocity.value(), meas[d].velocity_covariance) &&
                    (tr.hits < o_.tracker.min_hits || passes(tr.kf.velocity(), tr.kf.velocity_covariance()));
