@@ -131,6 +131,10 @@ TEST(Extract, TheTrackBoxRescuesAFaceTheDetectionMissedAndLowReturnsUnderTheObje
   for (int iy = 0; iy < 5; ++iy) c.push_back(Vec3(9.01, -1.6 + 0.8 * iy, 0.02), 0, 0.05, 0);
   const int road_in_front = static_cast<int>(c.size());
   c.push_back(Vec3(8.8, 0.0, 0.01), 0, 0.05, 0);   // road 0.2 m in front of the side: not the car
+  // A tyre 0.3 m behind the near side, seen from the sensor: beyond the visible face the body
+  // shadows the road up to the far side, so a return down there is the car's.
+  const int tyre = static_cast<int>(c.size());
+  c.push_back(Vec3(9.3, 0.4, 0.02), 0, 0.05, 0);
   detect::ObjectQuery q;
   q.box.bottom_center = Vec3(10.4, 0, 0);
   q.box.yaw = std::numbers::pi / 2;
@@ -152,15 +156,16 @@ TEST(Extract, TheTrackBoxRescuesAFaceTheDetectionMissedAndLowReturnsUnderTheObje
   std::vector<int> want_side;
   for (int i = side; i < low; ++i) want_side.push_back(i);
   EXPECT_EQ(detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o)[0], want_side);
-  // The low returns lie within the span of the side's own returns (grown by 5 cm): claimed,
-  // apart from the shape points when asked; the road in front is outside the span: not.
+  // The low returns lie within the span of the side's own returns (grown by 5 cm, and reaching
+  // the far side behind the face): claimed, apart from the shape points when asked; the road in
+  // front is outside the span: not.
   o.claim_low_points = true;
   std::vector<std::vector<int>> low_points;
   EXPECT_EQ(detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o, &low_points)[0], want_side);
   ASSERT_EQ(low_points.size(), 1u);
-  EXPECT_EQ(low_points[0], (std::vector<int>{low, low + 1, low + 2, low + 3, low + 4}));
+  EXPECT_EQ(low_points[0], (std::vector<int>{low, low + 1, low + 2, low + 3, low + 4, tyre}));
   const auto merged = detect::ExtractObjectPoints(c, 0.0, Vec3::Zero(), {q}, o)[0];
-  EXPECT_EQ(merged.size(), want_side.size() + 5);
+  EXPECT_EQ(merged.size(), want_side.size() + 6);
   EXPECT_EQ(std::count(merged.begin(), merged.end(), road_in_front), 0);
 }
 

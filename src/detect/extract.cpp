@@ -101,6 +101,15 @@ std::vector<std::vector<int>> ExtractObjectPoints(const PointCloud& c, double t0
       span[q].x0 = std::min(span[q].x0, l.x()), span[q].x1 = std::max(span[q].x1, l.x());
       span[q].y0 = std::min(span[q].y0, l.y()), span[q].y1 = std::max(span[q].y1, l.y());
     }
+    if (span[q].x0 > span[q].x1) continue;
+    // Beyond a visible face, seen from the sensor, the object's body shadows the ground up to its
+    // far side: the span reaches the box's far edge there (a face seen from the sensor's side).
+    const Vec3 s = qs[q].box.ToLocal(c_sensor);
+    const double hl = 0.5 * qs[q].box.l, hw = 0.5 * qs[q].box.w;
+    if (s.x() > span[q].x1) span[q].x0 = std::min(span[q].x0, -hl);
+    if (s.x() < span[q].x0) span[q].x1 = std::max(span[q].x1, hl);
+    if (s.y() > span[q].y1) span[q].y0 = std::min(span[q].y0, -hw);
+    if (s.y() < span[q].y0) span[q].y1 = std::max(span[q].y1, hw);
   }
   std::vector<std::vector<int>> low(qs.size());
   for (size_t i = 0; i < c.size(); ++i) {
