@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "io/dataset.hpp"
 #include "io/scenario_yaml.hpp"
@@ -149,6 +150,35 @@ TEST(Simulator, ObjectPointsProjectOntoTheObjectsPixels) {
   }
   ASSERT_GT(total, 100);
   EXPECT_GT(static_cast<double>(inside) / total, 0.99) << inside << " of " << total;
+}
+
+TEST(Simulator, APixelIntegratesTheLightOverItsArea) {
+  // The reference: the same scene rendered at three times the resolution (a ray through the
+  // centre of every third of a pixel) and averaged 3 × 3. Integrating only where an edge crosses
+  // a pixel must give the same image, up to the rounding to grey levels and the odd edge thinner
+  // than a pixel between two centres; one ray per pixel (point sampling) is off at every edge.
+  Scenario sc = Base("pixel_area");
+  sc.camera->noise_std = 0;
+  auto render = [&](int samples, int scale) {
+    Scenario s = sc;
+    s.camera->samples_per_axis = samples;
+    CameraIntrinsics& K = s.camera->intrinsics;
+    K.width *= scale, K.height *= scale, K.fx *= scale, K.fy *= scale, K.cx *= scale, K.cy *= scale;
+    cv::Mat img = Simulator(s).RenderFrame(1).image, out;
+    if (scale == 1) return img;
+    cv::resize(img, out, cv::Size(img.cols / scale, img.rows / scale), 0, 0, cv::INTER_AREA);
+    return out;
+  };
+  const cv::Mat reference = render(1, 3);
+  auto off = [&](const cv::Mat& img) {
+    cv::Mat diff;
+    cv::absdiff(img, reference, diff);
+    return static_cast<double>(cv::countNonZero(diff.reshape(1) > 1)) / static_cast<double>(diff.total() * 3);
+  };
+  const double point = off(render(1, 1)), area = off(render(3, 1));
+  std::printf("pixels off the 3x3 reference by > 1 grey level: %.2f %% point-sampled, %.3f %% integrated\n", 100 * point, 100 * area);
+  EXPECT_GT(point, 0.02);
+  EXPECT_LT(area, 0.05 * point);
 }
 
 TEST(Simulator, StaticClutterStaysClearOfEveryPath) {

@@ -59,7 +59,7 @@ sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
     s.lidar.mount = ParseMount(y, l, "lidar", s.lidar.mount);
   }
   if (const YAML::Node c = y.Map(root, "camera", "", false); c.IsMap()) {
-    y.CheckKeys(c, "camera", {"width", "height", "fx", "fy", "cx", "cy", "noise_std", "mount"});
+    y.CheckKeys(c, "camera", {"width", "height", "fx", "fy", "cx", "cy", "noise_std", "samples_per_axis", "mount"});
     sim::CameraSpec cam;
     auto& K = cam.intrinsics;
     K.width = static_cast<int>(y.Integer(c, "width", "camera", K.width, false, 16, 8192));
@@ -69,6 +69,9 @@ sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
     K.cx = y.Number(c, "cx", "camera", K.cx, false, 0, K.width);
     K.cy = y.Number(c, "cy", "camera", K.cy, false, 0, K.height);
     cam.noise_std = y.Number(c, "noise_std", "camera", cam.noise_std, false, 0, 50);
+    cam.samples_per_axis = static_cast<int>(y.Integer(c, "samples_per_axis", "camera", cam.samples_per_axis, false, 1, 9));
+    if (cam.samples_per_axis % 2 == 0)
+      y.Fail("camera.samples_per_axis", "must be odd (the pixel centre is one of the samples), got " + std::to_string(cam.samples_per_axis));
     cam.mount = ParseMount(y, c, "camera", cam.mount);
     s.camera = cam;
   }
@@ -155,8 +158,8 @@ std::string ScenarioToYaml(const sim::Scenario& s) {
   if (s.camera) {
     const auto& K = s.camera->intrinsics;
     y += fmt::format("camera: {{width: {}, height: {}, fx: {:.17g}, fy: {:.17g}, cx: {:.17g}, cy: {:.17g}, "
-                     "noise_std: {:.17g}, {}}}\n",
-                     K.width, K.height, K.fx, K.fy, K.cx, K.cy, s.camera->noise_std, MountYaml(s.camera->mount));
+                     "noise_std: {:.17g}, samples_per_axis: {}, {}}}\n",
+                     K.width, K.height, K.fx, K.fy, K.cx, K.cy, s.camera->noise_std, s.camera->samples_per_axis, MountYaml(s.camera->mount));
   }
   y += fmt::format("ins: {{rate_hz: {:.17g}, position_noise_m: {:.17g}, rotation_noise_deg: {:.17g}}}\n", s.ins.rate_hz,
                    s.ins.position_noise_m, s.ins.rotation_noise_deg);

@@ -28,6 +28,7 @@ struct LidarSpec {
 struct CameraSpec {
   CameraIntrinsics intrinsics{1520, 568, 968.3, 965.0, 813.1, 287.3};
   double noise_std = 2.0;                 // grey levels, per channel
+  int samples_per_axis = 3;               // light integrated over a pixel: n × n samples where an edge crosses it
   Mount mount{Vec3(0.1, 0, 1.7), Vec3(-90, 0, -90)};
 };
 

@@ -280,28 +280,67 @@ cv::Mat Simulator::RenderImage(int k, double t0, cv::Mat* labels) const {
   }
   const Vec3 light = Vec3(0.3, 0.2, 0.9).normalized();
   const CounterRng rng(scenario_.seed, kCamera);
-  cv::Mat img(K.height, K.width, CV_8UC3);
-  if (labels) *labels = cv::Mat(K.height, K.width, CV_32S, cv::Scalar(0));
+  // The bodies whose screen bounds hold pixel (u, v).
+  auto candidates = [&](int u, int v, std::vector<int>& cand) {
+    cand.clear();
+    for (size_t i = 0; i < rects.size(); ++i)
+      if (v >= rects[i].v0 && v <= rects[i].v1 && u >= rects[i].u0 && u <= rects[i].u1) cand.push_back(ids[i]);
+  };
+  // The radiance seen along the ray through image point (x, y), and what it hit.
+  auto sample = [&](double x, double y, const std::vector<int>& cand, int* label) {
+    const Vec3 dir_c((x - K.cx) / K.fx, (y - K.cy) / K.fy, 1.0);
+    const Vec3 dir_w = (T_W_C.linear() * dir_c).normalized();
+    const auto hit = world_.Cast(snap, T_W_C.translation(), dir_w, kCameraMaxRange_m, &cand, true);
+    if (label) *label = hit ? hit->label : 0;
+    if (hit) return Vec3(hit->albedo * (0.45 + 0.55 * std::max(0.0, hit->normal_world.dot(light))));
+    return Vec3(world_.sky_color * (1.0 - 0.25 * std::max(0.0, dir_w.z())));
+  };
+  // A sensor pixel integrates the light over its area: point-sampled, every edge of a texture
+  // cell or a silhouette would jump from pixel to pixel as it moves, a sub-pixel motion no real
+  // camera shows and a shared flow error of a few tenths of a pixel for KLT. The pixel centres
+  // first; where a neighbour differs (an edge crosses the pixel) the pixel is the mean of an
+  // n × n grid of samples, its centre among them (n odd).
+  const int n = std::max(1, cam.samples_per_axis | 1);
+  cv::Mat centre(K.height, K.width, CV_64FC3);
+  cv::Mat centre_label(K.height, K.width, CV_32S);
   tbb::parallel_for(tbb::blocked_range<int>(0, K.height, 8), [&](const tbb::blocked_range<int>& rows) {
-    std::vector<int> row_ids, cand;
+    std::vector<int> cand;
+    for (int v = rows.begin(); v != rows.end(); ++v)
+      for (int u = 0; u < K.width; ++u) {
+        candidates(u, v, cand);
+        int label = 0;
+        const Vec3 c = sample(u + 0.5, v + 0.5, cand, &label);
+        centre.at<cv::Vec3d>(v, u) = cv::Vec3d(c.x(), c.y(), c.z());
+        centre_label.at<int32_t>(v, u) = label;
+      }
+  });
+  constexpr double kEdge = 0.5 / 255.0;   // half a grey level: the sky's gradient is far below
+  cv::Mat img(K.height, K.width, CV_8UC3);
+  if (labels) *labels = centre_label.clone();
+  tbb::parallel_for(tbb::blocked_range<int>(0, K.height, 8), [&](const tbb::blocked_range<int>& rows) {
+    std::vector<int> cand;
     for (int v = rows.begin(); v != rows.end(); ++v) {
-      row_ids.clear();
-      for (size_t i = 0; i < rects.size(); ++i)
-        if (v >= rects[i].v0 && v <= rects[i].v1) row_ids.push_back(static_cast<int>(i));
       auto* px = img.ptr<cv::Vec3b>(v);
       for (int u = 0; u < K.width; ++u) {
-        cand.clear();
-        for (int i : row_ids)
-          if (u >= rects[i].u0 && u <= rects[i].u1) cand.push_back(ids[i]);
-        const Vec3 dir_c((u + 0.5 - K.cx) / K.fx, (v + 0.5 - K.cy) / K.fy, 1.0);
-        const Vec3 dir_w = (T_W_C.linear() * dir_c).normalized();
-        const auto hit = world_.Cast(snap, T_W_C.translation(), dir_w, kCameraMaxRange_m, &cand, true);
-        Vec3 rgb;
-        if (labels && hit) labels->at<int32_t>(v, u) = hit->label;
-        if (hit) {
-          rgb = hit->albedo * (0.45 + 0.55 * std::max(0.0, hit->normal_world.dot(light)));
-        } else {
-          rgb = world_.sky_color * (1.0 - 0.25 * std::max(0.0, dir_w.z()));
+        const cv::Vec3d c0 = centre.at<cv::Vec3d>(v, u);
+        // An edge between two pixel centres crosses one of the two pixels: both are integrated.
+        bool edge = false;
+        constexpr int kNeighbour[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+        for (int j = 0; j < 4 && !edge && n > 1; ++j) {
+          const int uu = u + kNeighbour[j][0], vv = v + kNeighbour[j][1];
+          if (uu < 0 || vv < 0 || uu >= K.width || vv >= K.height) continue;
+          edge = cv::norm(centre.at<cv::Vec3d>(vv, uu) - c0, cv::NORM_INF) > kEdge;
+        }
+        Vec3 rgb(c0[0], c0[1], c0[2]);
+        if (edge) {
+          candidates(u, v, cand);
+          rgb = Vec3::Zero();
+          for (int sy = 0; sy < n; ++sy)
+            for (int sx = 0; sx < n; ++sx) {
+              if (2 * sx + 1 == n && 2 * sy + 1 == n) rgb += Vec3(c0[0], c0[1], c0[2]);
+              else rgb += sample(u + (sx + 0.5) / n, v + (sy + 0.5) / n, cand, nullptr);
+            }
+          rgb /= n * n;
         }
         const uint64_t pix = (static_cast<uint64_t>(k) << 32) | static_cast<uint64_t>(v * K.width + u);
         for (int c = 0; c < 3; ++c) {
