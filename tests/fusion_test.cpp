@@ -98,6 +98,43 @@ TEST(CameraVelocity, RemovesATurningEgosRotation) {
   EXPECT_GE(cv.features, o.min_features);
 }
 
+TEST(CameraVelocity, OnlyTheLineOfSightPartOfTheDepthVelocityEnters) {
+  // A fronto-parallel textured patch at depth 20 m, 150 px right of the principal point (the
+  // line of sight 16.7° off the optical axis), shifted by exactly 4 px between the images.
+  // Hand-solved: the ray turns by 4·f/(f² + 150²) = 7.34 mrad per 4 px, at range 20/cos 16.7° =
+  // 20.88 m: 0.153 m in 0.1 s, 1.53 m/s across the line of sight. Along it, the camera sees
+  // nothing: the estimate must carry v_depth's line-of-sight part and only that, whatever
+  // v_depth does across it (a lidar's tangential velocity is its poor part).
+  const CameraIntrinsics K{640, 480, 500, 500, 320, 240};
+  cv::Mat small(120, 160, CV_8U);
+  cv::RNG rng(3);
+  rng.fill(small, cv::RNG::UNIFORM, 20, 235);
+  cv::Mat g0, g1;
+  cv::resize(small, g0, cv::Size(640, 480), 0, 0, cv::INTER_NEAREST);
+  cv::GaussianBlur(g0, g0, cv::Size(5, 5), 1.0);
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 4, 0, 1, 0);
+  cv::warpAffine(g0, g1, shift, g0.size(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  const Iso3 T = Iso3::Identity();   // camera = world
+  std::vector<Vec3> pts;
+  for (double u = 420; u <= 520; u += 2.5)
+    for (double v = 190; v <= 290; v += 2.5) pts.emplace_back(20 * (u - K.cx) / K.fx, 20 * (v - K.cy) / K.fy, 20);
+  const Vec3 sight = Vec3(20 * 150 / K.fx, 0, 20).normalized();
+  const Vec3 across = Vec3(sight.z(), 0, -sight.x());   // horizontal, across the line of sight
+  CameraVelocityOptions o;
+  for (const Vec3& v_depth : std::vector<Vec3>{Vec3(0, 0, 0), Vec3(0, 0, 5), Vec3(0, 0, 5) + 3 * across}) {
+    const CameraVelocity c = EstimateCameraVelocity({&g0, T, pts, {}}, {&g1, T, pts, {}}, K, 0.1, v_depth, o);
+    ASSERT_TRUE(c.valid) << c.reason;
+    // Each feature keeps its own line of sight's part; they fan out ±0.1 rad about the patch's,
+    // so the mean can differ by |v_depth|·0.1²: 0.05 m/s here. (Carried along the optical axis
+    // instead, as a depth, v_depth = (0, 0, 5) would read 5.7 m/s along the line of sight.)
+    EXPECT_NEAR(sight.dot(c.v), sight.dot(v_depth), 0.06) << "v_depth " << v_depth.transpose();
+    // Across: 1.53 m/s at the patch centre, ±4 % over its width, scaled by the range change.
+    const double range_scale = (20.88 + 0.1 * sight.dot(v_depth)) / 20.88;
+    EXPECT_NEAR(across.dot(c.v), 1.533 * range_scale, 0.05) << "v_depth " << v_depth.transpose();
+    EXPECT_NEAR(c.v.y(), 0, 0.06);
+  }
+}
+
 TEST(CameraVelocity, DegradedInputsAreRefusedWithAReason) {
   CameraIntrinsics K{320, 240, 200, 200, 160, 120};
   const cv::Mat black = cv::Mat::zeros(240, 320, CV_8U);

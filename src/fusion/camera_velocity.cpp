@@ -32,10 +32,11 @@ Projected Project(const std::vector<Vec3>& pts_world, const Iso3& T_W_C, const C
   return out;
 }
 
-// Depth of the projected object point nearest to `q` (negative beyond `max_px`), and the half
-// spread of the depths of the points within `max_px`: how uncertain that depth is.
+// Depth of the projected object point nearest to `q` (negative beyond `max_px`), and how
+// uncertain that depth is at `q`: the depth slope across the points within `max_px` (their depth
+// spread over the disc's diameter) times the distance from `q` to that nearest point.
 struct FeatureDepth {
-  double depth = -1, spread = 0;
+  double depth = -1, sigma = 0;
 };
 FeatureDepth NearestDepth(const Projected& p, const cv::Point2f& q, double max_px) {
   double best = max_px * max_px, lo = 1e18, hi = -1e18;
@@ -50,7 +51,7 @@ FeatureDepth NearestDepth(const Projected& p, const cv::Point2f& q, double max_p
       out.depth = p.depth[i];
     }
   }
-  if (out.depth > 0) out.spread = 0.5 * (hi - lo);
+  if (out.depth > 0) out.sigma = (hi - lo) / (2 * max_px) * std::sqrt(best);
   return out;
 }
 
@@ -151,20 +152,27 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
     out.reason = "few_features";
     return out;
   }
-  // Back-projection at the corner's depth in image k−1; its depth in image k from that 3D point
-  // carried by v_depth into camera k (the lidar's radial velocity is accurate; a depth taken from
-  // the returns of frame k could come from another surface of the object).
+  // Back-projection at the corner's depth in image k−1; in image k the point lies on the ray of
+  // its tracked corner, where its displacement along its line of sight is v_depth's (the lidar's
+  // radial velocity is accurate, its tangential velocity is what the camera is for: only the
+  // component along the line of sight enters; a depth taken from the returns of frame k could come
+  // from another surface of the object).
   std::vector<Vec3> vel;
   std::vector<double> depth_rel;   // each kept feature's relative depth uncertainty, beside vel
+  const Vec3 C0 = prev.T_W_C.translation(), C1 = cur.T_W_C.translation();
   for (size_t i = 0; i < a.size(); ++i) {
     if (!inlier[i]) continue;
     const FeatureDepth& fd = depth0[source[i]];
     if (fd.depth <= 0) continue;
     const Vec3 X0 = BackProject(a[i], fd.depth, prev.T_W_C, K);
-    const double d1 = (T_Ccur_W * (X0 + dt * v_depth)).z();
-    if (d1 <= 0.5) continue;
-    vel.push_back((BackProject(b[i], d1, cur.T_W_C, K) - X0) / dt);
-    depth_rel.push_back(std::max(o.depth_sigma_rel, fd.spread / fd.depth));
+    const Vec3 sight = (X0 - C0).normalized();
+    const Vec3 ray1 = (BackProject(b[i], 1.0, cur.T_W_C, K) - C1).normalized();
+    const double cos_rays = sight.dot(ray1);
+    if (cos_rays < 0.5) continue;
+    const double s1 = (sight.dot(X0 - C1) + dt * sight.dot(v_depth)) / cos_rays;
+    if (s1 <= 0.5) continue;
+    vel.push_back((C1 + s1 * ray1 - X0) / dt);
+    depth_rel.push_back(std::max(o.depth_sigma_rel, fd.sigma / fd.depth));
   }
   const int n = static_cast<int>(vel.size());
   if (n < o.min_features) {
@@ -200,8 +208,8 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
     if (dev[i] <= 3 * 1.4826 * mad) C += (vel[i] - mean) * (vel[i] - mean).transpose();
   // Standard error of the mean, floored by the flow noise, plus the depth uncertainty: the
   // tangential velocity scales with depth, so a relative depth error scales it alike (J = v).
-  // The depth error is the features' mean relative spread of nearby returns, not divided by m:
-  // the features of one surface share it.
+  // The depth error is the features' mean relative depth uncertainty, not divided by m: the
+  // features of one surface share it.
   double depth = 0;
   for (double d : pp.depth) depth += d;
   depth /= static_cast<double>(pp.depth.size());

@@ -25,10 +25,14 @@ struct CameraVelocityOptions {
   double ransac_px = 1.0;               // similarity RANSAC inlier threshold
   int min_features = 8;                 // fewer surviving tracks: no camera measurement
   double mask_radius_px = 3.0;          // features only this close to a projected object point
-  // Floor of a feature's relative depth uncertainty; above it, the half spread of the depths of
-  // the returns around the feature (a feature on a depth edge is that uncertain).
-  double depth_sigma_rel = 0.01;
-  double flow_sigma_px = 0.3;           // flow noise floor of the whole estimate
+  // Floor of a feature's relative depth uncertainty; above it, the depth slope of the returns
+  // around the feature times its distance to the nearest one (a feature on a depth edge or an
+  // oblique face is that uncertain).
+  double depth_sigma_rel = 0.005;
+  // Flow noise floor of the whole estimate (shared by every feature: pyramid drift, blur).
+  // Maximum likelihood on the simulated suite gives 0.05 px; a real camera's motion blur and
+  // rolling shutter need more.
+  double flow_sigma_px = 0.1;
   // Rotation noise of each image's camera pose (the INS): over one frame it moves a feature at
   // depth d by d·σ·√2, the largest camera error beyond ~30 m.
   double pose_rotation_sigma_deg = 0.02;
@@ -58,8 +62,9 @@ struct CameraVelocity {
   int features = 0;
 };
 
-// v_depth: a velocity (the lidar's, accurate radially) that carries each feature's 3D point from
-// image k−1 to image k for its depth there; only its component along the viewing ray matters.
+// v_depth: a velocity (the lidar's, accurate radially) whose component along each feature's line
+// of sight places the feature's 3D point on its ray in image k; its other components only seed
+// the tracking.
 CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
                                       double dt_s, const Vec3& v_depth, const CameraVelocityOptions& options);
 

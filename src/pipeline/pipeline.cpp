@@ -286,10 +286,17 @@ FrameResult Pipeline::Process(const FrameInput& in) {
           else if (gray.empty()) reason = "no_image";
           else if (mem == camera_memory_.end()) reason = "no_previous";
           if (reason.empty()) {
-            // The previous frame's returns at its image time, with this frame's lidar velocity (at a
-            // track's second sighting the track itself has no velocity yet).
+            // The velocity that places the previous frame's returns at its image time and seeds the
+            // tracking: the lidar's along the line of sight, the track's prediction across it, where
+            // the camera has already measured it (the lidar's own tangential velocity is the poor
+            // one; at a track's second sighting the track has no velocity yet and the lidar's stands).
+            Vec3 v_seed = lv.v;
+            if (queries[d].velocity && !queries[d].velocity_rough && tr.hits >= o_.tracker.min_hits) {
+              const Vec3 r_hat = (c_now - ctx.sensor_world).normalized();
+              v_seed = r_hat * r_hat.dot(lv.v) + (*queries[d].velocity - r_hat * r_hat.dot(*queries[d].velocity));
+            }
             std::vector<Vec3> prev_t0(mem->second.points_world.size());
-            for (size_t k = 0; k < prev_t0.size(); ++k) prev_t0[k] = mem->second.points_world[k] - mem->second.points_dt[k] * lv.v;
+            for (size_t k = 0; k < prev_t0.size(); ++k) prev_t0[k] = mem->second.points_world[k] - mem->second.points_dt[k] * v_seed;
             fusion::CameraView prev{&mem->second.gray, mem->second.T_W_C, std::move(prev_t0), mem->second.roi};
             fusion::CameraView cur{&gray, T_W_C, std::move(pts_t0), RoiRect(dets[d].roi)};
             if (ego_motion && ego_motion->valid && mem->second.t == frame_memory_->t) {
@@ -297,7 +304,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
               cur.relative_rotation_sigma_rad = o_.camera_ego.relative_rotation_sigma_deg * kDegToRad;
               cur.relative_translation_sigma_m = o_.camera_ego.relative_translation_sigma_m;
             }
-            camera_requests.push_back({std::move(prev), std::move(cur), in.t0 - mem->second.t, lv.v});
+            camera_requests.push_back({std::move(prev), std::move(cur), in.t0 - mem->second.t, v_seed});
             camera_pending.push_back({d, c_now - ctx.sensor_world, &tr});
           }
           if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
