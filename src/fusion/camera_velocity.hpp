@@ -30,9 +30,10 @@ struct CameraVelocityOptions {
   // oblique face is that uncertain).
   double depth_sigma_rel = 0.005;
   // Flow noise floor of the whole estimate (shared by every feature: pyramid drift, blur).
-  // Maximum likelihood on the simulated suite gives 0.05 px; a real camera's motion blur and
-  // rolling shutter need more.
-  double flow_sigma_px = 0.1;
+  // Maximum likelihood on the simulated suite's single measurements gives 0.05 px; the filter
+  // fares better with 0.2 (one object's camera errors repeat from frame to frame, its features
+  // being the same), and a real camera's motion blur and rolling shutter need more still.
+  double flow_sigma_px = 0.2;
   // Rotation noise of each image's camera pose (the INS): over one frame it moves a feature at
   // depth d by d·σ·√2, the largest camera error beyond ~30 m.
   double pose_rotation_sigma_deg = 0.02;
