@@ -35,12 +35,12 @@ struct LidarVelocityOptions {
   double loss_scale_m = 0.3;         // variance residuals (spread within a voxel)
   double planar_loss_scale_m = 0.06; // point-to-plane residuals (≈ 3σ of the range noise)
   double planarity_ratio = 0.05;     // voxel is planar when λ_min < ratio · λ_mid ...
-  double min_plane_extent_m = 0.05;
+  double min_plane_extent_m = 0.05;  // ... and its second axis spans this much (a scan line is no plane)
   // A planar cell's spread across its plane must stay within this many range-noise σ (χ² 99 %
   // bound for its point count), from the third pass on (the last, with fewer passes); 0: the ratio
   // test alone. The σ is `range_noise_m`: set it to the sensor's.
   double plane_thickness_sigmas = 1.0;
-  bool decorrelate_time = true;      // regress out the in-plane position from δt (see the .cpp)  // ... and its second axis spans this much (a scan line is no plane)
+  bool decorrelate_time = true;      // regress out the in-plane position from δt (see the .cpp)
   // Prior on the velocity around the initial guess: horizontal σ (weak: it only keeps directions
   // no visible surface constrains defined, and the covariance then says so) and vertical σ
   // around 0 (objects on the ground; ≤ 0 disables the vertical prior).
