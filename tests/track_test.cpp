@@ -66,6 +66,26 @@ TEST(Kalman, HandWorkedPredictAndVelocityUpdate) {
   EXPECT_NEAR(kf.P()(8, 8), Pn(1, 1), 1e-9);
 }
 
+TEST(Kalman, AVelocityInAPlaneUpdatesOnlyThatPlane) {
+  // A new track: velocity σ 2 m/s per axis, uncorrelated with the position. A camera-like
+  // measurement in the plane across x (rows y and z) of v = (9, 3, −1) with variance 1: along y
+  // and z the gain is 4/(4+1) = 0.8, so v = (0, 2.4, −0.8), variance 0.8; along x (unmeasured)
+  // the velocity and its variance 4 stay, and the position does not move.
+  KalmanOptions o;
+  o.init_velocity_sigma_mps = 2.0;
+  KalmanBox kf(Box(0, 0), 0.0, o);
+  Eigen::Matrix<double, 2, 3> B;
+  B << 0, 1, 0, 0, 0, 1;
+  kf.UpdateVelocityInPlane(B, Vec3(9, 3, -1), Mat3::Identity());
+  EXPECT_NEAR(kf.x()(8), 0, 1e-12);
+  EXPECT_NEAR(kf.x()(9), 2.4, 1e-12);
+  EXPECT_NEAR(kf.x()(10), -0.8, 1e-12);
+  EXPECT_NEAR(kf.P()(8, 8), 4, 1e-12);
+  EXPECT_NEAR(kf.P()(9, 9), 0.8, 1e-12);
+  EXPECT_NEAR(kf.P()(10, 10), 0.8, 1e-12);
+  EXPECT_NEAR(kf.x().head<3>().norm(), 0, 1e-12);
+}
+
 TEST(Kalman, AVelocityFarBeyondTheGateIsDownWeightedByItsMahalanobisDistance) {
   // As above, but the velocity measurement reads 12 m/s: d² = 12²/(4 + 4) = 18 > 11.34, so its
   // variance is scaled by 18/11.34 before the same hand-solved (x, vx) update.

@@ -40,6 +40,12 @@ struct CameraVelocityOptions {
   double pose_translation_sigma_m = 0.01;   // ... and its position noise
   double roi_margin_px = 3.0;           // growth of a 2D detection's box before it cuts the mask
   double gate_chi2 = 13.8;              // reject a camera velocity this far from the lidar's (χ²₂, 99.9 %)
+  // The camera velocity is the mean between its two images, i.e. of the time midway between them,
+  // a frame before the lidar's (mid-frame). false: fused with the lidar velocity in information
+  // form into one measurement at mid-frame (SPEC §3.5 as written); true: a track update at its own
+  // time, then carried to mid-frame by the filter (and its process noise) before the frame's box
+  // and lidar update. See the README's measurements of both.
+  bool update_at_image_time = false;
 };
 
 struct CameraView {

@@ -224,6 +224,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Num("camera_ego.relative_rotation_sigma_deg", o.camera_ego.relative_rotation_sigma_deg),
       Num("camera_ego.relative_translation_sigma_m", o.camera_ego.relative_translation_sigma_m),
       Num("camera.gate_chi2", o.camera.gate_chi2),
+      Flag("camera.update_at_image_time", o.camera.update_at_image_time),
       Num("tracker.iou_threshold", o.tracker.iou_threshold),
       Num("tracker.gate_distance_m", o.tracker.gate_distance_m),
       Int("tracker.min_hits", o.tracker.min_hits),

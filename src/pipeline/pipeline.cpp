@@ -167,6 +167,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     size_t detection;
     Vec3 radial;                    // sensor → corrected centroid: the camera's tangential plane is across it
     const track::Track* track;
+    double t_camera;                // the camera velocity's time: midway between its two images
   };
   std::vector<fusion::CameraRequest> camera_requests;
   std::vector<CameraPending> camera_pending;
@@ -305,7 +306,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
               cur.relative_translation_sigma_m = o_.camera_ego.relative_translation_sigma_m;
             }
             camera_requests.push_back({std::move(prev), std::move(cur), in.t0 - mem->second.t, v_seed});
-            camera_pending.push_back({d, c_now - ctx.sensor_world, &tr});
+            camera_pending.push_back({d, c_now - ctx.sensor_world, &tr, 0.5 * (in.t0 + mem->second.t)});
           }
           if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
         }
@@ -351,7 +352,17 @@ FrameResult Pipeline::Process(const FrameInput& in) {
       consistent = passes(meas[d].velocity.value(), meas[d].velocity_covariance) &&
                    (tr.hits < o_.tracker.min_hits || passes(tr.kf.velocity(), tr.kf.velocity_covariance()));
     }
-    if (consistent) {
+    track::Track& mt = tracker_.tracks()[static_cast<size_t>(assoc[d])];
+    if (consistent && o_.camera.update_at_image_time && mt.kf_before_predict) {
+      // The track updated at the camera velocity's own time, then carried to mid-frame, where the
+      // box and the lidar velocity update it as usual.
+      track::KalmanBox k = *mt.kf_before_predict;
+      k.Predict(pend.t_camera);
+      k.UpdateVelocityInPlane(fusion::TangentBasis(radial), cv.v, cv.covariance);
+      k.Predict(t_meas);
+      mt.kf = k;
+      ++r.counters["camera_used"];
+    } else if (consistent) {
       const fusion::Gaussian3 f = fusion::FuseInformation({meas[d].velocity.value(), meas[d].velocity_covariance},
                                                           {cv.v, cv.covariance}, radial);
       meas[d].velocity = f.mean;

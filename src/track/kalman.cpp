@@ -101,6 +101,18 @@ void KalmanBox::Update(BoxMeasurement m) {
   P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
 }
 
+void KalmanBox::UpdateVelocityInPlane(const Eigen::Matrix<double, 2, 3>& B, const Vec3& v, const Mat3& covariance) {
+  Eigen::Matrix<double, 2, 11> H = Eigen::Matrix<double, 2, 11>::Zero();
+  H.block<2, 3>(0, 8) = B;
+  const Eigen::Matrix2d R = B * covariance * B.transpose();
+  const Eigen::Matrix2d S = H * P_ * H.transpose() + R;
+  const Eigen::Matrix<double, 11, 2> K = P_ * H.transpose() * S.inverse();
+  x_ += K * (B * v - H * x_);
+  x_(3) = WrapAngle(x_(3));
+  const StateCov IKH = StateCov::Identity() - K * H;
+  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
+}
+
 Box3 KalmanBox::box() const {
   Box3 b;
   b.bottom_center = x_.segment<3>(0);

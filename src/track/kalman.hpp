@@ -46,6 +46,9 @@ class KalmanBox {
   KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& options);
   void Predict(double t);                        // to absolute time t (dt = t − time())
   void Update(BoxMeasurement m);                 // heading flip corrected against the state
+  // A velocity measured only in the plane spanned by B's rows (the camera's tangential plane):
+  // z = B v with covariance B C Bᵀ.
+  void UpdateVelocityInPlane(const Eigen::Matrix<double, 2, 3>& B, const Vec3& v, const Mat3& covariance);
   double time() const { return t_; }
   const State& x() const { return x_; }
   const StateCov& P() const { return P_; }

@@ -11,7 +11,10 @@ namespace lidvel::track {
 constexpr double kForbidden = 1e6;
 
 void Tracker::Predict(double t) {
-  for (Track& tr : tracks_) tr.kf.Predict(t);
+  for (Track& tr : tracks_) {
+    tr.kf_before_predict = tr.kf;
+    tr.kf.Predict(t);
+  }
 }
 
 std::vector<detect::Detection> Tracker::MergeSplitDetections(std::vector<detect::Detection> dets) const {

@@ -36,6 +36,7 @@ struct Track {
   std::optional<Vec3> last_centroid{};  // of its points, for the centroid method
   double last_centroid_t = 0;
   double last_update_t = 0;        // time of the last matched detection
+  std::optional<KalmanBox> kf_before_predict{};  // the filter as the last update left it
   std::vector<Vec3> last_points{};   // its last raw object cloud (the held baseline)
   double last_points_t = 0;
 };
