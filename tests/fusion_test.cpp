@@ -167,7 +167,7 @@ TEST(CameraEgo, TheStaticSceneMeasuresTheCameraMotionBetterThanTheIns) {
   cv::Mat prev_gray;
   std::vector<Vec3> prev_static;
   Iso3 prev_ins, prev_true;
-  double se_ins = 0, se_cam = 0;
+  double se_ins = 0, se_cam = 0, z2_rot = 0, z2_trans = 0, sigma_rot = 0, sigma_trans = 0;
   int n = 0, measured = 0;
   for (int k = 0; k < sim.frame_count(); ++k) {
     const sim::SimFrame f = sim.RenderFrame(k);
@@ -178,6 +178,14 @@ TEST(CameraEgo, TheStaticSceneMeasuresTheCameraMotionBetterThanTheIns) {
       const CameraEgoMotion e = EstimateCameraEgoMotion(prev_gray, gray, prev_static, prev_ins, T_ins, K, CameraEgoOptions{});
       measured += e.valid;
       const Iso3 rel_true = prev_true.inverse() * T_true;
+      if (e.valid) {
+        // The PnP's own σ against its actual error (camera k's pose relative to k−1).
+        const Iso3 err = (prev_ins.inverse() * e.T_W_Ccur).inverse() * rel_true;
+        z2_rot += std::pow(Eigen::AngleAxisd(err.linear()).angle() / e.rotation_sigma_rad, 2);
+        z2_trans += (err.translation() / e.translation_sigma_m).squaredNorm();
+        sigma_rot += e.rotation_sigma_rad;
+        sigma_trans += e.translation_sigma_m;
+      }
       for (const Vec3& X : {Vec3(0, 0, 15), Vec3(3, 0, 30), Vec3(-6, 0, 45)}) {
         const Vec3 d_ins = (prev_ins.inverse() * T_ins) * X - rel_true * X;
         const Vec3 d_cam = (prev_ins.inverse() * e.T_W_Ccur) * X - rel_true * X;
@@ -196,7 +204,14 @@ TEST(CameraEgo, TheStaticSceneMeasuresTheCameraMotionBetterThanTheIns) {
   const double rms_ins = std::sqrt(se_ins / n), rms_cam = std::sqrt(se_cam / n);
   std::printf("camera relative pose, induced displacement 15-45 m ahead: INS %.2f cm, static-scene PnP %.2f cm (%d of %d pairs)\n",
               100 * rms_ins, 100 * rms_cam, measured, sim.frame_count() - 1);
+  std::printf("PnP sigma: rotation %.4f deg, translation %.2f cm (means); error/sigma mean square: rotation %.2f, translation %.2f\n",
+              sigma_rot / measured / kDegToRad, 100 * sigma_trans / measured, z2_rot / measured, z2_trans / measured);
   EXPECT_EQ(measured, sim.frame_count() - 1);
+  // Consistent, the error over the σ of its largest axis has a mean square of at most 3 (three
+  // axes); the reprojection σ leaves out the static returns' own depth noise, so allow the σ to be
+  // up to 2× small (12), which a σ an order of magnitude off would far exceed.
+  EXPECT_LT(z2_rot / measured, 12);
+  EXPECT_LT(z2_trans / measured, 12);
   EXPECT_LT(rms_cam, 0.5 * rms_ins);
   EXPECT_LT(rms_cam, 0.01);
 }

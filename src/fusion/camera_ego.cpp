@@ -2,6 +2,7 @@
 
 #include "fusion/klt.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
@@ -137,6 +138,27 @@ CameraEgoMotion EstimateCameraEgoMotion(const cv::Mat& g0, const cv::Mat& g1, co
   }
   out.T_W_Ccur = T_W_C0 * T_C1_C0.inverse();
   out.inliers = static_cast<int>(inliers.size());
+  {
+    std::vector<cv::Point3f> Xi;
+    std::vector<cv::Point2f> qi;
+    for (int i : inliers) {
+      Xi.push_back(Xk[static_cast<size_t>(i)]);
+      qi.push_back(qk[static_cast<size_t>(i)]);
+    }
+    std::vector<cv::Point2f> proj;
+    cv::Mat J;
+    cv::projectPoints(Xi, rvec, tvec, Kcv, cv::noArray(), proj, J);
+    double sq = 0;
+    for (size_t i = 0; i < Xi.size(); ++i) sq += std::pow(proj[i].x - qi[i].x, 2) + std::pow(proj[i].y - qi[i].y, 2);
+    const double s2 = sq / std::max<double>(1.0, 2.0 * static_cast<double>(Xi.size()) - 6.0);
+    Eigen::MatrixXd Je;
+    cv::cv2eigen(J.colRange(0, 6), Je);
+    const Eigen::Matrix<double, 6, 6> cov = s2 * (Je.transpose() * Je).inverse();
+    // The rotation vector's σ is the relative rotation's; the translation is camera k's, the same
+    // frame the velocity's position error is in up to a rotation.
+    out.rotation_sigma_rad = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Mat3>(cov.topLeftCorner<3, 3>()).eigenvalues().maxCoeff()));
+    out.translation_sigma_m = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Mat3>(cov.bottomRightCorner<3, 3>()).eigenvalues().maxCoeff()));
+  }
   out.valid = true;
   return out;
 }

@@ -30,7 +30,8 @@ struct CameraEgoOptions {
   int min_inliers = 40;                   // fewer: keep the INS poses
   double max_correction_deg = 1.0;        // a PnP result this far from the INS is not trusted
   double max_correction_m = 0.3;
-  // Uncertainty of the measured relative pose, for the camera velocity's covariance.
+  // Floors of the measured relative pose's uncertainty, for the camera velocity's covariance; above
+  // them, each frame's own from the PnP (the inliers' reprojection σ through the Jacobian).
   double relative_rotation_sigma_deg = 0.005;
   double relative_translation_sigma_m = 0.003;
 };
@@ -40,6 +41,9 @@ struct CameraEgoMotion {
   std::string reason;
   Iso3 T_W_Ccur = Iso3::Identity();   // the current camera pose, relative to the previous one
   int inliers = 0;
+  // The PnP's own uncertainty: σ² (JᵀJ)⁻¹ with σ the inliers' reprojection RMS, its rotation and
+  // translation blocks' largest axes (a pitch and a vertical shift trade off on far corners).
+  double rotation_sigma_rad = 0, translation_sigma_m = 0;
 };
 
 // prev_static_world: the static returns of frame k−1 (world frame, any time: they do not move);

@@ -302,8 +302,8 @@ FrameResult Pipeline::Process(const FrameInput& in) {
             fusion::CameraView cur{&gray, T_W_C, std::move(pts_t0), RoiRect(dets[d].roi)};
             if (ego_motion && ego_motion->valid && mem->second.t == frame_memory_->t) {
               cur.T_W_C = ego_motion->T_W_Ccur;
-              cur.relative_rotation_sigma_rad = o_.camera_ego.relative_rotation_sigma_deg * kDegToRad;
-              cur.relative_translation_sigma_m = o_.camera_ego.relative_translation_sigma_m;
+              cur.relative_rotation_sigma_rad = std::max(o_.camera_ego.relative_rotation_sigma_deg * kDegToRad, ego_motion->rotation_sigma_rad);
+              cur.relative_translation_sigma_m = std::max(o_.camera_ego.relative_translation_sigma_m, ego_motion->translation_sigma_m);
             }
             camera_requests.push_back({std::move(prev), std::move(cur), in.t0 - mem->second.t, v_seed});
             camera_pending.push_back({d, c_now - ctx.sensor_world, &tr, 0.5 * (in.t0 + mem->second.t)});
