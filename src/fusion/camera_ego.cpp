@@ -104,13 +104,18 @@ CameraEgoMotion EstimateCameraEgoMotion(const cv::Mat& g0, const cv::Mat& g1, co
   // fraction of a degree, so no minimal-set RANSAC is needed): 8 px, 3 px, then ransac_px.
   std::vector<int> inliers(Xk.size());
   for (size_t i = 0; i < Xk.size(); ++i) inliers[i] = static_cast<int>(i);
-  for (const double gate : {8.0, 3.0, o.ransac_px}) {
-    std::vector<cv::Point3f> Xi;
-    std::vector<cv::Point2f> qi;
+  std::vector<cv::Point3f> Xi;   // the current inliers' points and tracks
+  std::vector<cv::Point2f> qi;
+  auto select_inliers = [&] {
+    Xi.clear();
+    qi.clear();
     for (int i : inliers) {
       Xi.push_back(Xk[static_cast<size_t>(i)]);
       qi.push_back(qk[static_cast<size_t>(i)]);
     }
+  };
+  for (const double gate : {8.0, 3.0, o.ransac_px}) {
+    select_inliers();
     if (static_cast<int>(Xi.size()) < o.min_inliers) break;
     cv::solvePnPRefineLM(Xi, qi, Kcv, cv::noArray(), rvec, tvec);
     std::vector<cv::Point2f> proj;
@@ -139,12 +144,7 @@ CameraEgoMotion EstimateCameraEgoMotion(const cv::Mat& g0, const cv::Mat& g1, co
   out.T_W_Ccur = T_W_C0 * T_C1_C0.inverse();
   out.inliers = static_cast<int>(inliers.size());
   {
-    std::vector<cv::Point3f> Xi;
-    std::vector<cv::Point2f> qi;
-    for (int i : inliers) {
-      Xi.push_back(Xk[static_cast<size_t>(i)]);
-      qi.push_back(qk[static_cast<size_t>(i)]);
-    }
+    select_inliers();
     std::vector<cv::Point2f> proj;
     cv::Mat J;
     cv::projectPoints(Xi, rvec, tvec, Kcv, cv::noArray(), proj, J);

@@ -166,7 +166,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   struct CameraPending {
     size_t detection;
     Vec3 radial;                    // sensor → corrected centroid: the camera's tangential plane is across it
-    const track::Track* track;
+    size_t track;                   // index in the tracker's tracks
     double t_camera;                // the camera velocity's time: midway between its two images
   };
   std::vector<fusion::CameraRequest> camera_requests;
@@ -291,9 +291,10 @@ FrameResult Pipeline::Process(const FrameInput& in) {
             // tracking: the lidar's along the line of sight, the track's prediction across it, where
             // the camera has already measured it (the lidar's own tangential velocity is the poor
             // one; at a track's second sighting the track has no velocity yet and the lidar's stands).
+            const Vec3 radial = c_now - ctx.sensor_world;
             Vec3 v_seed = lv.v;
             if (queries[d].velocity && !queries[d].velocity_rough && tr.hits >= o_.tracker.min_hits) {
-              const Vec3 r_hat = (c_now - ctx.sensor_world).normalized();
+              const Vec3 r_hat = radial.normalized();
               v_seed = r_hat * r_hat.dot(lv.v) + (*queries[d].velocity - r_hat * r_hat.dot(*queries[d].velocity));
             }
             std::vector<Vec3> prev_t0(mem->second.points_world.size());
@@ -306,7 +307,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
               cur.relative_translation_sigma_m = std::max(o_.camera_ego.relative_translation_sigma_m, ego_motion->translation_sigma_m);
             }
             camera_requests.push_back({std::move(prev), std::move(cur), in.t0 - mem->second.t, v_seed});
-            camera_pending.push_back({d, c_now - ctx.sensor_world, &tr, 0.5 * (in.t0 + mem->second.t)});
+            camera_pending.push_back({d, radial, static_cast<size_t>(assoc[d]), 0.5 * (in.t0 + mem->second.t)});
           }
           if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
         }
@@ -334,8 +335,9 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     const CameraPending& pend = camera_pending[q];
     const fusion::CameraVelocity& cv = camera_results[q];
     const Vec3& radial = pend.radial;
-    const auto& tr = *pend.track;
+    track::Track& tr = tracker_.tracks()[pend.track];
     const size_t d = pend.detection;
+    const auto B = fusion::TangentBasis(radial);
     std::string reason;
     bool consistent = cv.valid;
     if (cv.valid) {
@@ -343,7 +345,6 @@ FrameResult Pipeline::Process(const FrameInput& in) {
       // nor (for an established track) the track's prediction can explain — features on
       // the background or an occluder, a wrong depth — is dropped, not fused. Gating on the
       // prediction also breaks the loop of a misplaced mask feeding a wrong velocity.
-      const auto B = fusion::TangentBasis(radial);
       auto passes = [&](const Vec3& v_ref, const Mat3& cov_ref) {
         const Eigen::Vector2d e = B * (cv.v - v_ref);
         const Eigen::Matrix2d S = B * (cv.covariance + cov_ref) * B.transpose();
@@ -352,15 +353,14 @@ FrameResult Pipeline::Process(const FrameInput& in) {
       consistent = passes(meas[d].velocity.value(), meas[d].velocity_covariance) &&
                    (tr.hits < o_.tracker.min_hits || passes(tr.kf.velocity(), tr.kf.velocity_covariance()));
     }
-    track::Track& mt = tracker_.tracks()[static_cast<size_t>(assoc[d])];
-    if (consistent && o_.camera.update_at_image_time && mt.kf_before_predict) {
+    if (consistent && o_.camera.update_at_image_time && tr.kf_before_predict) {
       // The track updated at the camera velocity's own time, then carried to mid-frame, where the
       // box and the lidar velocity update it as usual.
-      track::KalmanBox k = *mt.kf_before_predict;
+      track::KalmanBox k = *tr.kf_before_predict;
       k.Predict(pend.t_camera);
-      k.UpdateVelocityInPlane(fusion::TangentBasis(radial), cv.v, cv.covariance);
+      k.UpdateVelocityInPlane(B, cv.v, cv.covariance);
       k.Predict(t_meas);
-      mt.kf = k;
+      tr.kf = k;
       ++r.counters["camera_used"];
     } else if (consistent) {
       const fusion::Gaussian3 f = fusion::FuseInformation({meas[d].velocity.value(), meas[d].velocity_covariance},

@@ -280,11 +280,16 @@ cv::Mat Simulator::RenderImage(int k, double t0, cv::Mat* labels) const {
   }
   const Vec3 light = Vec3(0.3, 0.2, 0.9).normalized();
   const CounterRng rng(scenario_.seed, kCamera);
-  // The bodies whose screen bounds hold pixel (u, v).
-  auto candidates = [&](int u, int v, std::vector<int>& cand) {
-    cand.clear();
+  // The bodies whose screen bounds hold row v (`row`, indices into rects), and of those pixel (u, v).
+  auto row_bodies = [&](int v, std::vector<int>& row) {
+    row.clear();
     for (size_t i = 0; i < rects.size(); ++i)
-      if (v >= rects[i].v0 && v <= rects[i].v1 && u >= rects[i].u0 && u <= rects[i].u1) cand.push_back(ids[i]);
+      if (v >= rects[i].v0 && v <= rects[i].v1) row.push_back(static_cast<int>(i));
+  };
+  auto candidates = [&](int u, const std::vector<int>& row, std::vector<int>& cand) {
+    cand.clear();
+    for (int i : row)
+      if (u >= rects[i].u0 && u <= rects[i].u1) cand.push_back(ids[i]);
   };
   // The radiance seen along the ray through image point (x, y), and what it hit.
   auto sample = [&](double x, double y, const std::vector<int>& cand, int* label) {
@@ -304,22 +309,25 @@ cv::Mat Simulator::RenderImage(int k, double t0, cv::Mat* labels) const {
   cv::Mat centre(K.height, K.width, CV_64FC3);
   cv::Mat centre_label(K.height, K.width, CV_32S);
   tbb::parallel_for(tbb::blocked_range<int>(0, K.height, 8), [&](const tbb::blocked_range<int>& rows) {
-    std::vector<int> cand;
-    for (int v = rows.begin(); v != rows.end(); ++v)
+    std::vector<int> row, cand;
+    for (int v = rows.begin(); v != rows.end(); ++v) {
+      row_bodies(v, row);
       for (int u = 0; u < K.width; ++u) {
-        candidates(u, v, cand);
+        candidates(u, row, cand);
         int label = 0;
         const Vec3 c = sample(u + 0.5, v + 0.5, cand, &label);
         centre.at<cv::Vec3d>(v, u) = cv::Vec3d(c.x(), c.y(), c.z());
         centre_label.at<int32_t>(v, u) = label;
       }
+    }
   });
   constexpr double kEdge = 0.5 / 255.0;   // half a grey level: the sky's gradient is far below
   cv::Mat img(K.height, K.width, CV_8UC3);
   if (labels) *labels = centre_label.clone();
   tbb::parallel_for(tbb::blocked_range<int>(0, K.height, 8), [&](const tbb::blocked_range<int>& rows) {
-    std::vector<int> cand;
+    std::vector<int> row, cand;
     for (int v = rows.begin(); v != rows.end(); ++v) {
+      row_bodies(v, row);
       auto* px = img.ptr<cv::Vec3b>(v);
       for (int u = 0; u < K.width; ++u) {
         const cv::Vec3d c0 = centre.at<cv::Vec3d>(v, u);
@@ -333,7 +341,7 @@ cv::Mat Simulator::RenderImage(int k, double t0, cv::Mat* labels) const {
         }
         Vec3 rgb(c0[0], c0[1], c0[2]);
         if (edge) {
-          candidates(u, v, cand);
+          candidates(u, row, cand);
           rgb = Vec3::Zero();
           for (int sy = 0; sy < n; ++sy)
             for (int sx = 0; sx < n; ++sx) {
