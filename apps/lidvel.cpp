@@ -1,4 +1,4 @@
-// The lidvel command line: simulate, run, eval, suite, demo, bench (SPEC §7).
+// The lidvel command line: simulate, run, eval, suite, demo, bench, options (SPEC §7).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <spdlog/spdlog.h>
@@ -9,11 +9,12 @@
 #include "io/bench.hpp"
 #include "io/eval_run.hpp"
 #include "io/files.hpp"
+#include "io/options_yaml.hpp"
 #include "io/run_dataset.hpp"
 #include "io/scenario_yaml.hpp"
 #include "io/suite.hpp"
 #include "pipeline/options.hpp"
-#include "sim/generate.hpp"
+#include "io/generate.hpp"
 
 using namespace lidvel;
 
@@ -76,17 +77,19 @@ int main(int argc, char** argv) {
   bench->add_option("--dataset", bench_dataset, "dataset to time (default: simulate the embedded demo drive)");
   bench->add_option("-o,--output", bench_out, "work directory (runs, bench.md)");
 
+  auto* options_cmd = app.add_subcommand("options", "print the options reference (docs/options.md): name, kind, default, range");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*simulate) {
       const sim::Scenario sc = io::LoadScenario(scenario_path);
-      sim::GenerateDataset(sc, sim_out, {overwrite, !quiet});
+      io::GenerateDataset(sc, sim_out, {overwrite, !quiet});
       std::printf("dataset written to %s\n", sim_out.c_str());
     } else if (*run) {
       if (!config.empty()) {
         // The config first, then the explicit command-line choices on top.
         const pipeline::PipelineOptions given = options;
-        pipeline::LoadOptionsYaml(options, config);
+        io::LoadOptionsYaml(options, config);
         if (run->count("--method") > 0) options.method = given.method;
         if (run->count("--detector") > 0) options.detector = given.detector;
         if (run->count("--detector-2d") > 0) options.detector_2d = given.detector_2d;
@@ -111,7 +114,7 @@ int main(int argc, char** argv) {
       std::vector<sim::Scenario> scenarios;
       std::string out;
       if (*suite) {
-        if (!suite_config.empty()) pipeline::LoadOptionsYaml(ss.base, suite_config);
+        if (!suite_config.empty()) io::LoadOptionsYaml(ss.base, suite_config);
         for (auto& r : ss.runs) r.second = suite_detector;
         ss.overwrite = suite_overwrite;
         scenarios = io::ResolveSuite(suite_name);
@@ -128,6 +131,8 @@ int main(int argc, char** argv) {
       std::printf("%s", report.substr(a, b - a).c_str());
       std::printf("report: %s/report.md\nmetrics: %s/metrics.json\nper-record errors: %s/records.csv\n", out.c_str(),
                   out.c_str(), out.c_str());
+    } else if (*options_cmd) {
+      std::printf("%s", pipeline::OptionsMarkdown().c_str());
     } else if (*bench) {
       std::filesystem::create_directories(bench_out);
       const std::string report = io::RunBench(bench_dataset, bench_out, !quiet);

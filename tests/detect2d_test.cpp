@@ -9,6 +9,7 @@
 #include "detect/camera_aided.hpp"
 #include "detect/onnx_detector.hpp"
 #include "io/detections_yaml.hpp"
+#include "io/files.hpp"
 #include "test_util.hpp"
 
 using namespace lidvel;
@@ -30,6 +31,11 @@ detect::OnnxOptions TinyOptions(const fs::path& model) {
   o.model = model.string();
   o.class_names = "pedestrian,cyclist,car";
   return o;
+}
+
+// The model read as the pipeline reads it: the bytes by io/, the net by the detector.
+detect::OnnxDetector2D LoadOnnx(const detect::OnnxOptions& o) {
+  return detect::OnnxDetector2D(o, io::ReadBinaryFile(o.model, "onnx.model"));
 }
 
 void ExpectBox(const detect::Box2D& b, double x1, double y1, double x2, double y2, const std::string& cls, double score) {
@@ -109,7 +115,7 @@ TEST(Detection2D, YamlFilesByFrameOrImageTime) {
 
 TEST(OnnxDetector, DecodesNmsAndScalesYolov5) {
   test::TempDir tmp("onnx5");
-  detect::OnnxDetector2D det(TinyOptions(TinyYolo(tmp, "yolov5")));
+  detect::OnnxDetector2D det = LoadOnnx(TinyOptions(TinyYolo(tmp, "yolov5")));
   // 1520×568 letterboxed into 640×640: scale 640/1520 in x, 239/568 in y, 200 rows of padding on
   // top. Box A (320, 300, 100, 60) → x (270, 370)·1520/640, y (270 − 200, 330 − 200)·568/239.
   const double sy = 568.0 / 239.0, sx = 1520.0 / 640.0;
@@ -129,14 +135,14 @@ TEST(OnnxDetector, DecodesNmsAndScalesYolov5) {
 
 TEST(OnnxDetector, DecodesYolov8AndRefusesBadModels) {
   test::TempDir tmp("onnx8");
-  detect::OnnxDetector2D det(TinyOptions(TinyYolo(tmp, "yolov8")));
+  detect::OnnxDetector2D det = LoadOnnx(TinyOptions(TinyYolo(tmp, "yolov8")));
   const auto b = det.DetectImage(cv::Mat(568, 1520, CV_8UC3, cv::Scalar::all(90)));
   ASSERT_EQ(b.size(), 2u);
   const double sy = 568.0 / 239.0, sx = 1520.0 / 640.0;
   ExpectBox(b[0], 270 * sx, 70 * sy, 370 * sx, 130 * sy, "car", 0.855);
   ExpectBox(b[1], 310 * sx, 60 * sy, 350 * sx, 140 * sy, "pedestrian", 0.81);
   // An output no YOLO head has: the error names the model, the field and the shape.
-  detect::OnnxDetector2D bad(TinyOptions(TinyYolo(tmp, "bad")));
+  detect::OnnxDetector2D bad = LoadOnnx(TinyOptions(TinyYolo(tmp, "bad")));
   try {
     bad.DetectImage(cv::Mat(568, 1520, CV_8UC3, cv::Scalar::all(90)));
     ADD_FAILURE();
@@ -144,10 +150,10 @@ TEST(OnnxDetector, DecodesYolov8AndRefusesBadModels) {
     EXPECT_NE(std::string(e.what()).find("shape [1, 128]"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("tiny_bad.onnx"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(detect::OnnxDetector2D(TinyOptions(tmp / "missing.onnx")), InputError);
+  EXPECT_THROW(LoadOnnx(TinyOptions(tmp / "missing.onnx")), InputError);
   test::WriteText(tmp / "corrupt.onnx", "this is not a protobuf");
   try {
-    detect::OnnxDetector2D corrupt(TinyOptions(tmp / "corrupt.onnx"));
+    detect::OnnxDetector2D corrupt = LoadOnnx(TinyOptions(tmp / "corrupt.onnx"));
     ADD_FAILURE();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("corrupt.onnx"), std::string::npos) << e.what();

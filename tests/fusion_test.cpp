@@ -135,6 +135,95 @@ TEST(CameraVelocity, OnlyTheLineOfSightPartOfTheDepthVelocityEnters) {
   }
 }
 
+namespace {
+
+// A fronto-parallel textured patch at depth 20 m, 150 px right of the principal point, seen by a
+// camera moving forward by `forward_m` between its images (camera = world, optical z forward);
+// `object_moves` makes the patch move with the camera (an object pacing the ego), else it is
+// static and its image grows by 20 / (20 − forward_m) about the principal point.
+struct PatchPair {
+  CameraIntrinsics K{640, 480, 500, 500, 320, 240};
+  cv::Mat g0, g1;
+  Iso3 T0 = Iso3::Identity(), T1 = Iso3::Identity();
+  std::vector<Vec3> pts0, pts1;
+};
+
+PatchPair MovingCameraPatch(double forward_m, bool object_moves) {
+  PatchPair p;
+  cv::Mat small(120, 160, CV_8U);
+  cv::RNG rng(5);
+  rng.fill(small, cv::RNG::UNIFORM, 20, 235);
+  cv::resize(small, p.g0, cv::Size(640, 480), 0, 0, cv::INTER_NEAREST);
+  cv::GaussianBlur(p.g0, p.g0, cv::Size(5, 5), 1.0);
+  p.T1.translation() = Vec3(0, 0, forward_m);
+  const double s = object_moves ? 1.0 : 20.0 / (20.0 - forward_m);
+  const cv::Mat zoom = (cv::Mat_<double>(2, 3) << s, 0, p.K.cx * (1 - s), 0, s, p.K.cy * (1 - s));
+  cv::warpAffine(p.g0, p.g1, zoom, p.g0.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  for (double u = 420; u <= 520; u += 2.5)
+    for (double v = 190; v <= 290; v += 2.5) p.pts0.emplace_back(20 * (u - p.K.cx) / p.K.fx, 20 * (v - p.K.cy) / p.K.fy, 20);
+  p.pts1 = p.pts0;
+  if (object_moves)
+    for (Vec3& x : p.pts1) x.z() += forward_m;
+  return p;
+}
+
+}  // namespace
+
+TEST(CameraVelocity, TheDepthJacobianIsTheEstimatesOwnDerivative) {
+  // A finite difference of the estimator itself: every depth of image k−1 scaled by (1 + ε) —
+  // the object's returns scaled about the camera centre keep their pixels — moves the estimate
+  // by ε ∂v/∂ε, linearly (each feature's velocity is linear in its depth).
+  for (const bool pacing : {false, true}) {
+    const PatchPair p = MovingCameraPatch(0.8, pacing);
+    const Vec3 v_depth = pacing ? Vec3(0, 0, 8) : Vec3::Zero();
+    const CameraVelocityOptions o;
+    const CameraVelocity c0 = EstimateCameraVelocity({&p.g0, p.T0, p.pts0, {}}, {&p.g1, p.T1, p.pts1, {}}, p.K, 0.1, v_depth, o);
+    ASSERT_TRUE(c0.valid) << c0.reason;
+    // ε large enough that the tracks' own convergence (a few 0.001 px, moved by the seed) is
+    // small against ε ∂v/∂ε; the estimate is linear in ε, so the difference is exact otherwise.
+    const double eps = 0.05;
+    std::vector<Vec3> scaled = p.pts0;
+    for (Vec3& x : scaled) x *= 1 + eps;
+    const CameraVelocity c1 = EstimateCameraVelocity({&p.g0, p.T0, scaled, {}}, {&p.g1, p.T1, p.pts1, {}}, p.K, 0.1, v_depth, o);
+    ASSERT_TRUE(c1.valid) << c1.reason;
+    ASSERT_EQ(c1.features, c0.features);
+    const Vec3 fd = (c1.v - c0.v) / eps;
+    EXPECT_LT((fd - c0.depth_jacobian).norm(), 0.05 * std::max(1.0, fd.norm())) << "pacing " << pacing << ": finite difference "
+                                                                                 << fd.transpose() << ", Jacobian "
+                                                                                 << c0.depth_jacobian.transpose();
+  }
+}
+
+TEST(CameraVelocity, ADepthErrorMovesAStaticObjectNotOnePacingTheEgo) {
+  // Hand-solved, the ego driving forward at 8 m/s (0.8 m between the images). A static patch at
+  // 20.88 m range, 16.7° off the axis: its camera-relative displacement is the camera's, −0.8 m
+  // along z, whose part across the line of sight, 0.8 sin 16.7° = 0.230 m, a relative depth error
+  // ε scales: ∂v/∂ε across = 2.30 m/s (× 20.88 / (20.88 − 0.8 cos 16.7°) = 1.038 for the ray of
+  // image k, 2.39). A patch pacing the ego has no camera-relative displacement: 0 across. (The
+  // Jacobian J = v would give 0 for the static one, 8 · 0.287 = 2.3 m/s for the pacing one.)
+  const Vec3 sight = Vec3(20 * 150 / 500.0, 0, 20).normalized();
+  const Vec3 across = Vec3(sight.z(), 0, -sight.x());
+  const CameraVelocityOptions o;
+  const PatchPair still = MovingCameraPatch(0.8, false);
+  const CameraVelocity s = EstimateCameraVelocity({&still.g0, still.T0, still.pts0, {}}, {&still.g1, still.T1, still.pts1, {}},
+                                                  still.K, 0.1, Vec3::Zero(), o);
+  ASSERT_TRUE(s.valid) << s.reason;
+  EXPECT_NEAR(s.v.norm(), 0, 0.1);
+  const double range = 20 / sight.z(), factor = range / (range - 0.8 * sight.z());
+  // The features fan out ±0.1 rad about the patch's line of sight: ±5 % in sin of the angle.
+  EXPECT_NEAR(across.dot(s.depth_jacobian), 8 * sight.x() * factor, 0.05 * 8 * sight.x());
+  const PatchPair pace = MovingCameraPatch(0.8, true);
+  const CameraVelocity q = EstimateCameraVelocity({&pace.g0, pace.T0, pace.pts0, {}}, {&pace.g1, pace.T1, pace.pts1, {}},
+                                                  pace.K, 0.1, Vec3(0, 0, 8), o);
+  ASSERT_TRUE(q.valid) << q.reason;
+  EXPECT_NEAR(q.v.z(), 8, 0.1);
+  EXPECT_NEAR(across.dot(q.depth_jacobian), 0, 0.05);
+  // The covariance carries the depth term through the Jacobian: the static patch's across-sight
+  // variance holds (σ_rel · 2.39)², the pacing one's does not.
+  const double floor_rel = o.depth_sigma_rel;
+  EXPECT_GT(across.dot(s.covariance * across), std::pow(floor_rel * 8 * sight.x() * factor, 2));
+}
+
 TEST(CameraVelocity, DegradedInputsAreRefusedWithAReason) {
   CameraIntrinsics K{320, 240, 200, 200, 160, 120};
   const cv::Mat black = cv::Mat::zeros(240, 320, CV_8U);

@@ -3,6 +3,7 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
 
 #include "common/error.hpp"
 #include "detect/detection2d.hpp"
@@ -14,7 +15,7 @@
 #include "io/pcd.hpp"
 #include "io/run_dataset.hpp"
 #include "io/scenario_yaml.hpp"
-#include "sim/generate.hpp"
+#include "io/generate.hpp"
 #include "test_util.hpp"
 
 using namespace lidvel;
@@ -41,7 +42,7 @@ class EndToEnd : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     tmp_ = new test::TempDir("e2e");
-    sim::GenerateDataset(io::ParseScenario(kScenario, "e2e.yaml"), dataset(), {false, false});
+    io::GenerateDataset(io::ParseScenario(kScenario, "e2e.yaml"), dataset(), {false, false});
     for (const std::string m : {"none", "centroid", "held", "lidar", "fusion"}) {
       pipeline::PipelineOptions o;
       o.method = m;
@@ -121,6 +122,23 @@ TEST_F(EndToEnd, SameInputsGiveByteIdenticalOutputs) {
   EXPECT_EQ(test::ReadText(again / "tracks.csv"), test::ReadText(run("lidar") / "tracks.csv"));
   for (const auto& e : fs::directory_iterator(again / "clouds"))
     EXPECT_EQ(test::ReadText(e.path()), test::ReadText(run("lidar") / "clouds" / e.path().filename())) << e.path();
+}
+
+TEST_F(EndToEnd, FusionIsByteIdenticalOnOneThreadAndOnAll) {
+  // The camera stage runs the objects in parallel (oneTBB) and the simulator and the detectors
+  // too: one thread must give the very bytes the default pool gave.
+  pipeline::PipelineOptions o;
+  o.method = "fusion";
+  io::RunSettings rs;
+  rs.progress = false;
+  const fs::path one = tmp_->path() / "fusion_one_thread";
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    io::RunDataset(dataset(), one, o, rs);
+  }
+  EXPECT_EQ(test::ReadText(one / "tracks.csv"), test::ReadText(run("fusion") / "tracks.csv"));
+  for (const auto& e : fs::directory_iterator(one / "clouds"))
+    EXPECT_EQ(test::ReadText(e.path()), test::ReadText(run("fusion") / "clouds" / e.path().filename())) << e.path();
 }
 
 TEST_F(EndToEnd, ABadFrameIsSkippedCountedAndReported) {

@@ -7,7 +7,7 @@
 
 #include "io/dataset.hpp"
 #include "io/scenario_yaml.hpp"
-#include "sim/generate.hpp"
+#include "io/generate.hpp"
 #include "sim/motion.hpp"
 #include "sim/simulator.hpp"
 #include "test_util.hpp"
@@ -216,8 +216,8 @@ TEST(Simulate, SameScenarioGivesByteIdenticalDatasets) {
   Scenario sc = Base("determinism");
   sc.duration_s = 0.2;
   sc.camera->intrinsics = CameraIntrinsics{320, 120, 200, 200, 160, 60};
-  GenerateDataset(sc, tmp / "a", {false, false});
-  GenerateDataset(sc, tmp / "b", {false, false});
+  io::GenerateDataset(sc, tmp / "a", {false, false});
+  io::GenerateDataset(sc, tmp / "b", {false, false});
   size_t files = 0;
   for (const auto& e : std::filesystem::recursive_directory_iterator(tmp / "a")) {
     if (!e.is_regular_file()) continue;

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "common/error.hpp"
+#include "detect/box_refine.hpp"
 #include "detect/extract.hpp"
 #include "ego/ego_motion.hpp"
 #include "eval/crispness.hpp"

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "track/hungarian.hpp"
+#include "geometry/assignment.hpp"
 #include "track/kalman.hpp"
 #include "track/tracker.hpp"
 
@@ -86,9 +86,10 @@ TEST(Kalman, AVelocityInAPlaneUpdatesOnlyThatPlane) {
   EXPECT_NEAR(kf.x().head<3>().norm(), 0, 1e-12);
 }
 
-TEST(Kalman, AVelocityFarBeyondTheGateIsDownWeightedByItsMahalanobisDistance) {
-  // As above, but the velocity measurement reads 12 m/s: d² = 12²/(4 + 4) = 18 > 11.34, so its
-  // variance is scaled by 18/11.34 before the same hand-solved (x, vx) update.
+TEST(Kalman, AVelocityFarBeyondTheGateGetsHubersWeight) {
+  // As above, but the velocity measurement reads 12 m/s: d² = 12²/(4 + 4) = 18 > 11.34, so d = 4.243
+  // against k = 3.367. Huber's weight k/d inflates the innovation covariance S_v = 8 by d/k:
+  // R_v' = (d/k)·8 − 4 = 6.081, then the same hand-solved (x, vx) update.
   KalmanOptions o;
   o.accel_sigma_mps2 = 0;
   o.init_velocity_sigma_mps = 2.0;
@@ -98,22 +99,59 @@ TEST(Kalman, AVelocityFarBeyondTheGateIsDownWeightedByItsMahalanobisDistance) {
   m.velocity = Vec3(12, 0, 0);
   m.velocity_covariance = Mat3::Identity() * 4.0;
   kf.Update(m);
-  const double scale = 18.0 / 11.34;
+  const double d = std::sqrt(18.0), k = std::sqrt(11.34);
   Eigen::Matrix2d P, R;
   P << 1.0225, 2, 2, 4;
-  R << 0.0225, 0, 0, 4 * scale;
+  R << 0.0225, 0, 0, d / k * 8 - 4;
   const Eigen::Matrix2d K = P * (P + R).inverse();
   const Eigen::Vector2d x = K * Eigen::Vector2d(1.4, 12);
   EXPECT_NEAR(kf.x()(0), x(0), 1e-9);
   EXPECT_NEAR(kf.x()(8), x(1), 1e-9);
-  // The plain update (the position pulls hardest here: 1.4 m in 0.5 s) gives 3.064 m/s, the
-  // robust one 2.926 m/s (numbers from the same 2×2 solve).
-  o.velocity_gate_chi2 = 0;
-  KalmanBox plain(Box(0, 0), 0.0, o);
-  plain.Predict(0.5);
-  plain.Update(m);
-  EXPECT_NEAR(plain.x()(8), 3.0642202, 1e-6);
-  EXPECT_NEAR(kf.x()(8), 2.9256068, 1e-6);
+}
+
+TEST(Kalman, HubersInfluenceIsBoundedNotRedescending) {
+  // A fresh track (velocity σ 2, uncorrelated with its box) and a velocity measurement of
+  // variance 4 along x at distance e: the plain correction is P/(P + R)·e = e/2. Within the gate
+  // (d = e/√8 ≤ k = √11.34) it stays e/2; beyond it Huber's correction is (k/d)·e/2 = k·√8/2 =
+  // 4.763 m/s whatever e — a redescending estimator (the covariance scaled by d²/k²) would give
+  // 4.763·k/d, falling like 1/e.
+  KalmanOptions o;
+  o.init_velocity_sigma_mps = 2.0;
+  const double k = std::sqrt(o.velocity_gate_chi2);
+  auto correction = [&](double e) {
+    KalmanBox kf(Box(0, 0), 0.0, o);
+    BoxMeasurement m = Box(0, 0);
+    m.velocity = Vec3(e, 0, 0);
+    m.velocity_covariance = Mat3::Identity() * 4.0;
+    kf.Update(m);
+    return kf.x()(8);
+  };
+  EXPECT_NEAR(correction(2.0), 1.0, 1e-9);
+  EXPECT_NEAR(correction(8.0), 4.0, 1e-9);
+  for (double e : {12.0, 20.0, 100.0, 1000.0}) EXPECT_NEAR(correction(e), k * std::sqrt(8.0) / 2, 1e-9) << "e " << e;
+  EXPECT_NEAR(correction(-100.0), -k * std::sqrt(8.0) / 2, 1e-9);
+}
+
+TEST(Kalman, ProcessNoiseIsTheDiscreteWhiteAccelerationModel) {
+  // A fresh track predicted 0.4 s with σ_a = 1.5 m/s²: per axis the position–velocity block grows
+  // by σ_a² [dt⁴/4, dt³/2; dt³/2, dt²] on top of F P Fᵀ; heading and size random walks add σ² dt.
+  KalmanOptions o;
+  o.init_velocity_sigma_mps = 2.0;
+  KalmanBox kf(Box(0, 0), 0.0, o);
+  const double dt = 0.4, qa = 1.5 * 1.5, sc2 = 0.15 * 0.15, sv2 = 4.0;
+  const StateCov P0 = kf.P();
+  kf.Predict(dt);
+  EXPECT_NEAR(kf.P()(0, 0), sc2 + dt * dt * sv2 + qa * std::pow(dt, 4) / 4, 1e-12);
+  EXPECT_NEAR(kf.P()(1, 9), dt * sv2 + qa * std::pow(dt, 3) / 2, 1e-12);
+  EXPECT_NEAR(kf.P()(10, 10), sv2 + qa * dt * dt, 1e-12);
+  EXPECT_NEAR(kf.P()(3, 3) - P0(3, 3), o.yaw_rate_sigma_radps * o.yaw_rate_sigma_radps * dt, 1e-12);
+  EXPECT_NEAR(kf.P()(4, 4) - P0(4, 4), o.size_sigma_mps * o.size_sigma_mps * dt, 1e-12);
+  EXPECT_NEAR(kf.P()(7, 7), P0(7, 7), 1e-15);   // the score does not drift
+  // Backwards in time (a measurement older than the state) the noise still grows.
+  KalmanBox back(Box(0, 0), 0.0, o);
+  back.Predict(-dt);
+  EXPECT_NEAR(back.P()(0, 0), sc2 + dt * dt * sv2 + qa * std::pow(dt, 4) / 4, 1e-12);
+  EXPECT_NEAR(back.P()(0, 8), -dt * sv2 - qa * std::pow(dt, 3) / 2, 1e-12);
 }
 
 TEST(Kalman, HeadingFlipIsCorrected) {

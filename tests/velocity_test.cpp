@@ -82,6 +82,41 @@ TEST(PlanarEstimator, CovarianceSaysWhichDirectionsTheSurfacesConstrain) {
   ASSERT_TRUE(r.valid) << r.reason;
   EXPECT_NEAR(r.v.x(), 5.0, 0.2);
   EXPECT_GT(r.covariance(1, 1), 100 * r.covariance(0, 0));
+  // Along the face the returns say nothing, and the measurement says so: no information there,
+  // not the guess's prior (σ 5 m/s, which the filter already holds as its prediction).
+  EXPECT_GT(std::sqrt(r.covariance(1, 1)), 50.0);
+  // Across it, the returns alone: the same estimate whatever the guess along the face.
+  const LidarVelocity r2 = EstimateLidarVelocity(P, dt, o, Vec3(4, 3, 0));
+  ASSERT_TRUE(r2.valid) << r2.reason;
+  EXPECT_NEAR(r2.v.x(), r.v.x(), 0.02);
+}
+
+TEST(VarianceCost, StartedAtTheTruthTheEstimateStaysWithinItsNoise) {
+  // The paper's cost on a rigid box of 3000 returns (2 cm noise), started at the true velocity.
+  // In a 0.25 m voxel the corrected returns spread ≈ 0.25/√12 = 0.072 m along the surface; over
+  // the frame's time spread 0.1/√12 = 0.029 s that is a per-axis σ ≈ 0.072 / (0.029 √3000) ≈
+  // 0.05 m/s. Bound 5σ, after one pass and after five (the estimate must not walk away as the
+  // voxels follow it), and the covariance consistent (mean NEES 3 ideal).
+  LidarVelocityOptions o;
+  o.cost = Cost::kVariance;
+  o.covariance_inflation = 1.0;
+  double nees = 0;
+  int n = 0;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    const Vec3 v_true(9.0 - 2 * seed, 0.7 * seed - 2, 0.0);
+    const auto obj = sim::MakeSyntheticObject(3000, v_true, seed);
+    for (int passes : {1, 5}) {
+      o.passes = passes;
+      const LidarVelocity r = EstimateLidarVelocity(obj.points, obj.dt, o, v_true);
+      ASSERT_TRUE(r.valid) << r.reason;
+      const Vec3 e = r.v - v_true;
+      EXPECT_LT(e.cwiseAbs().maxCoeff(), 0.25) << "seed " << seed << ", " << passes << " passes: v " << r.v.transpose();
+      nees += e.dot(r.covariance.inverse() * e);
+      ++n;
+    }
+  }
+  EXPECT_GT(nees / n, 0.3);
+  EXPECT_LT(nees / n, 9.0);
 }
 
 TEST(Estimators, RefuseTooFewPointsOrTooShortASpan) {
@@ -115,10 +150,11 @@ TEST(PlanarEstimator, APatchCrossedByTwoScanPassesCarriesNoVelocity) {
   LidarVelocityOptions o;
   o.min_points = 20;
   const Vec3 guess(3.5, 0, 0);  // a track's prediction, 0.5 m/s off
+  // Such a patch is the only one: the returns carry no velocity, and the prior around the guess
+  // (the track's own prediction) is no measurement.
   const LidarVelocity two = EstimateLidarVelocity(P, dt, o, guess);
-  ASSERT_TRUE(two.valid);
-  EXPECT_GT(std::sqrt(two.covariance(0, 0)), 5.0) << "v_x " << two.v.x();  // the weak prior only
-  EXPECT_NEAR(two.v.x(), guess.x(), 1e-6);
+  EXPECT_FALSE(two.valid) << "v " << two.v.transpose() << " σ_x " << std::sqrt(two.covariance(0, 0));
+  EXPECT_NE(two.reason.find("scan passes"), std::string::npos) << two.reason;
   o.min_plane_passes = 1;  // the failure it prevents: the bulge read as motion
   EXPECT_GT(std::abs(EstimateLidarVelocity(P, dt, o, guess).v.x() - 4.0), 0.4);
   // A flat face crossed by three passes is measured.
@@ -131,7 +167,9 @@ TEST(PlanarEstimator, APatchCrossedByTwoScanPassesCarriesNoVelocity) {
   const LidarVelocity three = EstimateLidarVelocity(P, dt, o, guess);
   ASSERT_TRUE(three.valid) << three.reason;
   EXPECT_NEAR(three.v.x(), 4.0, 0.05);
-  EXPECT_LT(std::sqrt(three.covariance(0, 0)), 3.0);  // measured: far inside the prior (σ 17 after inflation)
+  // 48 points, 2 cm noise (the floor here: the lines are exact), δt' spread ≈ 20 ms: σ ≈
+  // 0.02 / (0.02 √48) ≈ 0.15 m/s before the inflation √3: far inside the prior's 5 m/s.
+  EXPECT_LT(std::sqrt(three.covariance(0, 0)), 1.0);
 }
 
 TEST(PlanarEstimator, ASurfaceSlidingAlongItselfAddsItsNormalErrorTimesTheSpeed) {

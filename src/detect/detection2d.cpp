@@ -3,7 +3,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 
-#include "track/hungarian.hpp"
+#include "geometry/assignment.hpp"
 
 namespace lidvel::detect {
 
@@ -48,7 +48,7 @@ std::vector<int> AssociateByIou(const std::vector<std::optional<Box2D>>& project
       if (iou >= min_iou) cost(static_cast<int>(i), static_cast<int>(j)) = 1.0 - iou;
     }
   }
-  return track::Hungarian(cost, kForbidden);
+  return Hungarian(cost, kForbidden);
 }
 
 std::string CanonicalClass(const std::string& name) {

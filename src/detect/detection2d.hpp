@@ -8,18 +8,14 @@
 #include <vector>
 
 #include "geometry/box.hpp"
+#include "geometry/detection.hpp"
 #include "geometry/point_cloud.hpp"
 
 namespace lidvel::detect {
 
 struct FrameContext;
 
-struct Box2D {
-  double x1 = 0, y1 = 0, x2 = 0, y2 = 0;   // pixels, x the image column; x1 < x2, y1 < y2
-  std::string cls = "car";
-  double score = 1.0;
-  double area() const { return std::max(0.0, x2 - x1) * std::max(0.0, y2 - y1); }
-};
+using lidvel::Box2D;
 
 double Iou2D(const Box2D& a, const Box2D& b);
 

@@ -12,16 +12,7 @@
 
 namespace lidvel::detect {
 
-struct Detection {
-  Box3 box;                 // world frame, at time `t`
-  double t = 0;             // the instant the box describes (a detector on a smeared frame: mid-frame)
-  std::string cls = "car";
-  double score = 1.0;
-  double center_sigma_m = -1;  // this box's centre noise when the detector knows it (> 0)
-  double center_sigma_along_m = -1;  // ... and along its length, when larger
-  bool fitted_to_points = false;     // the box is already the extent of this frame's returns (no centre refinement)
-  std::optional<Box2D> roi;  // the object's 2D detection in this frame's image, when associated
-};
+using lidvel::Detection;
 
 struct FrameContext {
   int frame = 0;

@@ -32,30 +32,6 @@ struct ExtractOptions {
   double low_span_margin_m = 0.05;   // the span grown by this (≈ 2.5 σ of the range noise)
 };
 
-// A box centre refined from the object's corrected returns (beyond the paper): along an axis of
-// the box whose both edges the returns reach (their spread matches the box's size there), the
-// midpoint of the returns' edges is a far better centre than the detector's; the other axis
-// keeps the detector's. Each edge is the second outermost return along the axis.
-struct BoxRefineOptions {
-  bool enabled = true;
-  bool along = false;                // also along the length (a side seen end to end)
-  int min_points = 30;
-  int edge_rank = 1;                 // each edge at the (k+1)-th outermost return: one stray return does not move it,
-                                     // and unlike a quantile it does not creep inwards where the returns are sparse
-  double extent_tolerance_m = 0.25;  // the returns' spread must be the box's size ± this
-  int offset_frames = 10;            // the pipeline keeps the detector's level: the offset's running mean over this many frames is removed
-  double centre_sigma_m = 0.08;      // σ of a refined centre coordinate (edge sampling, mirrors, smear left over)
-};
-
-struct CentreRefinement {
-  Vec3 shift = Vec3::Zero();         // to add to the box's bottom centre
-  double sigma_along_m = -1;         // > 0: the centre along the box's length is refined, with this σ
-  double sigma_across_m = -1;        // > 0: ... across it
-};
-
-// points: the object's returns at the box's time (motion-corrected).
-CentreRefinement RefineBoxCentre(const Box3& box, const std::vector<Vec3>& points, const BoxRefineOptions& options);
-
 struct ObjectQuery {
   Box3 box;
   double t_box = 0;                  // absolute time the box describes

@@ -1,6 +1,5 @@
 #include "detect/onnx_detector.hpp"
 
-#include <filesystem>
 #include <fmt/format.h>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -120,11 +119,11 @@ std::vector<Box2D> DecodeYolo(const cv::Mat& out, const Letterbox& lb, int iw, i
   return boxes;
 }
 
-OnnxDetector2D::OnnxDetector2D(OnnxOptions options) : options_(std::move(options)), names_(ParseClassNames(options_.class_names)) {
-  if (options_.model.empty()) throw InputError("", "", "onnx.model", "the onnx detector needs a model: --onnx-model PATH");
-  if (!std::filesystem::exists(options_.model)) throw InputError(options_.model, "", "onnx.model", "model file does not exist");
+OnnxDetector2D::OnnxDetector2D(OnnxOptions options, const std::vector<unsigned char>& model_onnx)
+    : options_(std::move(options)), names_(ParseClassNames(options_.class_names)) {
+  if (model_onnx.empty()) throw InputError(options_.model, "", "onnx.model", "the model file is empty");
   try {
-    net_ = cv::dnn::readNetFromONNX(options_.model);
+    net_ = cv::dnn::readNetFromONNX(model_onnx);
   } catch (const cv::Exception& e) {
     throw InputError(options_.model, "", "onnx.model", std::string("not a loadable ONNX model: ") + e.what());
   }

@@ -3,7 +3,7 @@
 // letterboxed into the network input (aspect kept, grey padding), the output decoded in either of
 // the two common layouts — YOLOv5 [1, N, 5 + C] (cx, cy, w, h, objectness, class scores) or YOLOv8
 // [1, 4 + C, N] (cx, cy, w, h, class scores) — thresholded, suppressed per class (NMS) and mapped
-// back to image pixels. No weights ship with lidvel: the user gives the model path.
+// back to image pixels. No weights ship with lidvel: the user gives the model path, io/ reads it.
 #include <opencv2/core.hpp>
 #include <opencv2/dnn.hpp>
 #include <string>
@@ -39,8 +39,9 @@ std::vector<std::string> ParseClassNames(const std::string& spec);
 
 class OnnxDetector2D final : public Detector2D {
  public:
-  // InputError naming the model file when it is missing or not a loadable ONNX graph.
-  explicit OnnxDetector2D(OnnxOptions options);
+  // model_onnx: the bytes of the .onnx file named by options.model (read by io/, so this stage does
+  // no file I/O). InputError naming the model file when they are not a loadable ONNX graph.
+  OnnxDetector2D(OnnxOptions options, const std::vector<unsigned char>& model_onnx);
   std::vector<Box2D> Detect(const FrameContext& frame) override;
   std::vector<Box2D> DetectImage(const cv::Mat& bgr);
   std::string name() const override { return "onnx"; }

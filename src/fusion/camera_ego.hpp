@@ -5,8 +5,8 @@
 // pose goes straight into it: an INS with 1 cm / 0.02° of noise per pose puts 0.1–0.3 m/s of
 // error on a car 15–50 m away, more than the flow itself. Here the relative pose is measured
 // instead: corners on the static returns of image k−1 (depth from the lidar), tracked into image
-// k by pyramidal Lucas–Kanade (forward–backward checked), then PnP with RANSAC from the INS
-// guess and a Levenberg–Marquardt refinement on the inliers.
+// k by pyramidal Lucas–Kanade (forward–backward checked), then PnP from the INS
+// guess: Levenberg–Marquardt with shrinking inlier gates, no minimal-set RANSAC (see the .cpp).
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>

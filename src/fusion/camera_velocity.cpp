@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -59,59 +60,44 @@ Vec3 BackProject(const cv::Point2f& q, double depth, const Iso3& T_W_C, const Ca
   return T_W_C * Vec3(depth * (q.x - K.cx) / K.fx, depth * (q.y - K.cy) / K.fy, depth);
 }
 
-}  // namespace
+// The crop around the object in both images (plus the LK search reach) and the corners of image
+// k−1 on the object: a mask of its projected lidar returns, cut by its 2D detection when it has one.
+struct Corners {
+  cv::Rect roi;
+  cv::Point2f off;                  // the crop's origin: corner coordinates are relative to it
+  std::vector<cv::Point2f> p0;
+};
 
-CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
-                                      double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
-  CameraVelocity out;
-  if (!prev.gray || !cur.gray || prev.gray->empty() || cur.gray->empty()) {
-    out.reason = "no_image";
-    return out;
-  }
-  if (cv::mean(*prev.gray)[0] < 3.0 || cv::mean(*cur.gray)[0] < 3.0) {
-    out.reason = "black_image";
-    return out;
-  }
-  if (dt <= 0) {
-    out.reason = "no_previous";
-    return out;
-  }
-  const Projected pp = Project(prev.object_points_world, prev.T_W_C, K);
-  const Projected pc = Project(cur.object_points_world, cur.T_W_C, K);
-  if (pp.px.size() < 5 || pc.px.size() < 5) {
-    out.reason = "outside_image";
-    return out;
-  }
-  // Work on the crop around the object in both images (plus the LK search reach), in its coordinates.
-  cv::Rect roi = cv::boundingRect(pp.px) | cv::boundingRect(pc.px);
+Corners FindCorners(const CameraView& prev, const Projected& pp, const Projected& pc, const CameraIntrinsics& K,
+                    const CameraVelocityOptions& o) {
+  Corners c;
+  c.roi = cv::boundingRect(pp.px) | cv::boundingRect(pc.px);
   const int pad = o.lk_window_px * (1 << std::max(0, o.lk_levels - 1)) / 2 + 8;
-  roi = cv::Rect(roi.x - pad, roi.y - pad, roi.width + 2 * pad, roi.height + 2 * pad) & cv::Rect(0, 0, K.width, K.height);
-  const cv::Point2f off(static_cast<float>(roi.x), static_cast<float>(roi.y));
-  const cv::Mat g0 = (*prev.gray)(roi), g1 = (*cur.gray)(roi);
-  // Corners only on the object: a mask of its projected lidar returns.
+  c.roi = cv::Rect(c.roi.x - pad, c.roi.y - pad, c.roi.width + 2 * pad, c.roi.height + 2 * pad) & cv::Rect(0, 0, K.width, K.height);
+  c.off = cv::Point2f(static_cast<float>(c.roi.x), static_cast<float>(c.roi.y));
+  const cv::Mat g0 = (*prev.gray)(c.roi);
   cv::Mat mask = cv::Mat::zeros(g0.size(), CV_8U);
   const int r = std::max(1, static_cast<int>(std::lround(o.mask_radius_px)));
-  for (const auto& q : pp.px) cv::circle(mask, q - off, r, cv::Scalar(255), cv::FILLED);
+  for (const auto& q : pp.px) cv::circle(mask, q - c.off, r, cv::Scalar(255), cv::FILLED);
   if (prev.roi) {
     const double m = o.roi_margin_px;
+    const cv::Point2f off = c.off;
     const cv::Rect box(cv::Point(static_cast<int>(std::floor(prev.roi->x - m - off.x)), static_cast<int>(std::floor(prev.roi->y - m - off.y))),
                        cv::Point(static_cast<int>(std::ceil(prev.roi->br().x + m - off.x)), static_cast<int>(std::ceil(prev.roi->br().y + m - off.y))));
     cv::Mat keep = cv::Mat::zeros(mask.size(), CV_8U);
     keep(box & cv::Rect(0, 0, mask.cols, mask.rows)).setTo(255);
     mask &= keep;
   }
-  std::vector<cv::Point2f> p0;
-  cv::goodFeaturesToTrack(g0, p0, o.max_corners, o.corner_quality, o.corner_min_distance_px, mask);
-  if (static_cast<int>(p0.size()) < o.min_features) {
-    out.reason = "few_features";
-    return out;
-  }
-  // Each corner's depth in image k−1 from its nearest lidar return, looked up once.
-  std::vector<FeatureDepth> depth0(p0.size());
-  for (size_t i = 0; i < p0.size(); ++i) depth0[i] = NearestDepth(pp, p0[i] + off, 3 * o.mask_radius_px + 2);
-  // Start each track where the lidar velocity (v_depth) and the camera poses put it: a near,
-  // fast object moves tens of pixels between images, beyond what the pyramid finds on its own.
-  // Corners without a nearby return start from the median of the predicted displacements.
+  cv::goodFeaturesToTrack(g0, c.p0, o.max_corners, o.corner_quality, o.corner_min_distance_px, mask);
+  return c;
+}
+
+// Start each track where the lidar velocity (v_depth) and the camera poses put it: a near, fast
+// object moves tens of pixels between images, beyond what the pyramid finds on its own. Corners
+// without a nearby return start from the median of the predicted displacements.
+std::vector<cv::Point2f> SeedTracks(const Corners& c, const std::vector<FeatureDepth>& depth0, const CameraView& prev,
+                                    const CameraView& cur, const CameraIntrinsics& K, double dt, const Vec3& v_depth) {
+  const std::vector<cv::Point2f>& p0 = c.p0;
   const Iso3 T_Ccur_W = cur.T_W_C.inverse();
   std::vector<cv::Point2f> p1(p0.size());
   std::vector<bool> predicted(p0.size(), false);
@@ -119,9 +105,9 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   for (size_t i = 0; i < p0.size(); ++i) {
     p1[i] = p0[i];
     if (depth0[i].depth <= 0) continue;
-    const Vec3 X1 = T_Ccur_W * (BackProject(p0[i] + off, depth0[i].depth, prev.T_W_C, K) + dt * v_depth);
+    const Vec3 X1 = T_Ccur_W * (BackProject(p0[i] + c.off, depth0[i].depth, prev.T_W_C, K) + dt * v_depth);
     if (X1.z() <= 0.5) continue;
-    p1[i] = cv::Point2f(static_cast<float>(K.fx * X1.x() / X1.z() + K.cx), static_cast<float>(K.fy * X1.y() / X1.z() + K.cy)) - off;
+    p1[i] = cv::Point2f(static_cast<float>(K.fx * X1.x() / X1.z() + K.cx), static_cast<float>(K.fy * X1.y() / X1.z() + K.cy)) - c.off;
     predicted[i] = true;
     dx.push_back(p1[i].x - p0[i].x);
     dy.push_back(p1[i].y - p0[i].y);
@@ -133,83 +119,85 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
     for (size_t i = 0; i < p0.size(); ++i)
       if (!predicted[i]) p1[i] = p0[i] + med;
   }
-  const KltTracks tracks = TrackForwardBackward(g0, g1, p0, p1, o.lk_window_px, o.lk_levels, o.forward_backward_px);
-  std::vector<cv::Point2f> a, b;
-  std::vector<size_t> source;   // the corner each surviving track started from
-  for (size_t i = 0; i < p0.size(); ++i) {
-    if (!tracks.ok[i]) continue;
-    a.push_back(p0[i] + off);
-    b.push_back(tracks.p1[i] + off);
-    source.push_back(i);
-  }
-  if (static_cast<int>(a.size()) < o.min_features) {
-    out.reason = "few_features";
-    return out;
-  }
-  std::vector<uchar> inlier;
-  const cv::Mat S = cv::estimateAffinePartial2D(a, b, inlier, cv::RANSAC, o.ransac_px);
-  if (S.empty()) {
-    out.reason = "few_features";
-    return out;
-  }
-  // Back-projection at the corner's depth in image k−1; in image k the point lies on the ray of
-  // its tracked corner, where its displacement along its line of sight is v_depth's (the lidar's
-  // radial velocity is accurate, its tangential velocity is what the camera is for: only the
-  // component along the line of sight enters; a depth taken from the returns of frame k could come
-  // from another surface of the object).
-  std::vector<Vec3> vel;
-  std::vector<double> depth_rel;   // each kept feature's relative depth uncertainty, beside vel
+  return p1;
+}
+
+// One feature's world velocity, its relative depth uncertainty, and the velocity's derivative
+// with respect to a relative error ε of its depth in image k−1.
+struct FeatureVelocity {
+  Vec3 v;
+  double depth_sigma_rel;
+  Vec3 d_v_d_eps;
+};
+
+// Back-projection at the corner's depth in image k−1; in image k the point lies on the ray of
+// its tracked corner, where its displacement along its line of sight is v_depth's (the lidar's
+// radial velocity is accurate, its tangential velocity is what the camera is for: only the
+// component along the line of sight enters; a depth taken from the returns of frame k could come
+// from another surface of the object).
+//
+// A relative depth error ε moves X0 = C0 + d·s to C0 + (1+ε)d·s (s the unit sight line) and the
+// distance along ray k, s1 = (s·(X0 − C1) + Δt s·v_depth) / cos, by ε d / cos, so that
+// ∂v/∂ε = d (ray1 / cos − s) / Δt: the camera-relative displacement scales with the depth, the
+// camera's own motion C1 − C0 does not. Across the line of sight this is v − (C1 − C0)/Δt, the
+// relative velocity; along it the lidar's radial displacement does not scale either.
+std::optional<FeatureVelocity> FeatureWorldVelocity(const cv::Point2f& a, const cv::Point2f& b, const FeatureDepth& fd,
+                                                    const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
+                                                    double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
+  if (fd.depth <= 0) return std::nullopt;
   const Vec3 C0 = prev.T_W_C.translation(), C1 = cur.T_W_C.translation();
-  for (size_t i = 0; i < a.size(); ++i) {
-    if (!inlier[i]) continue;
-    const FeatureDepth& fd = depth0[source[i]];
-    if (fd.depth <= 0) continue;
-    const Vec3 X0 = BackProject(a[i], fd.depth, prev.T_W_C, K);
-    const Vec3 sight = (X0 - C0).normalized();
-    const Vec3 ray1 = (BackProject(b[i], 1.0, cur.T_W_C, K) - C1).normalized();
-    const double cos_rays = sight.dot(ray1);
-    if (cos_rays < 0.5) continue;
-    const double s1 = (sight.dot(X0 - C1) + dt * sight.dot(v_depth)) / cos_rays;
-    if (s1 <= 0.5) continue;
-    vel.push_back((C1 + s1 * ray1 - X0) / dt);
-    depth_rel.push_back(std::max(o.depth_sigma_rel, fd.sigma / fd.depth));
-  }
-  const int n = static_cast<int>(vel.size());
-  if (n < o.min_features) {
-    out.reason = "few_features";
-    return out;
-  }
-  // Robust mean: the median, then the mean of the tracks within 3 MAD of it.
+  const Vec3 X0 = BackProject(a, fd.depth, prev.T_W_C, K);
+  const Vec3 sight = (X0 - C0).normalized();
+  const Vec3 ray1 = (BackProject(b, 1.0, cur.T_W_C, K) - C1).normalized();
+  const double cos_rays = sight.dot(ray1);
+  if (cos_rays < 0.5) return std::nullopt;
+  const double s1 = (sight.dot(X0 - C1) + dt * sight.dot(v_depth)) / cos_rays;
+  if (s1 <= 0.5) return std::nullopt;
+  return FeatureVelocity{(C1 + s1 * ray1 - X0) / dt, std::max(o.depth_sigma_rel, fd.sigma / fd.depth),
+                         fd.depth * (ray1 / cos_rays - sight) / dt};
+}
+
+// The features' robust mean and its covariance.
+CameraVelocity RobustMean(const std::vector<FeatureVelocity>& f, const CameraView& cur, const Projected& pp,
+                          const CameraIntrinsics& K, double dt, const CameraVelocityOptions& o) {
+  CameraVelocity out;
+  const int n = static_cast<int>(f.size());
+  // The median per axis, then the mean of the features within kTrim · 1.4826 · MAD of it, the MAD
+  // that of the 3-D deviations' norms. For isotropic Gaussian errors the norm's median is
+  // 1.538 σ, so the bound is ≈ 6.8 σ: it drops gross outliers only (the RANSAC on the image
+  // motion has removed the rest), and the mean keeps the efficiency of the inliers.
+  constexpr double kTrim = 3.0;
   Vec3 med;
   for (int k = 0; k < 3; ++k) {
     std::vector<double> c(n);
-    for (int i = 0; i < n; ++i) c[i] = vel[i][k];
+    for (int i = 0; i < n; ++i) c[i] = f[i].v[k];
     std::nth_element(c.begin(), c.begin() + n / 2, c.end());
     med[k] = c[n / 2];
   }
   std::vector<double> dev(n);
-  for (int i = 0; i < n; ++i) dev[i] = (vel[i] - med).norm();
+  for (int i = 0; i < n; ++i) dev[i] = (f[i].v - med).norm();
   std::vector<double> sorted = dev;
   std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
   const double mad = std::max(1e-3, sorted[n / 2]);
-  Vec3 mean = Vec3::Zero();
+  Vec3 mean = Vec3::Zero(), jacobian = Vec3::Zero();
   int m = 0;
   double depth_sigma_rel = 0;
   for (int i = 0; i < n; ++i)
-    if (dev[i] <= 3 * 1.4826 * mad) {
-      mean += vel[i];
-      depth_sigma_rel += depth_rel[static_cast<size_t>(i)];
+    if (dev[i] <= kTrim * 1.4826 * mad) {
+      mean += f[i].v;
+      jacobian += f[i].d_v_d_eps;
+      depth_sigma_rel += f[i].depth_sigma_rel;
       ++m;
     }
   depth_sigma_rel /= m;
   mean /= m;
+  jacobian /= m;
   Mat3 C = Mat3::Zero();
   for (int i = 0; i < n; ++i)
-    if (dev[i] <= 3 * 1.4826 * mad) C += (vel[i] - mean) * (vel[i] - mean).transpose();
-  // Standard error of the mean, floored by the flow noise, plus the depth uncertainty: the
-  // tangential velocity scales with depth, so a relative depth error scales it alike (J = v).
-  // The depth error is the features' mean relative depth uncertainty, not divided by m: the
-  // features of one surface share it.
+    if (dev[i] <= kTrim * 1.4826 * mad) C += (f[i].v - mean) * (f[i].v - mean).transpose();
+  // Standard error of the mean, floored by the flow and pose noise, plus the depth uncertainty
+  // through the mean Jacobian ∂v/∂ε. The depth error is the features' mean relative depth
+  // uncertainty, not divided by m: the features of one surface share it.
   double depth = 0;
   for (double d : pp.depth) depth += d;
   depth /= static_cast<double>(pp.depth.size());
@@ -222,11 +210,59 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   // The flow floor is not divided by m: errors shared by every feature (drift of the pyramid,
   // depth) do not average out.
   out.covariance = C / std::max(1, m - 1) / m + Mat3::Identity() * (flow_floor * flow_floor + pose_floor * pose_floor) +
-                   depth_sigma_rel * depth_sigma_rel * mean * mean.transpose();
+                   depth_sigma_rel * depth_sigma_rel * mean * mean.transpose();  // IDENTITY-CHECK
   out.v = mean;
+  out.depth_jacobian = jacobian;
   out.features = m;
   out.valid = true;
   return out;
+}
+
+CameraVelocity Invalid(const char* reason) {
+  CameraVelocity out;
+  out.reason = reason;
+  return out;
+}
+
+}  // namespace
+
+CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
+                                      double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
+  if (!prev.gray || !cur.gray || prev.gray->empty() || cur.gray->empty()) return Invalid("no_image");
+  if (cv::mean(*prev.gray)[0] < 3.0 || cv::mean(*cur.gray)[0] < 3.0) return Invalid("black_image");
+  if (dt <= 0) return Invalid("no_previous");
+  const Projected pp = Project(prev.object_points_world, prev.T_W_C, K);
+  const Projected pc = Project(cur.object_points_world, cur.T_W_C, K);
+  if (pp.px.size() < 5 || pc.px.size() < 5) return Invalid("outside_image");
+  const Corners corners = FindCorners(prev, pp, pc, K, o);
+  const std::vector<cv::Point2f>& p0 = corners.p0;
+  if (static_cast<int>(p0.size()) < o.min_features) return Invalid("few_features");
+  // Each corner's depth in image k−1 from its nearest lidar return, looked up once.
+  std::vector<FeatureDepth> depth0(p0.size());
+  for (size_t i = 0; i < p0.size(); ++i) depth0[i] = NearestDepth(pp, p0[i] + corners.off, 3 * o.mask_radius_px + 2);
+  const std::vector<cv::Point2f> p1 = SeedTracks(corners, depth0, prev, cur, K, dt, v_depth);
+  const cv::Mat g0 = (*prev.gray)(corners.roi), g1 = (*cur.gray)(corners.roi);
+  const KltTracks tracks = TrackForwardBackward(g0, g1, p0, p1, o.lk_window_px, o.lk_levels, o.forward_backward_px);
+  std::vector<cv::Point2f> a, b;
+  std::vector<size_t> source;   // the corner each surviving track started from
+  for (size_t i = 0; i < p0.size(); ++i) {
+    if (!tracks.ok[i]) continue;
+    a.push_back(p0[i] + corners.off);
+    b.push_back(tracks.p1[i] + corners.off);
+    source.push_back(i);
+  }
+  if (static_cast<int>(a.size()) < o.min_features) return Invalid("few_features");
+  std::vector<uchar> inlier;
+  const cv::Mat S = cv::estimateAffinePartial2D(a, b, inlier, cv::RANSAC, o.ransac_px);
+  if (S.empty()) return Invalid("few_features");
+  std::vector<FeatureVelocity> features;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (!inlier[i]) continue;
+    const auto f = FeatureWorldVelocity(a[i], b[i], depth0[source[i]], prev, cur, K, dt, v_depth, o);
+    if (f) features.push_back(*f);
+  }
+  if (static_cast<int>(features.size()) < o.min_features) return Invalid("few_features");
+  return RobustMean(features, cur, pp, K, dt, o);
 }
 
 std::vector<CameraVelocity> EstimateCameraVelocities(const std::vector<CameraRequest>& requests, const CameraIntrinsics& K,

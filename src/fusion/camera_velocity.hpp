@@ -66,6 +66,7 @@ struct CameraVelocity {
   std::string reason;
   Vec3 v = Vec3::Zero();
   Mat3 covariance = Mat3::Identity() * 1e4;
+  Vec3 depth_jacobian = Vec3::Zero();   // ∂v/∂ε for a relative error ε of the features' depths (see the .cpp)
   int features = 0;
 };
 

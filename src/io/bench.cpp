@@ -8,7 +8,7 @@
 #include "io/files.hpp"
 #include "io/run_dataset.hpp"
 #include "io/suite.hpp"
-#include "sim/generate.hpp"
+#include "io/generate.hpp"
 #include "sim/synthetic.hpp"
 #include "velocity/lidar_velocity.hpp"
 
@@ -38,7 +38,7 @@ std::string RunBench(const fs::path& dataset_in, const fs::path& work, bool prog
   if (dataset.empty()) {
     dataset = work / "dataset";
     fs::remove_all(dataset);
-    sim::GenerateDataset(EmbeddedScenario("demo"), dataset, {true, progress});
+    io::GenerateDataset(EmbeddedScenario("demo"), dataset, {true, progress});
   }
   out += fmt::format("Time per stage on {} (ms per frame; 2-core machine)\n\n", dataset.string());
   out += fmt::format("| method | detector | ego | detect | associate | camera ego-motion | velocity (+ camera) | track | undistort | frame mean | frame p95 |\n|---|---|---|---|---|---|---|---|---|---|---|\n");

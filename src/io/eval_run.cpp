@@ -8,11 +8,16 @@
 #include "ego/ego_motion.hpp"
 #include "geometry/trajectories.hpp"
 #include "io/dataset.hpp"
+#include "io/options_yaml.hpp"
 #include "io/run_output.hpp"
+#include "undistort/undistort.hpp"
 
 namespace lidvel::io {
 
 namespace {
+
+// Identity check of the restructuring: the truth velocity at t_ref as before (to be removed).
+constexpr bool kVelocityAtMidFrame = false;
 
 Iso3 ObjectPose(const Box3& b) { return MakePose(b.bottom_center, Eigen::AngleAxisd(b.yaw, Vec3::UnitZ()).toRotationMatrix()); }
 
@@ -26,144 +31,185 @@ nlohmann::json ReadJson(const fs::path& p) {
   }
 }
 
+// What an evaluation needs of the dataset and the run, loaded once.
+struct EvalInputs {
+  const Dataset& ds;
+  const fs::path& dataset_dir;
+  const fs::path& run_dir;
+  const EvalOptions& o;
+  pipeline::PipelineOptions run_options;   // as run.json records them
+  PoseStream poses;                        // the raw cloud as the run saw it: the same pose smoothing
+  Trajectories truth;
+  std::map<int, std::vector<TrackRow>> tracks_by_frame;
+};
+
+struct PerObject {
+  eval::ObjectSummary summary;
+  std::vector<std::vector<Vec3>> raw, corrected, truth_corr, track_aligned;
+  int last_track = -1;
+};
+
+// One frame's clouds: the raw (ego-undistorted) one, the run's corrected one by input index, and
+// the track of each point.
+struct FrameClouds {
+  PointCloud raw;
+  std::vector<int32_t> labels;
+  std::vector<Vec3> corrected;
+  std::vector<int32_t> point_track;
+};
+
+FrameClouds LoadFrameClouds(const EvalInputs& in, size_t k, const fs::path& cloud_path) {
+  const FrameRecord& f = in.ds.frames()[k];
+  FrameClouds c;
+  c.raw = ego::ToWorld(in.ds.LoadCloud(k), f.t0, f.t1, in.poses, in.ds.info().T_B_L, in.run_options.ego);
+  c.labels = in.ds.LoadLabels(k);
+  if (c.labels.size() != c.raw.size())
+    throw InputError((in.dataset_dir / "gt" / "labels" / (FrameName(f.frame) + ".bin")).string(), "frame " + std::to_string(f.frame),
+                     "", "label count differs from the frame's point count");
+  const CorrectedCloud cc = ReadCorrectedCloud(cloud_path.string());
+  c.corrected.assign(c.raw.size(), Vec3::Zero());
+  c.point_track.assign(c.raw.size(), -1);
+  for (size_t i = 0; i < cc.xyz.size(); ++i) {
+    if (cc.index[i] >= c.raw.size()) throw InputError(cloud_path.string(), "point " + std::to_string(i), "index", "out of range");
+    c.corrected[cc.index[i]] = cc.xyz[i];
+    c.point_track[cc.index[i]] = cc.track[i];
+  }
+  return c;
+}
+
+// The track holding most of the object's returns, not yet matched in this frame; -1 without one.
+int BestTrack(const std::vector<int>& idx, const FrameClouds& c, const std::set<int>& matched, int* best_votes) {
+  std::map<int, int> votes;
+  for (int i : idx)
+    if (c.point_track[i] >= 0) ++votes[c.point_track[i]];
+  int best = -1;
+  *best_votes = 0;
+  for (const auto& [t, v] : votes)
+    if (v > *best_votes && !matched.count(t)) best = t, *best_votes = v;
+  return best;
+}
+
+// The record of one object matched to a track in one frame, and its clouds in the object's frame.
+// False when none of its points has a truth pose.
+bool RecordObject(const EvalInputs& in, const FrameRecord& f, int id, const std::vector<int>& idx, const FrameClouds& c,
+                  const ObjectState& gt_ref, const TrackRow& tr, const Vec3& sensor, double t_velocity, PerObject& po,
+                  RunEvaluation& ev) {
+  const Iso3 T_ref = ObjectPose(gt_ref.box);
+  const Iso3 T_ref_inv = T_ref.inverse();
+  const Iso3 T_track_inv = ObjectPose(tr.box).inverse();
+  std::vector<Vec3> raw_o, corr_o, truth_o, track_o, corr_w, truth_w;
+  double mpe = 0, mpe_raw = 0;
+  for (int i : idx) {
+    const auto gt_i = in.truth.At(id, f.t0 + c.raw.t[i]);
+    if (!gt_i) continue;
+    // Where this surface point was at t_ref: carried with the object's true rigid motion.
+    const Vec3 p_true = T_ref * (ObjectPose(gt_i->box).inverse() * c.raw.xyz[i]);
+    mpe += (c.corrected[i] - p_true).norm();
+    mpe_raw += (c.raw.xyz[i] - p_true).norm();
+    raw_o.push_back(T_ref_inv * c.raw.xyz[i]);
+    corr_o.push_back(T_ref_inv * c.corrected[i]);
+    truth_o.push_back(T_ref_inv * p_true);
+    track_o.push_back(T_track_inv * c.corrected[i]);
+    corr_w.push_back(c.corrected[i]);
+    truth_w.push_back(p_true);
+  }
+  if (corr_w.empty()) return false;
+  eval::ObjectFrameRecord rec;
+  rec.scenario = ev.scenario;
+  rec.frame = f.frame;
+  rec.gt_id = id;
+  rec.cls = gt_ref.cls;
+  rec.track_id = tr.track_id;
+  const Vec3 centre = gt_ref.box.center();
+  rec.range_m = (centre - sensor).norm();
+  rec.radial = (centre - sensor).normalized();
+  rec.v_est = tr.velocity;
+  const auto gt_v = in.truth.At(id, t_velocity);
+  rec.v_gt = gt_v ? gt_v->velocity : gt_ref.velocity;
+  rec.covariance = tr.covariance;
+  rec.iou = Iou3d(tr.box, gt_ref.box);
+  rec.points = static_cast<int>(corr_w.size());
+  rec.mpe = mpe / corr_w.size();
+  rec.mpe_raw = mpe_raw / corr_w.size();
+  rec.cde = eval::Chamfer(corr_w, truth_w);
+  ev.records.push_back(rec);
+  const double frame_dt = 1.0 / in.ds.info().frame_rate_hz;
+  po.summary.distance_est_m += tr.velocity.norm() * frame_dt;
+  po.summary.distance_gt_m += rec.v_gt.norm() * frame_dt;
+  po.raw.push_back(raw_o);
+  po.corrected.push_back(corr_o);
+  po.truth_corr.push_back(truth_o);
+  po.track_aligned.push_back(track_o);
+  return true;
+}
+
+void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& objects, RunEvaluation& ev) {
+  const FrameRecord& f = in.ds.frames()[k];
+  const fs::path cloud_path = in.run_dir / "clouds" / (FrameName(f.frame) + ".pcd");
+  if (!fs::exists(cloud_path)) return;  // skipped by the run
+  const double t_ref = undistort::ReferenceTime(in.run_options.undistort, f.t0, f.t1);
+  // The tracks' velocity is the filter's at its measurement time, mid-frame (the box is moved to
+  // t_ref, the velocity is not): it is compared with the truth at that time.
+  const double t_velocity = kVelocityAtMidFrame ? 0.5 * (f.t0 + f.t1) : t_ref;
+  const FrameClouds c = LoadFrameClouds(in, k, cloud_path);
+  const Vec3 sensor = (in.ds.gt_ego().At(f.t0) * in.ds.info().T_B_L).translation();
+  std::map<int, std::vector<int>> by_object;
+  for (size_t i = 0; i < c.labels.size(); ++i)
+    if (c.labels[i] > 0) by_object[c.labels[i]].push_back(static_cast<int>(i));
+  const auto it = in.tracks_by_frame.find(f.frame);
+  static const std::vector<TrackRow> kNone;
+  const std::vector<TrackRow>& frame_tracks = it != in.tracks_by_frame.end() ? it->second : kNone;
+  std::set<int> matched_tracks;
+  for (const auto& [id, idx] : by_object) {
+    if (static_cast<int>(idx.size()) < in.o.min_object_points) continue;
+    const auto gt_ref = in.truth.At(id, t_ref);
+    if (!gt_ref) continue;
+    PerObject& po = objects[id];
+    po.summary.scenario = ev.scenario;
+    po.summary.gt_id = id;
+    po.summary.cls = gt_ref->cls;
+    ++po.summary.frames_visible;
+    ++ev.tracking.gt_object_frames;
+    int best_votes = 0;
+    const int best = BestTrack(idx, c, matched_tracks, &best_votes);
+    const TrackRow* tr = nullptr;
+    for (const auto& row : frame_tracks)
+      if (row.track_id == best) tr = &row;
+    if (!tr || best_votes < in.o.match_fraction * idx.size()) {
+      ++ev.tracking.misses;
+      continue;
+    }
+    matched_tracks.insert(best);
+    ++ev.tracking.matched;
+    ++po.summary.frames_tracked;
+    if (po.last_track >= 0 && po.last_track != best) {
+      ++po.summary.id_switches;
+      ++ev.tracking.id_switches;
+    }
+    po.last_track = best;
+    RecordObject(in, f, id, idx, c, *gt_ref, *tr, sensor, t_velocity, po, ev);
+  }
+  for (const auto& row : frame_tracks)
+    if (row.corrected && !matched_tracks.count(row.track_id)) ++ev.tracking.false_positives;
+}
+
 }  // namespace
 
 RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, const EvalOptions& o) {
   const Dataset ds = Dataset::Open(dataset_dir);
   if (ds.gt_objects().empty() || ds.gt_ego().empty())
     throw InputError((dataset_dir / "gt").string(), "", "", "no ground truth: eval needs a simulated dataset");
-  const nlohmann::json run = ReadJson(run_dir / "run.json");
+  const fs::path run_json = run_dir / "run.json";
+  const nlohmann::json run = ReadJson(run_json);
+  EvalInputs in{ds, dataset_dir, run_dir, o, OptionsFromRunJson(run, run_json.string()), {}, Trajectories(ds.gt_objects()), {}};
+  in.poses = ego::SmoothPoses(ds.poses(), in.run_options.ego.smoothing_window_s);
+  for (const TrackRow& r : ReadTracksCsv((run_dir / "tracks.csv").string())) in.tracks_by_frame[r.frame].push_back(r);
   RunEvaluation ev;
   ev.scenario = ds.info().name.empty() ? dataset_dir.filename().string() : ds.info().name;
-  ev.method = run["options"]["method"].get<std::string>();
-  ev.timing = run["time_per_stage"];
-  const std::string reference = run["options"]["undistort"]["reference"].get<std::string>();
-  const double cam_offset = run["options"]["undistort"]["camera_time_offset_s"].get<double>();
-  const std::string ego_model = run["options"]["ego"]["model"].get<std::string>();
-  ego::EgoOptions ego_opts;
-  if (ego_model == "frame_constant_velocity") ego_opts.model = ego::EgoOptions::Model::kFrameConstantVelocity;
-  // The raw cloud as the run saw it: the same pose smoothing (runs written before the option: none).
-  const auto& ego_json = run["options"]["ego"];
-  const PoseStream poses =
-      ego::SmoothPoses(ds.poses(), ego_json.contains("smoothing_window_s") ? ego_json["smoothing_window_s"].get<double>() : 0.0);
-
-  const Trajectories truth(ds.gt_objects());
-  std::map<int, std::vector<TrackRow>> tracks_by_frame;
-  for (const TrackRow& r : ReadTracksCsv((run_dir / "tracks.csv").string())) tracks_by_frame[r.frame].push_back(r);
-
-  struct PerObject {
-    eval::ObjectSummary summary;
-    std::vector<std::vector<Vec3>> raw, corrected, truth_corr, track_aligned;
-    int last_track = -1;
-  };
+  ev.method = in.run_options.method;
+  ev.timing = run.contains("time_per_stage") ? run["time_per_stage"] : nlohmann::json::object();
   std::map<int, PerObject> objects;
-  const double frame_dt = 1.0 / ds.info().frame_rate_hz;
-
-  for (size_t k = 0; k < ds.frames().size(); ++k) {
-    const FrameRecord& f = ds.frames()[k];
-    const fs::path cloud_path = run_dir / "clouds" / (FrameName(f.frame) + ".pcd");
-    if (!fs::exists(cloud_path)) continue;  // skipped by the run
-    const double t_ref = reference == "frame_end" ? f.t1 : reference == "camera" ? f.t0 + cam_offset : f.t0;
-    const PointCloud raw = ego::ToWorld(ds.LoadCloud(k), f.t0, f.t1, poses, ds.info().T_B_L, ego_opts);
-    const std::vector<int32_t> labels = ds.LoadLabels(k);
-    if (labels.size() != raw.size())
-      throw InputError((dataset_dir / "gt" / "labels" / (FrameName(f.frame) + ".bin")).string(), "frame " + std::to_string(f.frame),
-                       "", "label count differs from the frame's point count");
-    const CorrectedCloud cc = ReadCorrectedCloud(cloud_path.string());
-    std::vector<Vec3> corrected(raw.size());
-    std::vector<int32_t> point_track(raw.size(), -1);
-    for (size_t i = 0; i < cc.xyz.size(); ++i) {
-      if (cc.index[i] >= raw.size()) throw InputError(cloud_path.string(), "point " + std::to_string(i), "index", "out of range");
-      corrected[cc.index[i]] = cc.xyz[i];
-      point_track[cc.index[i]] = cc.track[i];
-    }
-    const Vec3 sensor = (ds.gt_ego().At(f.t0) * ds.info().T_B_L).translation();
-    std::map<int, std::vector<int>> by_object;
-    for (size_t i = 0; i < labels.size(); ++i)
-      if (labels[i] > 0) by_object[labels[i]].push_back(static_cast<int>(i));
-    const auto& frame_tracks = tracks_by_frame[f.frame];
-    std::set<int> matched_tracks;
-    for (const auto& [id, idx] : by_object) {
-      if (static_cast<int>(idx.size()) < o.min_object_points) continue;
-      const auto gt_ref = truth.At(id, t_ref);
-      if (!gt_ref) continue;
-      PerObject& po = objects[id];
-      po.summary.scenario = ev.scenario;
-      po.summary.gt_id = id;
-      po.summary.cls = gt_ref->cls;
-      ++po.summary.frames_visible;
-      ++ev.tracking.gt_object_frames;
-      // The track holding most of the object's returns.
-      std::map<int, int> votes;
-      for (int i : idx)
-        if (point_track[i] >= 0) ++votes[point_track[i]];
-      int best = -1, best_votes = 0;
-      for (const auto& [t, v] : votes)
-        if (v > best_votes && !matched_tracks.count(t)) best = t, best_votes = v;
-      const TrackRow* tr = nullptr;
-      for (const auto& row : frame_tracks)
-        if (row.track_id == best) tr = &row;
-      if (!tr || best_votes < o.match_fraction * idx.size()) {
-        ++ev.tracking.misses;
-        continue;
-      }
-      matched_tracks.insert(best);
-      ++ev.tracking.matched;
-      ++po.summary.frames_tracked;
-      if (po.last_track >= 0 && po.last_track != best) {
-        ++po.summary.id_switches;
-        ++ev.tracking.id_switches;
-      }
-      po.last_track = best;
-
-      const Iso3 T_ref = ObjectPose(gt_ref->box);
-      const Iso3 T_ref_inv = T_ref.inverse();
-      const Iso3 T_track_inv = ObjectPose(tr->box).inverse();
-      std::vector<Vec3> raw_o, corr_o, truth_o, track_o, corr_w, truth_w;
-      double mpe = 0, mpe_raw = 0;
-      for (int i : idx) {
-        const auto gt_i = truth.At(id, f.t0 + raw.t[i]);
-        if (!gt_i) continue;
-        // Where this surface point was at t_ref: carried with the object's true rigid motion.
-        const Vec3 p_true = T_ref * (ObjectPose(gt_i->box).inverse() * raw.xyz[i]);
-        mpe += (corrected[i] - p_true).norm();
-        mpe_raw += (raw.xyz[i] - p_true).norm();
-        raw_o.push_back(T_ref_inv * raw.xyz[i]);
-        corr_o.push_back(T_ref_inv * corrected[i]);
-        truth_o.push_back(T_ref_inv * p_true);
-        track_o.push_back(T_track_inv * corrected[i]);
-        corr_w.push_back(corrected[i]);
-        truth_w.push_back(p_true);
-      }
-      if (corr_w.empty()) continue;
-      eval::ObjectFrameRecord rec;
-      rec.scenario = ev.scenario;
-      rec.frame = f.frame;
-      rec.gt_id = id;
-      rec.cls = gt_ref->cls;
-      rec.track_id = best;
-      const Vec3 centre = gt_ref->box.center();
-      rec.range_m = (centre - sensor).norm();
-      rec.radial = (centre - sensor).normalized();
-      rec.v_est = tr->velocity;
-      rec.v_gt = gt_ref->velocity;
-      rec.covariance = tr->covariance;
-      rec.iou = Iou3d(tr->box, gt_ref->box);
-      rec.points = static_cast<int>(corr_w.size());
-      rec.mpe = mpe / corr_w.size();
-      rec.mpe_raw = mpe_raw / corr_w.size();
-      rec.cde = eval::Chamfer(corr_w, truth_w);
-      ev.records.push_back(rec);
-      po.summary.distance_est_m += tr->velocity.norm() * frame_dt;
-      po.summary.distance_gt_m += gt_ref->velocity.norm() * frame_dt;
-      po.raw.push_back(raw_o);
-      po.corrected.push_back(corr_o);
-      po.truth_corr.push_back(truth_o);
-      po.track_aligned.push_back(track_o);
-    }
-    for (const auto& row : frame_tracks)
-      if (row.corrected && !matched_tracks.count(row.track_id)) ++ev.tracking.false_positives;
-  }
+  for (size_t k = 0; k < ds.frames().size(); ++k) EvaluateFrame(in, k, objects, ev);
   for (auto& [id, po] : objects) {
     po.summary.crisp_raw = eval::WindowedCrispness(po.raw, o.crispness);
     po.summary.crisp_corrected = eval::WindowedCrispness(po.corrected, o.crispness);

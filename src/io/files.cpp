@@ -1,6 +1,7 @@
 #include "io/files.hpp"
 
 #include <fstream>
+#include <iterator>
 #include <unistd.h>
 
 #include "common/error.hpp"
@@ -9,6 +10,15 @@ namespace lidvel::io {
 
 static fs::path TempName(const fs::path& path) {
   return path.parent_path() / (path.filename().string() + ".tmp" + std::to_string(::getpid()));
+}
+
+std::vector<unsigned char> ReadBinaryFile(const fs::path& path, const std::string& field) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError(path.string(), "", field, "not a readable file");
+  std::ifstream in(path, std::ios::binary);
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw InputError(path.string(), "", field, "read failed");
+  return bytes;
 }
 
 void WriteFileAtomic(const fs::path& path, const std::function<void(const fs::path&)>& write) {

@@ -5,10 +5,14 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace lidvel::io {
 
 namespace fs = std::filesystem;
+
+// The whole file as bytes; InputError naming `field` and the path when it is missing or unreadable.
+std::vector<unsigned char> ReadBinaryFile(const fs::path& path, const std::string& field);
 
 void WriteTextAtomic(const fs::path& path, const std::string& text);
 // `write` fills a file at the temporary path given to it.

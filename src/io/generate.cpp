@@ -1,15 +1,15 @@
 // Lives in io/ because it writes files; the simulation itself is sim/simulator.
-#include "sim/generate.hpp"
+#include "io/generate.hpp"
 
 #include "common/progress.hpp"
 #include "io/dataset.hpp"
 #include "sim/simulator.hpp"
 
-namespace lidvel::sim {
+namespace lidvel::io {
 
-void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options) {
+void GenerateDataset(const sim::Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options) {
   io::DatasetWriter writer(out, options.overwrite);
-  const Simulator sim(scenario);
+  const sim::Simulator sim(scenario);
   io::DatasetInfo info;
   info.name = scenario.name;
   info.lidar_model = scenario.lidar.model;
@@ -22,11 +22,11 @@ void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out,
   writer.WriteGroundTruth(sim.TrueEgoPoses(), sim.GroundTruthObjects());
   Progress progress("simulate " + scenario.name, static_cast<size_t>(sim.frame_count()), options.progress);
   for (int k = 0; k < sim.frame_count(); ++k) {
-    const SimFrame f = sim.RenderFrame(k);
+    const sim::SimFrame f = sim.RenderFrame(k);
     writer.WriteFrame(k, f.t0, f.t1, f.cloud, &f.labels, f.image.empty() ? nullptr : &f.image);
     progress.Update(static_cast<size_t>(k + 1));
   }
   writer.Commit();
 }
 
-}  // namespace lidvel::sim
+}  // namespace lidvel::io

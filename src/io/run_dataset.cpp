@@ -10,6 +10,7 @@
 #include "common/progress.hpp"
 #include "ego/ego_motion.hpp"
 #include "io/dataset.hpp"
+#include "io/files.hpp"
 #include "io/detections_yaml.hpp"
 #include "io/run_output.hpp"
 #include "pipeline/pipeline.hpp"
@@ -45,6 +46,12 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   if (options.detector_2d == "file" || (file && fs::is_directory(ds.dir() / "detections_2d"))) {
     boxes_2d = ReadDetection2dDirectory(ds.dir() / "detections_2d", frame_t0, period);
     det_inputs.boxes_2d = &boxes_2d.boxes;
+  }
+  std::vector<unsigned char> onnx_model;
+  if (options.detector == "onnx" || options.detector_2d == "onnx") {
+    if (options.onnx.model.empty()) throw InputError("", "", "onnx.model", "the onnx detector needs a model: --onnx-model PATH");
+    onnx_model = ReadBinaryFile(options.onnx.model, "onnx.model");
+    det_inputs.onnx_model = &onnx_model;
   }
   pipeline::Pipeline pipe(options, rig, &poses, pipeline::MakeDetector(options, det_inputs));
   std::map<std::string, int> counters;

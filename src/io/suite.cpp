@@ -8,7 +8,7 @@
 #include "io/files.hpp"
 #include "io/run_dataset.hpp"
 #include "io/scenario_yaml.hpp"
-#include "sim/generate.hpp"
+#include "io/generate.hpp"
 #include "sim/library.hpp"
 
 namespace lidvel::io {
@@ -64,7 +64,7 @@ std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const fs::path
   std::vector<RunEvaluation> evals;
   for (const sim::Scenario& sc : scenarios) {
     const fs::path ds = root / "datasets" / sc.name;
-    sim::GenerateDataset(sc, ds, {false, s.progress});
+    io::GenerateDataset(sc, ds, {false, s.progress});
     for (const auto& [m, det] : s.runs) {
       pipeline::PipelineOptions o = s.base;
       o.method = m;
@@ -115,11 +115,12 @@ std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const fs::path
   for (const auto& e : evals)
     report += fmt::format("| {} | {} | {} | {} | {} | {} | {:.3f} |\n", e.scenario, e.method, e.tracking.gt_object_frames,
                           e.tracking.misses, e.tracking.false_positives, e.tracking.id_switches, e.tracking.mota());
-  report += "\n## Time per stage (ms per frame, mean)\n\n| scenario | method | ego | detect | associate | velocity | track | undistort | frame |\n|---|---|---|---|---|---|---|---|---|\n";
+  report += "\n## Time per stage (ms per frame, mean)\n\n| scenario | method | ego | detect | associate | camera_ego | velocity | track | undistort | frame |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& e : evals) {
     auto ms = [&](const char* k) { return e.timing.contains(k) ? e.timing[k]["mean_ms"].get<double>() : 0.0; };
-    report += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", e.scenario, e.method, ms("ego"),
-                          ms("detect"), ms("associate"), ms("velocity"), ms("track"), ms("undistort"), ms("frame"));
+    report += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", e.scenario, e.method,
+                          ms("ego"), ms("detect"), ms("associate"), ms("camera_ego"), ms("velocity"), ms("track"), ms("undistort"),
+                          ms("frame"));
   }
   WriteTextAtomic(root / "report.md", report);
   staged.Commit();

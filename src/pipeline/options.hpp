@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "detect/box_refine.hpp"
 #include "detect/camera_aided.hpp"
 #include "detect/cluster.hpp"
 #include "detect/extract.hpp"
@@ -44,7 +45,9 @@ struct PipelineOptions {
   undistort::UndistortOptions undistort;
 };
 
-// One option: its dotted name and typed accessors. Enumerations are strings with a fixed choice.
+// One option: its dotted name, typed accessors and, for numbers, the range it must lie in (the
+// only place a range is stated: loading, validation and docs/options.md all read it from here).
+// Enumerations are strings with a fixed choice.
 struct OptionRef {
   std::string name;
   enum class Kind { kNumber, kInteger, kText, kChoice } kind;
@@ -53,12 +56,22 @@ struct OptionRef {
   std::function<std::string()> get_text;
   std::function<void(const std::string&)> set_text;  // throws std::invalid_argument on a bad choice
   std::vector<std::string> choices;
+  double min = 0, max = 0;      // numbers: the allowed range ...
+  bool min_open = false;        // ... open at the bottom (> min rather than >= min)
+  std::string header;           // the source header whose Options struct documents the option
+
+  // std::invalid_argument naming the option when x is not finite, not an integer where one is
+  // expected, or out of range; else the value is set.
+  void SetChecked(double x) const;
+  std::string RangeText() const;  // "(0, 10]", "0 … 1000", the choices
 };
 
 std::vector<OptionRef> ListOptions(PipelineOptions& o);
-// Applies a YAML file of nested keys (e.g. lidar: {voxel_size_m: 0.4}); InputError on unknown keys.
-void LoadOptionsYaml(PipelineOptions& o, const std::string& path);
 std::string OptionsJson(const PipelineOptions& o);  // nested JSON object text
-void ValidateOptions(const PipelineOptions& o);     // std::invalid_argument naming the option
+// Every option within its declared range (and the few cross-option rules); std::invalid_argument
+// naming the option otherwise.
+void ValidateOptions(const PipelineOptions& o);
+// The options reference (docs/options.md): every option's name, kind, default and range.
+std::string OptionsMarkdown();
 
 }  // namespace lidvel::pipeline

@@ -1,6 +1,7 @@
 #pragma once
 // One frame through SPEC §3: ego undistortion → detection and association → velocity → Kalman
-// tracking → object undistortion and box re-fit. The class exposes one verb, Process().
+// tracking → object undistortion and box re-fit. The class exposes one verb, Process(); each stage
+// is one private call, its algorithm in its stage's folder.
 #include <map>
 #include <optional>
 #include <memory>
@@ -8,9 +9,12 @@
 #include <vector>
 
 #include "detect/detector.hpp"
+#include "detect/extract.hpp"
 #include "detect/file_detector.hpp"
+#include "fusion/camera_stage.hpp"
 #include "geometry/pose_stream.hpp"
 #include "pipeline/options.hpp"
+#include "pipeline/track_memory.hpp"
 #include "track/tracker.hpp"
 
 namespace lidvel::pipeline {
@@ -24,7 +28,6 @@ struct TrackReport {
   Mat3 velocity_covariance = Mat3::Zero();
   int points = 0;
   bool corrected = false;         // moving: its points were undistorted
-  bool velocity_measured = false; // the velocity stage gave a measurement this frame
 };
 
 struct FrameResult {
@@ -50,57 +53,51 @@ struct SensorRig {
   std::optional<CameraIntrinsics> camera;
 };
 
+// The velocity method (SPEC §4), chosen once at construction.
+enum class Method { kNone, kCentroid, kHeld, kLidar, kFusion };
+Method ParseMethod(const std::string& name);   // std::invalid_argument naming the known ones
+
 class Pipeline {
  public:
   Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector);
+  ~Pipeline();
   FrameResult Process(const FrameInput& in);   // throws RangeError when the poses miss the frame
   const PipelineOptions& options() const { return o_; }
 
  private:
-  // What the camera branch keeps of a track's last frame: the image and the object's returns.
-  struct CameraMemory {
-    cv::Mat gray;
-    Iso3 T_W_C;
-    double t = 0;
-    // The object's returns as measured (world frame) and their times since that frame's t0:
-    // they are carried to the image time with the best velocity known when they are used.
-    std::vector<Vec3> points_world;
-    std::vector<double> points_dt;
-    std::optional<cv::Rect2d> roi;   // the 2D detection in that image, when there was one
-  };
+  struct FrameState;   // what one frame's stages hand each other (pipeline.cpp)
 
-  // The previous frame's image and static returns, for the camera's own motion (camera_ego).
-  struct FrameMemory {
-    cv::Mat gray;
-    Iso3 T_W_C;
-    double t = 0;
-    std::vector<Vec3> static_world;
-  };
+  // The stages of SPEC §3, in the order Process calls them.
+  void UndistortEgo(FrameState& s, FrameResult& r) const;
+  void Detect(FrameState& s);
+  void AssociateAndExtract(FrameState& s);
+  void MeasureCameraEgo(FrameState& s, FrameResult& r) const;
+  void MeasureVelocities(FrameState& s, FrameResult& r);
+  void MeasureAndFuseCamera(FrameState& s, FrameResult& r);
+  void UpdateTracks(FrameState& s);
+  void CorrectObjects(FrameState& s, FrameResult& r);
+  void RememberFrame(const FrameState& s);
+
+  // Parts of the stages.
+  std::vector<detect::ObjectQuery> MakeQueries(const FrameState& s) const;
+  void MeasureLidar(FrameState& s, size_t d, FrameResult& r);
+  void MeasureBaseline(FrameState& s, size_t d) const;
+  void RefineCentre(FrameState& s, size_t d, const std::vector<Vec3>& points_t0, const Vec3& v, FrameResult& r);
+  void QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& v_lidar,
+                   FrameResult& r);
+  void RememberTrack(const FrameState& s, size_t d, int track_id);
+  TrackReport Report(const FrameState& s, size_t d, const track::Track& tr, FrameResult& r) const;
 
   PipelineOptions o_;
+  Method method_;
+  bool lidar_velocity_;   // lidar or fusion: the intra-frame lidar estimate
+  bool camera_;           // fusion: the camera branch too
   SensorRig rig_;
-  std::optional<FrameMemory> frame_memory_;
-  Iso3 T_B_L_;
-  std::map<int, CameraMemory> camera_memory_;
-  // Per track, the running mean of the refined centre's offset from the detector's, along and
-  // across the box: the refinement's frame-to-frame changes are precise, its level may be biased
-  // (the returns need not reach the box's edges evenly), so the level stays the detector's.
-  struct RefineMemory {
-    double mean_offset_m[2] = {0, 0};
-    int n[2] = {0, 0};
-  };
-  std::map<int, RefineMemory> refine_memory_;
-  // Per track, the last guess-free lidar velocity (the crispest-velocity search) taken because the
-  // estimate started from the prediction found nothing or disagreed with it.
-  struct SearchMemory {
-    int hits = 0;                     // the track's updates when it was made: consecutive frames differ by one
-    Vec3 v = Vec3::Zero();
-    Mat3 covariance = Mat3::Identity();
-  };
-  std::map<int, SearchMemory> search_memory_;
   const PoseStream* poses_;
   std::unique_ptr<detect::Detector> detector_;
   track::Tracker tracker_;
+  std::map<int, TrackMemory> memory_;              // per track id, created and dropped with the track
+  std::optional<fusion::FrameMemory> frame_memory_;  // the previous frame, for camera_ego
 };
 
 // What the detectors may need besides the frame: the truth (oracle), boxes read from disk (file).
@@ -113,6 +110,7 @@ struct DetectorInputs {
   bool has_camera = false;
   const PoseStream* poses = nullptr;
   Iso3 T_B_L = Iso3::Identity();
+  const std::vector<unsigned char>* onnx_model = nullptr;   // the bytes of onnx.model, read by io/ (onnx detector)
 };
 std::unique_ptr<detect::Detector> MakeDetector(const PipelineOptions& o, const DetectorInputs& inputs);
 

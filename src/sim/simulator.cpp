@@ -20,6 +20,58 @@ constexpr double kClearance_m = 1.5;
 // The camera renders up to this distance; beyond is sky.
 constexpr double kCameraMaxRange_m = 400.0;
 
+// Screen-space bounds of a body, so that a pixel tests only the bodies that can cover it.
+struct ScreenRect {
+  int u0, u1, v0, v1;
+};
+
+// The bounds of every body in front of the camera and on screen; *ids the bodies' indices.
+std::vector<ScreenRect> ScreenRects(const World& world, const Snapshot& snap, const Iso3& T_C_W, const CameraIntrinsics& K,
+                                    std::vector<int>* ids) {
+  std::vector<ScreenRect> rects;
+  for (size_t b = 0; b < world.bodies.size(); ++b) {
+    const Vec3 sz = world.bodies[b].shape.size;
+    Box3 box;
+    box.l = sz.x(); box.w = sz.y(); box.h = sz.z();
+    ScreenRect r{K.width, -1, K.height, -1};
+    bool behind_all = true, straddles = false;
+    for (const Vec3& c : box.Corners()) {
+      const Vec3 pc = T_C_W * (snap.T_world_body[b] * c);
+      if (pc.z() > 0.05) {
+        behind_all = false;
+        const double u = K.fx * pc.x() / pc.z() + K.cx, v = K.fy * pc.y() / pc.z() + K.cy;
+        r.u0 = std::min(r.u0, static_cast<int>(std::floor(u)) - 2);
+        r.u1 = std::max(r.u1, static_cast<int>(std::ceil(u)) + 2);
+        r.v0 = std::min(r.v0, static_cast<int>(std::floor(v)) - 2);
+        r.v1 = std::max(r.v1, static_cast<int>(std::ceil(v)) + 2);
+      } else {
+        straddles = true;
+      }
+    }
+    if (behind_all) continue;
+    if (straddles) r = ScreenRect{0, K.width - 1, 0, K.height - 1};
+    if (r.u1 < 0 || r.v1 < 0 || r.u0 >= K.width || r.v0 >= K.height) continue;
+    rects.push_back(r);
+    ids->push_back(static_cast<int>(b));
+  }
+  return rects;
+}
+
+// Whether an edge crosses pixel (u, v): a 4-neighbour's centre sample differs by more than half a
+// grey level (the sky's gradient is far below). An edge between two pixel centres crosses one of
+// the two pixels: both are integrated.
+bool OnEdge(const cv::Mat& centre, int u, int v) {
+  constexpr double kEdge = 0.5 / 255.0;
+  constexpr int kNeighbour[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+  const cv::Vec3d c0 = centre.at<cv::Vec3d>(v, u);
+  for (const auto& nb : kNeighbour) {
+    const int uu = u + nb[0], vv = v + nb[1];
+    if (uu < 0 || vv < 0 || uu >= centre.cols || vv >= centre.rows) continue;
+    if (cv::norm(centre.at<cv::Vec3d>(vv, uu) - c0, cv::NORM_INF) > kEdge) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 int Scenario::frame_count() const { return static_cast<int>(std::llround(duration_s * frame_rate_hz)); }
@@ -249,35 +301,8 @@ cv::Mat Simulator::RenderImage(int k, double t0, cv::Mat* labels) const {
   const Snapshot snap = world_.At(t0);
   const Iso3 T_W_C = TrueEgoPose(t0) * cam.mount.T();
   const Iso3 T_C_W = T_W_C.inverse();
-  // Screen-space bounds of every body, so that a pixel tests only the bodies that can cover it.
-  struct Rect { int u0, u1, v0, v1; };
-  std::vector<Rect> rects;
   std::vector<int> ids;
-  for (size_t b = 0; b < world_.bodies.size(); ++b) {
-    const Vec3 sz = world_.bodies[b].shape.size;
-    Box3 box;
-    box.l = sz.x(); box.w = sz.y(); box.h = sz.z();
-    Rect r{K.width, -1, K.height, -1};
-    bool behind_all = true, straddles = false;
-    for (const Vec3& c : box.Corners()) {
-      const Vec3 pc = T_C_W * (snap.T_world_body[b] * c);
-      if (pc.z() > 0.05) {
-        behind_all = false;
-        const double u = K.fx * pc.x() / pc.z() + K.cx, v = K.fy * pc.y() / pc.z() + K.cy;
-        r.u0 = std::min(r.u0, static_cast<int>(std::floor(u)) - 2);
-        r.u1 = std::max(r.u1, static_cast<int>(std::ceil(u)) + 2);
-        r.v0 = std::min(r.v0, static_cast<int>(std::floor(v)) - 2);
-        r.v1 = std::max(r.v1, static_cast<int>(std::ceil(v)) + 2);
-      } else {
-        straddles = true;
-      }
-    }
-    if (behind_all) continue;
-    if (straddles) r = Rect{0, K.width - 1, 0, K.height - 1};
-    if (r.u1 < 0 || r.v1 < 0 || r.u0 >= K.width || r.v0 >= K.height) continue;
-    rects.push_back(r);
-    ids.push_back(static_cast<int>(b));
-  }
+  const std::vector<ScreenRect> rects = ScreenRects(world_, snap, T_C_W, K, &ids);
   const Vec3 light = Vec3(0.3, 0.2, 0.9).normalized();
   const CounterRng rng(scenario_.seed, kCamera);
   // The bodies whose screen bounds hold row v (`row`, indices into rects), and of those pixel (u, v).
@@ -321,7 +346,6 @@ cv::Mat Simulator::RenderImage(int k, double t0, cv::Mat* labels) const {
       }
     }
   });
-  constexpr double kEdge = 0.5 / 255.0;   // half a grey level: the sky's gradient is far below
   cv::Mat img(K.height, K.width, CV_8UC3);
   if (labels) *labels = centre_label.clone();
   tbb::parallel_for(tbb::blocked_range<int>(0, K.height, 8), [&](const tbb::blocked_range<int>& rows) {
@@ -331,14 +355,7 @@ cv::Mat Simulator::RenderImage(int k, double t0, cv::Mat* labels) const {
       auto* px = img.ptr<cv::Vec3b>(v);
       for (int u = 0; u < K.width; ++u) {
         const cv::Vec3d c0 = centre.at<cv::Vec3d>(v, u);
-        // An edge between two pixel centres crosses one of the two pixels: both are integrated.
-        bool edge = false;
-        constexpr int kNeighbour[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
-        for (int j = 0; j < 4 && !edge && n > 1; ++j) {
-          const int uu = u + kNeighbour[j][0], vv = v + kNeighbour[j][1];
-          if (uu < 0 || vv < 0 || uu >= K.width || vv >= K.height) continue;
-          edge = cv::norm(centre.at<cv::Vec3d>(vv, uu) - c0, cv::NORM_INF) > kEdge;
-        }
+        const bool edge = n > 1 && OnEdge(centre, u, v);
         Vec3 rgb(c0[0], c0[1], c0[2]);
         if (edge) {
           candidates(u, row, cand);

@@ -6,6 +6,8 @@
 
 namespace lidvel::track {
 
+constexpr bool kIdentityCheckOldRobust = true;  // IDENTITY-CHECK
+
 KalmanBox::KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& o) : t_(t), o_(o) {
   x_.setZero();
   x_.segment<3>(0) = m.box.bottom_center;
@@ -57,6 +59,16 @@ Eigen::Matrix2d CenterCovarianceXY(const BoxMeasurement& m, double default_sigma
   return along * along * a * a.transpose() + across * across * b * b.transpose();
 }
 
+Mat3 HuberVelocityCovariance(const Vec3& e, const Mat3& P_v, const Mat3& R_v, double gate_chi2) {
+  if (gate_chi2 <= 0) return R_v;
+  const Mat3 S_v = P_v + R_v;
+  const double d2 = e.dot(S_v.ldlt().solve(e));
+  if (d2 <= gate_chi2) return R_v;
+  if (kIdentityCheckOldRobust) return R_v * (d2 / gate_chi2);  // IDENTITY-CHECK
+  const double d = std::sqrt(d2), k = std::sqrt(gate_chi2);
+  return d / k * S_v - P_v;
+}
+
 void KalmanBox::Update(BoxMeasurement m) {
   // Heading flip: a box reported facing backwards is the same box; keep within ±90° of the state.
   double dyaw = WrapAngle(m.box.yaw - x_(3));
@@ -81,15 +93,13 @@ void KalmanBox::Update(BoxMeasurement m) {
     for (int k = 0; k < 3; ++k) H(8 + k, 8 + k) = 1;
     z.tail<3>() = *m.velocity;
     R.bottomRightCorner<3, 3>() = m.velocity_covariance;
-    // Heavy tails: a velocity measurement whose innovation is beyond the gate (Mahalanobis d²
-    // against χ²₃) has its covariance scaled by d²/gate — Huber's weight in the innovation's own
-    // metric: it still pulls, by no more than a measurement at the gate would.
-    if (o_.velocity_gate_chi2 > 0) {
-      const Vec3 e = *m.velocity - x_.segment<3>(8);
-      const Mat3 Sv = P_.block<3, 3>(8, 8) + m.velocity_covariance;
-      const double d2 = e.dot(Sv.ldlt().solve(e));
-      if (d2 > o_.velocity_gate_chi2) R.bottomRightCorner<3, 3>() *= d2 / o_.velocity_gate_chi2;
-    }
+    // Heavy tails, Huber's M-estimator in the innovation's own metric: beyond the gate
+    // (Mahalanobis distance d above k = √χ²₃) the measurement's weight is k/d, i.e. the velocity
+    // innovation covariance S_v = P_v + R_v is inflated by d/k (R_v' = (d/k) S_v − P_v). The
+    // velocity correction is then (k/d) of the plain one: its size stays that of a measurement at
+    // the gate however far out the innovation lies — bounded, not redescending.
+    R.bottomRightCorner<3, 3>() = HuberVelocityCovariance(*m.velocity - x_.segment<3>(8), P_.block<3, 3>(8, 8),
+                                                          m.velocity_covariance, o_.velocity_gate_chi2);
   }
   h = H * x_;
   const Eigen::MatrixXd S = H * P_ * H.transpose() + R;
@@ -121,6 +131,14 @@ Box3 KalmanBox::box() const {
   b.w = x_(5);
   b.h = x_(6);
   return b;
+}
+
+KalmanBox UpdatedInPlaneAt(KalmanBox k, double t_measurement, const Eigen::Matrix<double, 2, 3>& B, const Vec3& v,
+                           const Mat3& covariance, double t_now) {
+  k.Predict(t_measurement);
+  k.UpdateVelocityInPlane(B, v, covariance);
+  k.Predict(t_now);
+  return k;
 }
 
 }  // namespace lidvel::track

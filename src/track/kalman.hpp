@@ -21,7 +21,7 @@ struct KalmanOptions {
   double box_size_sigma_m = 0.10;
   double score_sigma = 0.2;
   double init_velocity_sigma_mps = 10.0; // a new track without a velocity measurement
-  double velocity_gate_chi2 = 11.34;    // robust velocity update beyond this d² (χ²₃ 99 %); ≤ 0: plain KF
+  double velocity_gate_chi2 = 11.34;    // Huber velocity update beyond this d² (χ²₃ 99 %); 0: plain KF
 };
 
 struct BoxMeasurement {
@@ -40,6 +40,11 @@ struct BoxMeasurement {
 // fitted to the visible part of an object slides along its length as the view changes); a
 // centre refined from the returns along either axis takes that axis's refined σ instead.
 Eigen::Matrix2d CenterCovarianceXY(const BoxMeasurement& m, double default_sigma_m);
+
+// The velocity measurement covariance of a Huber update: R_v while the innovation e lies within
+// the gate (d² = eᵀ S_v⁻¹ e ≤ gate_chi2, S_v = P_v + R_v), else (d/k) S_v − P_v with k = √gate_chi2,
+// so that the innovation covariance grows by d/k and the correction shrinks by k/d.
+Mat3 HuberVelocityCovariance(const Vec3& e, const Mat3& P_v, const Mat3& R_v, double gate_chi2);
 
 class KalmanBox {
  public:
@@ -62,5 +67,11 @@ class KalmanBox {
   double t_;
   KalmanOptions o_;
 };
+
+// The filter as it stood before its prediction to now (`before`), updated with a velocity measured
+// in the plane of B's rows at its own time t_measurement (the camera's, midway between its images),
+// then carried on to t_now: the measurement's age enters through the process noise.
+KalmanBox UpdatedInPlaneAt(KalmanBox before, double t_measurement, const Eigen::Matrix<double, 2, 3>& B, const Vec3& v,
+                           const Mat3& covariance, double t_now);
 
 }  // namespace lidvel::track

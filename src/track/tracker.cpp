@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "track/hungarian.hpp"
+#include "geometry/assignment.hpp"
 
 namespace lidvel::track {
 
@@ -17,10 +17,10 @@ void Tracker::Predict(double t) {
   }
 }
 
-std::vector<detect::Detection> Tracker::MergeSplitDetections(std::vector<detect::Detection> dets) const {
+std::vector<Detection> Tracker::MergeSplitDetections(std::vector<Detection> dets) const {
   if (!o_.merge_split_detections) return dets;
   std::vector<bool> used(dets.size(), false);
-  std::vector<detect::Detection> merged;
+  std::vector<Detection> merged;
   for (const Track& tr : tracks_) {
     if (!Reportable(tr)) continue;
     const Box3 pred = tr.kf.box();
@@ -43,7 +43,7 @@ std::vector<detect::Detection> Tracker::MergeSplitDetections(std::vector<detect:
     size_t best = inside.front();
     for (size_t d : inside)
       if (dets[d].score > dets[best].score) best = d;
-    detect::Detection m = dets[best];
+    Detection m = dets[best];
     const double uc = 0.5 * (u0 + u1), vc = 0.5 * (v0 + v1);
     m.box.bottom_center = Vec3(c * uc - s * vc, s * uc + c * vc, bottom);
     m.box.yaw = pred.yaw;
@@ -71,7 +71,7 @@ std::vector<detect::Detection> Tracker::MergeSplitDetections(std::vector<detect:
     if (!apart || dets[d].box.l * dets[d].box.w < 1.5 * largest) continue;
     used[d] = true;
     for (const Track* tr : covered) {
-      detect::Detection part = dets[d];
+      Detection part = dets[d];
       part.box = tr->kf.box();
       part.cls = tr->cls;
       part.roi.reset();
@@ -79,14 +79,14 @@ std::vector<detect::Detection> Tracker::MergeSplitDetections(std::vector<detect:
     }
   }
   if (merged.empty()) return dets;
-  std::vector<detect::Detection> out;
+  std::vector<Detection> out;
   for (size_t d = 0; d < dets.size(); ++d)
     if (!used[d]) out.push_back(dets[d]);
   out.insert(out.end(), merged.begin(), merged.end());
   return out;
 }
 
-std::vector<int> Tracker::Associate(const std::vector<detect::Detection>& dets) const {
+std::vector<int> Tracker::Associate(const std::vector<Detection>& dets) const {
   Eigen::MatrixXd cost(dets.size(), tracks_.size());
   for (size_t d = 0; d < dets.size(); ++d)
     for (size_t k = 0; k < tracks_.size(); ++k) {
@@ -101,7 +101,7 @@ std::vector<int> Tracker::Associate(const std::vector<detect::Detection>& dets) 
 }
 
 std::vector<int> Tracker::Update(const std::vector<int>& assoc, const std::vector<BoxMeasurement>& meas,
-                                 const std::vector<detect::Detection>& dets) {
+                                 const std::vector<Detection>& dets) {
   for (Track& tr : tracks_) tr.updated = false;
   std::vector<int> born;
   for (size_t d = 0; d < dets.size(); ++d) {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "detect/detector.hpp"
+#include "geometry/detection.hpp"
 #include "track/kalman.hpp"
 
 namespace lidvel::track {
@@ -33,12 +33,8 @@ struct Track {
   int hits = 1;
   int misses = 0;
   bool updated = true;             // matched in the current frame
-  std::optional<Vec3> last_centroid{};  // of its points, for the centroid method
-  double last_centroid_t = 0;
   double last_update_t = 0;        // time of the last matched detection
   std::optional<KalmanBox> kf_before_predict{};  // the filter as the last update left it
-  std::vector<Vec3> last_points{};   // its last raw object cloud (the held baseline)
-  double last_points_t = 0;
 };
 
 class Tracker {
@@ -48,13 +44,13 @@ class Tracker {
   void Predict(double t);
   // After Predict: the detections with the parts of one confirmed track's object merged (see
   // TrackerOptions::merge_split_detections); the others unchanged and in order.
-  std::vector<detect::Detection> MergeSplitDetections(std::vector<detect::Detection> detections) const;
+  std::vector<Detection> MergeSplitDetections(std::vector<Detection> detections) const;
   // For each detection, the index of its track in tracks(), or -1.
-  std::vector<int> Associate(const std::vector<detect::Detection>& detections) const;
+  std::vector<int> Associate(const std::vector<Detection>& detections) const;
   // Updates matched tracks, starts tracks for unmatched detections (returns their indices in
   // tracks()), ages and deletes the rest.
   std::vector<int> Update(const std::vector<int>& association, const std::vector<BoxMeasurement>& measurements,
-                          const std::vector<detect::Detection>& detections);
+                          const std::vector<Detection>& detections);
   const std::vector<Track>& tracks() const { return tracks_; }
   std::vector<Track>& tracks() { return tracks_; }
   bool Reportable(const Track& t) const { return t.hits >= o_.min_hits; }

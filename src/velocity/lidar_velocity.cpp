@@ -76,11 +76,27 @@ PointSets VoxelSets(const std::vector<Vec3>& points, double h, double global_wei
   s.sets = Voxelise(points, h, min_points);
   s.set_weight.assign(s.sets.size(), 1.0);
   if (global_weight > 0) {
+    s.global_set = static_cast<int>(s.sets.size());
     s.sets.emplace_back(points.size());
     for (size_t i = 0; i < points.size(); ++i) s.sets.back()[i] = static_cast<int>(i);
     s.set_weight.push_back(global_weight);
   }
   return s;
+}
+
+void WeightSetsBySpread(PointSets& s, const std::vector<Vec3>& q, const std::vector<double>& w, double floor_m) {
+  for (size_t k = 0; k < s.sets.size(); ++k) {
+    double W = 0, sq = 0;
+    Vec3 mean = Vec3::Zero();
+    for (int i : s.sets[k]) {
+      W += w[i];
+      mean += w[i] * q[i];
+    }
+    if (W <= 0) continue;
+    mean /= W;
+    for (int i : s.sets[k]) sq += w[i] * (q[i] - mean).squaredNorm();
+    s.set_weight[k] /= std::max(sq / (3 * W), floor_m * floor_m);
+  }
 }
 
 Vec3 SolveVarianceClosedForm(const std::vector<Vec3>& P, const std::vector<double>& dt, const PointSets& S,
@@ -135,7 +151,9 @@ VariancePass SolveVariancePass(const std::vector<Vec3>& P, const std::vector<dou
       const Vec3 r = (P[i] - m.P) - d * out.v;
       a += S.set_weight[s] * w[i] * d * d;
       g[i] += S.set_weight[s] * w[i] * d * r;
-      out.residual[i] = std::max(out.residual[i], r.norm());
+      // The IRLS residual is the point's distance within its voxel: in the whole-object set every
+      // point lies metres from the mean.
+      if (static_cast<int>(s) != S.global_set) out.residual[i] = std::max(out.residual[i], r.norm());
       sq += w[i] * r.squaredNorm();
       sw += w[i];
     }
@@ -232,10 +250,202 @@ Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double
   return best;
 }
 
+namespace {
+
+// The point-to-plane system of one pass over the planar sets of an adaptive partition of the
+// corrected cloud q (root cells of the coarse size): A v = b with A = Σ w δt'² n nᵀ,
+// b = Σ w δt' n (n·δP).
+struct PlanarSystem {
+  Mat3 A = Mat3::Zero();
+  Vec3 b = Vec3::Zero();
+  struct Term { int i; double d; Vec3 dP; Vec3 normal; };   // d: the true δt (residuals)
+  std::vector<Term> terms;
+  std::vector<std::pair<double, Vec3>> used_sets;   // (Σ w δt'², normal) of each patch used
+  int planar = 0;                                   // planar cells found, used or not
+};
+
+std::vector<PlanarSet> PlanarCells(const std::vector<Vec3>& q, const std::vector<double>& w, const LidarVelocityOptions& o,
+                                   bool thin) {
+  std::vector<PlanarSet> planes;
+  std::map<uint64_t, std::vector<int>> roots;
+  for (size_t i = 0; i < q.size(); ++i) roots[VoxelKey(q[i], o.coarse_voxel_size_m)].push_back(static_cast<int>(i));
+  for (auto& [key, idx] : roots) {
+    const Vec3 lo = (q[idx.front()] / o.coarse_voxel_size_m).array().floor().matrix() * o.coarse_voxel_size_m;
+    PartitionPlanar(q, w, std::move(idx), lo, o.coarse_voxel_size_m, o.voxel_size_m, o, thin, planes);
+  }
+  return planes;
+}
+
+// One patch's terms. Decorrelate time from in-plane position: the scan sweeps across a patch, so
+// where a point lies on it depends on when it was taken; through the slightest error of the
+// estimated normal that sweep would read as motion. Regressing δt on the in-plane coordinates
+// (u, w) and keeping the residual δt' as the regressor removes that leak; the normal motion,
+// independent of (u, w), is measured unbiased: A = Σ w δt'² n nᵀ, b = Σ w δt' n (n·δP).
+void AddPatch(const PlanarSet& ps, const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,
+              const std::vector<double>& w, const LidarVelocityOptions& o, PlanarSystem& sys) {
+  const SetMeans m = Means(ps.idx, P, dt, w);
+  const Vec3& nrm = ps.normal;
+  Eigen::Matrix2d UU = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d Ut = Eigen::Vector2d::Zero();
+  for (int i : ps.idx) {
+    const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
+    UU += w[i] * uw * uw.transpose();
+    Ut += w[i] * uw * (dt[i] - m.t);
+  }
+  const Eigen::Vector2d c = o.decorrelate_time ? Eigen::Vector2d(UU.ldlt().solve(Ut)) : Eigen::Vector2d::Zero();
+  double a_set = 0;
+  for (int i : ps.idx) {
+    const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
+    const double d = dt[i] - m.t - c.dot(uw);
+    const Vec3 dP = P[i] - m.P;
+    a_set += w[i] * d * d;
+    sys.A += w[i] * d * d * nrm * nrm.transpose();
+    sys.b += w[i] * d * nrm * nrm.dot(dP);
+    sys.terms.push_back({i, dt[i] - m.t, dP, nrm});
+  }
+  sys.used_sets.emplace_back(a_set, nrm);
+}
+
+// The first passes bring the velocity in with the ratio test alone (a cloud corrected with a
+// wrong start is smeared far beyond the range noise); the thickness test from the third pass,
+// unless it leaves no plane at all. A patch counts only when enough scan passes cross it.
+PlanarSystem BuildPlanarSystem(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,
+                               const std::vector<double>& w, const LidarVelocityOptions& o, int pass) {
+  const bool thin = o.plane_thickness_sigmas > 0 && pass >= std::min(2, o.passes - 1);
+  std::vector<PlanarSet> planes = PlanarCells(q, w, o, thin);
+  if (thin && planes.empty()) planes = PlanarCells(q, w, o, false);
+  PlanarSystem sys;
+  sys.planar = static_cast<int>(planes.size());
+  for (const PlanarSet& ps : planes) {
+    if (o.min_plane_passes > 1 && ScanPasses(ps.idx, dt, o.pass_gap_s) < o.min_plane_passes) continue;
+    AddPatch(ps, P, dt, q, w, o, sys);
+  }
+  return sys;
+}
+
+// σ̂² of the point-to-plane residuals at `v`, floored by the range noise; with `per_point`, each
+// point's largest absolute residual (for the IRLS weights).
+double ResidualVariance(const PlanarSystem& sys, const std::vector<double>& w, size_t n, const Vec3& v,
+                        const LidarVelocityOptions& o, std::vector<double>* per_point) {
+  double sq = 0, sw = 0;
+  if (per_point) per_point->assign(n, 0.0);
+  for (const PlanarSystem::Term& t : sys.terms) {
+    const double r = t.normal.dot(t.dP - t.d * v);
+    sq += w[t.i] * r * r;
+    sw += w[t.i];
+    if (per_point) (*per_point)[t.i] = std::max((*per_point)[t.i], std::abs(r));
+  }
+  const double dof = std::max(1.0, sw - 3.0);
+  return std::max(sq / dof, o.range_noise_m * o.range_noise_m);
+}
+
+// The prior: weak around the guess horizontally, tight around zero vertically.
+struct Prior {
+  Mat3 info;
+  Vec3 mean;
+};
+Prior MakePrior(const Vec3& v_start, const LidarVelocityOptions& o) {
+  Prior p{Mat3::Identity() / (o.prior_sigma_mps * o.prior_sigma_mps), v_start};
+  if (o.vertical_prior_sigma_mps > 0) {
+    p.info(2, 2) = 1.0 / (o.vertical_prior_sigma_mps * o.vertical_prior_sigma_mps);
+    p.mean.z() = 0;
+  }
+  return p;
+}
+
+// The prior regularises the passes, but what goes to the filter is only what the returns say: the
+// horizontal prior is centred on the track's own prediction, which the filter already holds, so
+// keeping it would count the prediction twice in every direction the surfaces leave open. The
+// vertical prior stays (objects on the ground: v_z ≈ 0 is a fact about the world, not the
+// track's). In information form J = A/σ̂² + Π_z, eigenvector by eigenvector: a direction holding
+// more than 1/kUnconstrainedSigma² of information is measured, v = J⁺ b/σ̂² there; a direction
+// below it is not (a face seen alone leaves its in-plane directions open), and is reported with
+// σ = kUnconstrainedSigma around the pass's solution — no information, as the covariance says.
+constexpr bool kReturnsOnly = false;  // IDENTITY-CHECK
+constexpr double kUnconstrainedSigma_mps = 100.0;   // beyond any road user's speed
+
+void ReturnsOnlyMeasurement(const PlanarSystem& sys, double s2, const Prior& prior, const Mat3& leak, const LidarVelocityOptions& o,
+                            Vec3& v, LidarVelocity& out) {
+  Mat3 vertical = Mat3::Zero();
+  if (o.vertical_prior_sigma_mps > 0) vertical(2, 2) = prior.info(2, 2);
+  const Mat3 J = sys.A / s2 + vertical;
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(J);
+  const Vec3 rhs = sys.b / s2;   // the vertical prior's mean is 0
+  Vec3 v_meas = Vec3::Zero();
+  Mat3 M = Mat3::Zero();
+  const double min_info = 1.0 / (kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 u = es.eigenvectors().col(k);
+    const double lambda = es.eigenvalues()(k);
+    const bool measured = lambda > min_info;
+    v_meas += u * (measured ? u.dot(rhs) / lambda : u.dot(v));
+    M += u * u.transpose() * (measured ? 1.0 / lambda : kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
+  }
+  v = v_meas;
+  out.covariance = o.covariance_inflation * M + M * leak * M;
+}
+
+// One planar pass: the solve with the prior, its covariance (the sandwich of the normals' model
+// error included) and the next pass's IRLS weights. False when no plane was found.
+bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q, std::vector<double>& w,
+                const LidarVelocityOptions& o, const Prior& prior, int pass, Vec3& v, LidarVelocity& out) {
+  const bool last = pass + 1 == o.passes;
+  const PlanarSystem sys = BuildPlanarSystem(P, dt, q, w, o, pass);
+  out.voxels = sys.planar;
+  out.planar_voxels = sys.planar;
+  out.planes_used = static_cast<int>(sys.used_sets.size());
+  if (sys.planar == 0) return false;
+  const size_t n = P.size();
+  const double s2 = ResidualVariance(sys, w, n, v, o, nullptr);
+  const Mat3 info = sys.A / s2 + prior.info;
+  v = info.ldlt().solve(sys.b / s2 + prior.info * prior.mean);
+  std::vector<double> res;
+  const double s2_new = ResidualVariance(sys, w, n, v, o, &res);
+  const Mat3 info_new = sys.A / s2_new + prior.info;
+  const Mat3 M = info_new.inverse();
+  // A surface moving along itself: a normal off by δθ reads δθ·|v_along| of its sliding as
+  // normal motion. Each patch's share, through the solve: M (Σ (a_s/σ̂²)² σ_θ² u_s² n nᵀ) M.
+  Mat3 leak = Mat3::Zero();
+  for (const auto& [a_set, nrm] : sys.used_sets) {
+    const double u = (v - nrm.dot(v) * nrm).norm();
+    const double g = a_set / s2_new * o.normal_sigma_rad * u;
+    leak += g * g * nrm * nrm.transpose();
+  }
+  out.covariance = o.covariance_inflation * M + M * leak * M;
+  out.rms_residual_m = std::sqrt(s2_new);
+  if (kReturnsOnly && last && !sys.used_sets.empty()) ReturnsOnlyMeasurement(sys, s2_new, prior, leak, o, v, out);
+  if (!last)
+    for (size_t i = 0; i < n; ++i) w[i] = res[i] > 0 ? RobustWeight(o.loss, res[i], o.planar_loss_scale_m) : 1.0;
+  return true;
+}
+
+// One pass of the paper's cost, on a grid coarse to fine without a guess: voxels larger than the
+// smear of a wrong start, halving down to the fine size.
+// With a guess (a track's prediction, good to a fraction of the voxel size over 0.1 s) the fine
+// voxels from the first pass: a coarse voxel holds metres of surface, whose spread over the frame's
+// time spread is the estimate's noise.
+void VarianceCostPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,
+                      std::vector<double>& w, const LidarVelocityOptions& o, int pass, bool guessed, Vec3& v,
+                      LidarVelocity& out) {
+  const bool last = pass + 1 == o.passes;
+  const int level = guessed ? 10 : std::min(pass, 10);
+  const double h = std::max(o.voxel_size_m, o.coarse_voxel_size_m / static_cast<double>(1 << level));
+  PointSets sets = VoxelSets(q, h, o.global_weight, o.min_voxel_points);
+  WeightSetsBySpread(sets, q, w, o.range_noise_m);
+  out.voxels = static_cast<int>(sets.sets.size()) - (o.global_weight > 0 ? 1 : 0);
+  VariancePass vp = SolveVariancePass(P, dt, sets, w);
+  v = vp.v;
+  out.covariance = o.covariance_inflation * vp.covariance;
+  out.rms_residual_m = vp.rms;
+  if (!last)
+    for (size_t i = 0; i < P.size(); ++i) w[i] = RobustWeight(o.loss, vp.residual[i], o.loss_scale_m);
+}
+
+}  // namespace
+
 LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt,
                                     const LidarVelocityOptions& o, const std::optional<Vec3>& guess) {
   LidarVelocity out;
-  const Vec3 v_init = guess.value_or(Vec3::Zero());
   const size_t n = P.size();
   out.points = static_cast<int>(n);
   if (static_cast<int>(n) < o.min_points) {
@@ -249,131 +459,23 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
   }
   std::vector<double> w(n, 1.0);
   std::vector<Vec3> q(n);
-  Vec3 v = v_init;
+  Vec3 v = guess.value_or(Vec3::Zero());
   if (!guess && o.cost == Cost::kPlanar) v = SearchCrispestVelocity(P, dt, o.search_max_speed_mps, o.search_voxel_m);
-
-  // The prior: weak around the guess horizontally, tight around zero vertically.
-  Mat3 prior_info = Mat3::Identity() / (o.prior_sigma_mps * o.prior_sigma_mps);
-  Vec3 v_prior = v;
-  if (o.vertical_prior_sigma_mps > 0) {
-    prior_info(2, 2) = 1.0 / (o.vertical_prior_sigma_mps * o.vertical_prior_sigma_mps);
-    v_prior.z() = 0;
-  }
-
+  const Prior prior = MakePrior(v, o);
   for (int pass = 0; pass < o.passes; ++pass) {
-    const bool last = pass + 1 == o.passes;
     for (size_t i = 0; i < n; ++i) q[i] = P[i] - dt[i] * v;
     out.passes = pass + 1;
-
-    // The paper's cost, on a grid coarse to fine: voxels larger than the smear of a wrong start,
-    // halving down to the fine size.
     if (o.cost == Cost::kVariance) {
-      const double h = std::max(o.voxel_size_m, o.coarse_voxel_size_m / static_cast<double>(1 << std::min(pass, 10)));
-      const PointSets sets = VoxelSets(q, h, o.global_weight, o.min_voxel_points);
-      out.voxels = static_cast<int>(sets.sets.size()) - (o.global_weight > 0 ? 1 : 0);
-      VariancePass vp = SolveVariancePass(P, dt, sets, w);
-      v = vp.v;
-      out.covariance = o.covariance_inflation * vp.covariance;
-      out.rms_residual_m = vp.rms;
-      if (!last)
-        for (size_t i = 0; i < n; ++i) w[i] = RobustWeight(o.loss, vp.residual[i], o.loss_scale_m);
-      continue;
-    }
-
-    // Point-to-plane passes: A v = b with A = Σ w δt² n nᵀ, b = Σ w δt n (n·δP), over the planar
-    // sets of an adaptive partition of the corrected cloud (root cells of the coarse size).
-    Mat3 A = Mat3::Zero();
-    Vec3 b = Vec3::Zero();
-    struct Term { int i; double d; Vec3 dP; Vec3 normal; };  // d: the true δt (residuals)
-    std::vector<Term> terms;
-    std::vector<std::pair<double, Vec3>> used_sets;   // (Σ w δt'², normal) of each patch used
-    auto partition = [&](bool thin) {
-      std::vector<PlanarSet> planes;
-      std::map<uint64_t, std::vector<int>> roots;
-      for (size_t i = 0; i < n; ++i) roots[VoxelKey(q[i], o.coarse_voxel_size_m)].push_back(static_cast<int>(i));
-      for (auto& [key, idx] : roots) {
-        const Vec3 lo = (q[idx.front()] / o.coarse_voxel_size_m).array().floor().matrix() * o.coarse_voxel_size_m;
-        PartitionPlanar(q, w, std::move(idx), lo, o.coarse_voxel_size_m, o.voxel_size_m, o, thin, planes);
-      }
-      return planes;
-    };
-    // The first passes bring the velocity in with the ratio test alone (a cloud corrected with a
-    // wrong start is smeared far beyond the range noise); the thickness test from the third pass,
-    // unless it leaves no plane at all.
-    const bool thin = o.plane_thickness_sigmas > 0 && pass >= std::min(2, o.passes - 1);
-    std::vector<PlanarSet> planes = partition(thin);
-    if (thin && planes.empty()) planes = partition(false);
-    const int planar = static_cast<int>(planes.size());
-    out.voxels = planar;
-    for (const PlanarSet& ps : planes) {
-      if (o.min_plane_passes > 1 && ScanPasses(ps.idx, dt, o.pass_gap_s) < o.min_plane_passes) continue;
-      const SetMeans m = Means(ps.idx, P, dt, w);
-      const Vec3& nrm = ps.normal;
-      // Decorrelate time from in-plane position: the scan sweeps across a patch, so where a point
-      // lies on it depends on when it was taken; through the slightest error of the estimated
-      // normal that sweep would read as motion. Regressing δt on the in-plane coordinates (u, w)
-      // and keeping the residual δt' as the regressor removes that leak; the normal motion,
-      // independent of (u, w), is measured unbiased: A = Σ w δt'² n nᵀ, b = Σ w δt' n (n·δP).
-      Eigen::Matrix2d UU = Eigen::Matrix2d::Zero();
-      Eigen::Vector2d Ut = Eigen::Vector2d::Zero();
-      for (int i : ps.idx) {
-        const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
-        UU += w[i] * uw * uw.transpose();
-        Ut += w[i] * uw * (dt[i] - m.t);
-      }
-      const Eigen::Vector2d c = o.decorrelate_time ? Eigen::Vector2d(UU.ldlt().solve(Ut)) : Eigen::Vector2d::Zero();
-      double a_set = 0;
-      for (int i : ps.idx) {
-        const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
-        const double d = dt[i] - m.t - c.dot(uw);
-        const Vec3 dP = P[i] - m.P;
-        a_set += w[i] * d * d;
-        A += w[i] * d * d * nrm * nrm.transpose();
-        b += w[i] * d * nrm * nrm.dot(dP);
-        terms.push_back({i, dt[i] - m.t, dP, nrm});
-      }
-      used_sets.emplace_back(a_set, nrm);
-    }
-    out.planar_voxels = planar;
-    out.planes_used = static_cast<int>(used_sets.size());
-    if (planar == 0) {
+      VarianceCostPass(P, dt, q, w, o, pass, guess.has_value(), v, out);
+    } else if (!PlanarPass(P, dt, q, w, o, prior, pass, v, out) && pass + 1 == o.passes) {
       // Coarse voxels may straddle several faces; finer passes may still find planes.
-      if (!last) continue;
       out.reason = "no planar surface on the object";
       return out;
+    } else if (kReturnsOnly && pass + 1 == o.passes && out.planes_used == 0) {
+      // Planar cells, but none crossed by enough scan passes: the returns carry no velocity.
+      out.reason = "no planar patch crossed by enough scan passes";
+      return out;
     }
-    // σ̂² of the point-to-plane residuals at the current v, floored by the range noise.
-    auto residual_variance = [&](const Vec3& vel, std::vector<double>* per_point) {
-      double sq = 0, sw = 0;
-      if (per_point) per_point->assign(n, 0.0);
-      for (const Term& t : terms) {
-        const double r = t.normal.dot(t.dP - t.d * vel);
-        sq += w[t.i] * r * r;
-        sw += w[t.i];
-        if (per_point) (*per_point)[t.i] = std::max((*per_point)[t.i], std::abs(r));
-      }
-      const double dof = std::max(1.0, sw - 3.0);
-      return std::max(sq / dof, o.range_noise_m * o.range_noise_m);
-    };
-    const double s2 = residual_variance(v, nullptr);
-    const Mat3 info = A / s2 + prior_info;
-    v = info.ldlt().solve(b / s2 + prior_info * v_prior);
-    std::vector<double> res;
-    const double s2_new = residual_variance(v, &res);
-    const Mat3 info_new = A / s2_new + prior_info;
-    const Mat3 M = info_new.inverse();
-    // A surface moving along itself: a normal off by δθ reads δθ·|v_along| of its sliding as
-    // normal motion. Each patch's share, through the solve: M (Σ (a_s/σ̂²)² σ_θ² u_s² n nᵀ) M.
-    Mat3 leak = Mat3::Zero();
-    for (const auto& [a_set, nrm] : used_sets) {
-      const double u = (v - nrm.dot(v) * nrm).norm();
-      const double g = a_set / s2_new * o.normal_sigma_rad * u;
-      leak += g * g * nrm * nrm.transpose();
-    }
-    out.covariance = o.covariance_inflation * M + M * leak * M;
-    out.rms_residual_m = std::sqrt(s2_new);
-    if (!last)
-      for (size_t i = 0; i < n; ++i) w[i] = res[i] > 0 ? RobustWeight(o.loss, res[i], o.planar_loss_scale_m) : 1.0;
   }
   const double floor_mps = std::hypot(o.covariance_floor_mps, o.covariance_speed_fraction * v.head<2>().norm());
   out.covariance = 0.5 * (out.covariance + out.covariance.transpose()) + Mat3::Identity() * floor_mps * floor_mps;

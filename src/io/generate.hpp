@@ -4,13 +4,13 @@
 
 #include "sim/scenario.hpp"
 
-namespace lidvel::sim {
+namespace lidvel::io {
 
 struct GenerateOptions {
   bool overwrite = false;
   bool progress = true;
 };
 
-void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options = {});
+void GenerateDataset(const sim::Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options = {});
 
-}  // namespace lidvel::sim
+}  // namespace lidvel::io

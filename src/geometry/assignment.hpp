@@ -3,9 +3,9 @@
 #include <Eigen/Core>
 #include <vector>
 
-namespace lidvel::track {
+namespace lidvel {
 
 // result[r] = assigned column of row r, or -1. Entries >= `forbidden` are never assigned.
 std::vector<int> Hungarian(const Eigen::MatrixXd& cost, double forbidden);
 
-}  // namespace lidvel::track
+}  // namespace lidvel

@@ -1,8 +1,8 @@
-#include "track/hungarian.hpp"
+#include "geometry/assignment.hpp"
 
 #include <limits>
 
-namespace lidvel::track {
+namespace lidvel {
 
 std::vector<int> Hungarian(const Eigen::MatrixXd& cost_in, double forbidden) {
   const int rows = static_cast<int>(cost_in.rows()), cols = static_cast<int>(cost_in.cols());
@@ -61,4 +61,4 @@ std::vector<int> Hungarian(const Eigen::MatrixXd& cost_in, double forbidden) {
   return result;
 }
 
-}  // namespace lidvel::track
+}  // namespace lidvel

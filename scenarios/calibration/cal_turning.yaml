@@ -1,0 +1,19 @@
+# Calibration drive: the ego turning left past a car crossing, a car ahead braking, a pedestrian.
+name: cal_turning
+seed: 202
+duration_s: 4.0
+frame_rate_hz: 10
+lidar: {model: livox_horizon, range_noise_m: 0.02, angle_noise_deg: 0.05, dropout: 0.0,
+        max_range_m: 130, mount: {xyz: [0, 0, 1.8], rpy_deg: [0, 0, 0]}}
+camera: {width: 1520, height: 568, fx: 968.3, fy: 965.0, cx: 813.1, cy: 287.3, noise_std: 2.0,
+         mount: {xyz: [0.1, 0, 1.7], rpy_deg: [-90, 0, -90]}}
+ins: {rate_hz: 200, position_noise_m: 0.01, rotation_noise_deg: 0.02}
+ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 5, accel_mps2: 0, yaw_rate_dps: 6}
+objects:
+  - {id: 1, class: car, size: [4.5, 1.85, 1.5], start: {xyz: [26, 15, 0], yaw_deg: -95},
+     speed_mps: 7, accel_mps2: 0, yaw_rate_dps: 0}
+  - {id: 2, class: car, size: [4.7, 1.9, 1.5], start: {xyz: [18, 0.5, 0], yaw_deg: 5},
+     speed_mps: 8, accel_mps2: -1.0, yaw_rate_dps: 0}
+  - {id: 3, class: pedestrian, size: [0.6, 0.6, 1.75], start: {xyz: [14, -7, 0], yaw_deg: 90},
+     speed_mps: 1.4, accel_mps2: 0, yaw_rate_dps: 0}
+static: {random_boxes: 20, area: [-10, 80, -40, 40]}

@@ -1,0 +1,46 @@
+#include "fusion/camera_stage.hpp"
+
+#include <algorithm>
+
+#include "geometry/mahalanobis.hpp"
+
+namespace lidvel::fusion {
+
+std::optional<cv::Rect2d> RoiRect(const std::optional<Box2D>& b) {
+  if (!b) return std::nullopt;
+  return cv::Rect2d(b->x1, b->y1, b->x2 - b->x1, b->y2 - b->y1);
+}
+
+Vec3 CameraSeedVelocity(const Vec3& v_lidar, const Vec3& radial, const std::optional<Vec3>& v_track) {
+  if (!v_track) return v_lidar;
+  const Vec3 r_hat = radial.normalized();
+  return r_hat * r_hat.dot(v_lidar) + (*v_track - r_hat * r_hat.dot(*v_track));
+}
+
+CameraRequest MakeCameraRequest(const CameraMemory& mem, const cv::Mat& gray, const Iso3& T_W_C, double t0,
+                                std::vector<Vec3> points_t0, std::optional<cv::Rect2d> roi, const Vec3& v_seed,
+                                const CameraEgoMotion* ego, const CameraEgoOptions& eo) {
+  std::vector<Vec3> prev_t0(mem.points_world.size());
+  for (size_t k = 0; k < prev_t0.size(); ++k) prev_t0[k] = mem.points_world[k] - mem.points_dt[k] * v_seed;
+  CameraView prev{&mem.gray, mem.T_W_C, std::move(prev_t0), mem.roi};
+  CameraView cur{&gray, T_W_C, std::move(points_t0), roi};
+  if (ego) {
+    cur.T_W_C = ego->T_W_Ccur;
+    cur.relative_rotation_sigma_rad = std::max(eo.relative_rotation_sigma_deg * kDegToRad, ego->rotation_sigma_rad);
+    cur.relative_translation_sigma_m = std::max(eo.relative_translation_sigma_m, ego->translation_sigma_m);
+  }
+  return {std::move(prev), std::move(cur), t0 - mem.t, v_seed};
+}
+
+bool CameraConsistent(const CameraVelocity& c, const Eigen::Matrix<double, 2, 3>& B, const VelocityEstimate& lidar,
+                      const VelocityEstimate* track, double gate_chi2) {
+  if (!c.valid) return false;
+  auto passes = [&](const VelocityEstimate& ref) {
+    const Eigen::Vector2d e = B * (c.v - ref.v);
+    const Eigen::Matrix2d S = B * (c.covariance + ref.covariance) * B.transpose();
+    return Mahalanobis2(e, S) <= gate_chi2;
+  };
+  return passes(lidar) && (!track || passes(*track));
+}
+
+}  // namespace lidvel::fusion

@@ -1,0 +1,62 @@
+#pragma once
+// The camera stage around EstimateCameraVelocity: what it remembers of a track's last image, the
+// velocity that seeds the tracking, the request of one object, and the innovation gate that
+// decides whether its measurement is fused.
+#include <opencv2/core.hpp>
+#include <optional>
+#include <vector>
+
+#include "fusion/camera_ego.hpp"
+#include "fusion/camera_velocity.hpp"
+#include "geometry/detection.hpp"
+
+namespace lidvel::fusion {
+
+// What the camera branch keeps of a track's last frame: the image and the object's returns.
+struct CameraMemory {
+  cv::Mat gray;
+  Iso3 T_W_C = Iso3::Identity();
+  double t = 0;
+  // The object's returns as measured (world frame) and their times since that frame's t0: they
+  // are carried to the image time with the best velocity known when they are used.
+  std::vector<Vec3> points_world;
+  std::vector<double> points_dt;
+  std::optional<cv::Rect2d> roi;   // the 2D detection in that image, when there was one
+};
+
+// The previous frame's image and static returns, for the camera's own motion (camera_ego).
+struct FrameMemory {
+  cv::Mat gray;
+  Iso3 T_W_C = Iso3::Identity();
+  double t = 0;
+  std::vector<Vec3> static_world;
+};
+
+std::optional<cv::Rect2d> RoiRect(const std::optional<Box2D>& box);
+
+// The velocity that places the previous frame's returns at its image time and seeds the tracking:
+// the lidar's along the line of sight `radial`, the established track's (`v_track`) across it,
+// where the camera has already measured it (the lidar's own tangential velocity is the poor one;
+// without an established track the lidar's stands).
+Vec3 CameraSeedVelocity(const Vec3& v_lidar, const Vec3& radial, const std::optional<Vec3>& v_track);
+
+// One object's request: the previous view from the track's memory (its returns carried to t0 of
+// that frame with v_seed), the current view with this frame's returns at t0. With `ego_motion`
+// (measured between exactly these two images) the current pose and its uncertainty are the
+// measured ones, floored by the options' σs.
+CameraRequest MakeCameraRequest(const CameraMemory& previous, const cv::Mat& gray, const Iso3& T_W_C, double t0,
+                                std::vector<Vec3> points_t0, std::optional<cv::Rect2d> roi, const Vec3& v_seed,
+                                const CameraEgoMotion* ego_motion, const CameraEgoOptions& ego_options);
+
+// The innovation gate in the tangential plane (rows of B): a camera velocity that neither the
+// lidar's nor (for an established track, `track` non-null) the track's prediction can explain —
+// features on the background or an occluder, a wrong depth — is dropped, not fused. Gating on the
+// prediction also breaks the loop of a misplaced mask feeding a wrong velocity.
+struct VelocityEstimate {
+  Vec3 v = Vec3::Zero();
+  Mat3 covariance = Mat3::Identity();
+};
+bool CameraConsistent(const CameraVelocity& camera, const Eigen::Matrix<double, 2, 3>& B, const VelocityEstimate& lidar,
+                      const VelocityEstimate* track, double gate_chi2);
+
+}  // namespace lidvel::fusion

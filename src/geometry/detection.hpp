@@ -1,0 +1,33 @@
+#pragma once
+// What a detector reports of one object in one frame: the value types shared by the detectors
+// (detect/), which make them, and the tracker (track/), which consumes them, so that neither
+// stage depends on the other.
+#include <algorithm>
+#include <optional>
+#include <string>
+
+#include "geometry/box.hpp"
+
+namespace lidvel {
+
+// An image box.
+struct Box2D {
+  double x1 = 0, y1 = 0, x2 = 0, y2 = 0;   // pixels, x the image column; x1 < x2, y1 < y2
+  std::string cls = "car";
+  double score = 1.0;
+  double area() const { return std::max(0.0, x2 - x1) * std::max(0.0, y2 - y1); }
+};
+
+// A 3D detection.
+struct Detection {
+  Box3 box;                 // world frame, at time `t`
+  double t = 0;             // the instant the box describes (a detector on a smeared frame: mid-frame)
+  std::string cls = "car";
+  double score = 1.0;
+  double center_sigma_m = -1;  // this box's centre noise when the detector knows it (> 0)
+  double center_sigma_along_m = -1;  // ... and along its length, when larger
+  bool fitted_to_points = false;     // the box is already the extent of this frame's returns (no centre refinement)
+  std::optional<Box2D> roi;  // the object's 2D detection in this frame's image, when associated
+};
+
+}  // namespace lidvel

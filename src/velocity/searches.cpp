@@ -1,0 +1,42 @@
+#include "velocity/searches.hpp"
+
+#include "geometry/mahalanobis.hpp"
+
+namespace lidvel::velocity {
+
+namespace {
+
+// Two horizontal velocities that no common truth explains (χ²₂ 99.9 %).
+bool Disagree(const Vec3& a, const Mat3& ca, const Vec3& b, const Mat3& cb) {
+  const Eigen::Vector2d e = (a - b).head<2>();
+  const Eigen::Matrix2d S = (ca + cb).topLeftCorner<2, 2>();
+  return Mahalanobis2(e, S) > kChi2TwoDof999;
+}
+
+}  // namespace
+
+LidarVelocity SecondSightingSearch(const std::vector<Vec3>& P, const std::vector<double>& dt, const LidarVelocityOptions& o,
+                                   const LidarVelocity& from_guess, const Vec3& guess, const Eigen::Matrix2d& S) {
+  const LidarVelocity searched = EstimateLidarVelocity(P, dt, o, std::nullopt);
+  const Eigen::Vector2d e = (searched.v - guess).head<2>();
+  if (searched.valid && Mahalanobis2(e, S) <= kChi2TwoDof999) return searched;
+  return from_guess;
+}
+
+LidarVelocity RecoverySearch(const std::vector<Vec3>& P, const std::vector<double>& dt, const LidarVelocityOptions& o,
+                             const LidarVelocity& from_guess, const Vec3& track_v, const Mat3& track_cov, int track_hits,
+                             int window, std::optional<SearchMemory>& memory, bool* recovered) {
+  *recovered = false;
+  const bool doubtful = !from_guess.valid || from_guess.planes_used == 0 ||
+                        Disagree(from_guess.v, from_guess.covariance, track_v, track_cov);
+  if (!doubtful) return from_guess;
+  const LidarVelocity searched = EstimateLidarVelocity(P, dt, o, std::nullopt);
+  if (!searched.valid || searched.planes_used == 0) return from_guess;
+  const bool confirmed = memory && track_hits - memory->hits <= window &&
+                         !Disagree(searched.v, searched.covariance, memory->v, memory->covariance);
+  memory = SearchMemory{track_hits, searched.v, searched.covariance};
+  *recovered = confirmed;
+  return confirmed ? searched : from_guess;
+}
+
+}  // namespace lidvel::velocity

@@ -1,0 +1,37 @@
+#pragma once
+// When the lidar estimate started from a track's velocity guess cannot be trusted, the guess-free
+// crispest-velocity search (EstimateLidarVelocity without a guess) may find the right basin. Two
+// such moments, each with its own rule for when the search's result is taken.
+#include <optional>
+#include <vector>
+
+#include "velocity/lidar_velocity.hpp"
+
+namespace lidvel::velocity {
+
+// A track's second sighting starts from two boxes' displacement only (`guess`, with horizontal
+// covariance `guess_covariance_xy`): the search is taken when it stays within that displacement's
+// own noise (χ²₂ 99.9 %; beyond, an alias of the scan pattern is likelier). Else `from_guess`.
+LidarVelocity SecondSightingSearch(const std::vector<Vec3>& points_world, const std::vector<double>& dt_s,
+                                   const LidarVelocityOptions& options, const LidarVelocity& from_guess, const Vec3& guess,
+                                   const Eigen::Matrix2d& guess_covariance_xy);
+
+// What the recovery search remembers of a track: its last search result and when it was made.
+struct SearchMemory {
+  int hits = 0;                     // the track's updates then: consecutive frames differ by one
+  Vec3 v = Vec3::Zero();
+  Mat3 covariance = Mat3::Identity();
+};
+
+// A track whose velocity is far off smears the returns beyond any plane, or onto the wrong one,
+// and the estimate started from its prediction (`from_guess`) then finds nothing or contradicts
+// the prediction (`track_v`, `track_covariance`): the prediction would stand. The search runs
+// then, and is taken when it agrees with the track's previous search at most `window_updates`
+// updates back (an alias of the scan pattern does not repeat from frame to frame). `memory` is
+// the track's: updated whenever the search found a plane. *recovered tells whether it was taken.
+LidarVelocity RecoverySearch(const std::vector<Vec3>& points_world, const std::vector<double>& dt_s,
+                             const LidarVelocityOptions& options, const LidarVelocity& from_guess, const Vec3& track_v,
+                             const Mat3& track_covariance, int track_hits, int window_updates,
+                             std::optional<SearchMemory>& memory, bool* recovered);
+
+}  // namespace lidvel::velocity

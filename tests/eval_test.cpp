@@ -1,0 +1,125 @@
+// The evaluation's figures on hand-solved cases: NEES, the velocity error's radial and tangential
+// parts, the Chamfer distance (CDE), the integrated distance error and MOTA.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <map>
+#include <sstream>
+
+#include "eval/crispness.hpp"
+#include "eval/metrics.hpp"
+#include "geometry/trajectories.hpp"
+#include "io/dataset.hpp"
+#include "io/eval_run.hpp"
+#include "io/generate.hpp"
+#include "io/run_dataset.hpp"
+#include "io/scenario_yaml.hpp"
+#include "test_util.hpp"
+
+using namespace lidvel;
+using namespace lidvel::eval;
+namespace fs = std::filesystem;
+
+TEST(Metrics, NeesAndTheErrorsPartsOnAHandSolvedRecord) {
+  // Error (0.3, 0.4, 0) against covariance diag(0.01, 0.04, 1): NEES = 9 + 4 = 13; radial along x
+  // 0.3, tangential 0.4.
+  ObjectFrameRecord r;
+  r.v_est = Vec3(10.3, 0.4, 0);
+  r.v_gt = Vec3(10, 0, 0);
+  r.radial = Vec3::UnitX();
+  r.covariance = Eigen::Vector3d(0.01, 0.04, 1).asDiagonal();
+  EXPECT_NEAR(r.nees(), 13.0, 1e-12);
+  EXPECT_NEAR(r.radial_error(), 0.3, 1e-12);
+  EXPECT_NEAR(r.tangential_error(), 0.4, 1e-12);
+  // A second record with error (0, 0, 1.2), unit covariance; the summary's RMSE is √((0.25 +
+  // 1.44)/2), its NEES the mean 7.22, its MPE the mean of the records' MPEs.
+  ObjectFrameRecord s = r;
+  s.v_est = Vec3(10, 0, 1.2);
+  s.covariance = Mat3::Identity();
+  r.mpe = 0.01;
+  s.mpe = 0.03;
+  const Summary sum = Summarize({r, s});
+  EXPECT_EQ(sum.n, 2);
+  EXPECT_NEAR(sum.v_rmse, std::sqrt((0.25 + 1.44) / 2), 1e-12);
+  EXPECT_NEAR(sum.v_rmse_radial, std::sqrt(0.09 / 2), 1e-12);
+  EXPECT_NEAR(sum.nees, (13.0 + 1.44) / 2, 1e-12);
+  EXPECT_NEAR(sum.mpe, 0.02, 1e-12);
+}
+
+TEST(Metrics, ChamferOfAShiftedCloudIsTheShift) {
+  // Two parallel grids 1 m apart point for point, spacing 5 m: every nearest neighbour is the
+  // partner 0.03 m away, both ways.
+  std::vector<Vec3> a, b;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j) {
+      a.emplace_back(5.0 * i, 5.0 * j, 0);
+      b.emplace_back(5.0 * i, 5.0 * j, 0.03);
+    }
+  EXPECT_NEAR(Chamfer(a, b), 0.03, 1e-12);
+  // One extra point of b 2 m from its nearest in a: b's mean becomes (25·0.03 + 2)/26, a's stays.
+  b.emplace_back(0, 0, 2.03);
+  EXPECT_NEAR(Chamfer(a, b), 0.5 * (0.03 + (25 * 0.03 + 2.0) / 26), 1e-12);
+}
+
+TEST(Metrics, IntegratedDistanceErrorAndMota) {
+  ObjectSummary o;
+  o.distance_est_m = 9.5;
+  o.distance_gt_m = 10.0;
+  EXPECT_NEAR(o.integrated_distance_error(), 0.05, 1e-12);
+  o.distance_gt_m = 0;
+  EXPECT_EQ(o.integrated_distance_error(), 0.0);
+  // 40 visible object-frames with 3 misses, 2 false positives and 1 switch: 1 − 6/40.
+  TrackingCounts t;
+  t.gt_object_frames = 40;
+  t.misses = 3;
+  t.false_positives = 2;
+  t.id_switches = 1;
+  EXPECT_NEAR(t.mota(), 1.0 - 6.0 / 40.0, 1e-12);
+}
+
+TEST(Eval, TheVelocityIsComparedWithTheTruthAtTheTimeItDescribes) {
+  // A car accelerating at 5 m/s²: over a 100 ms frame its velocity changes by 0.5 m/s. The tracks'
+  // velocity is the filter's at mid-frame; rewritten here to the truth at mid-frame, the
+  // evaluation must find no error (compared with the truth at the frame start it would charge
+  // a·T/2 = 0.25 m/s to a perfect estimate).
+  test::TempDir tmp("eval_time");
+  const char* yaml = R"(
+name: accelerating
+seed: 5
+duration_s: 1.2
+frame_rate_hz: 10
+lidar: {model: livox_horizon}
+ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 0}
+objects:
+  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [15, -6, 0], yaw_deg: 90}, speed_mps: 3, accel_mps2: 5}
+)";
+  const fs::path ds = tmp / "ds", out = tmp / "out";
+  io::GenerateDataset(io::ParseScenario(yaml, "accelerating.yaml"), ds, {false, false});
+  pipeline::PipelineOptions o;
+  o.method = "none";
+  io::RunSettings rs;
+  rs.progress = false;
+  io::RunDataset(ds, out, o, rs);
+  const io::Dataset d = io::Dataset::Open(ds);
+  const Trajectories truth(d.gt_objects());
+  std::map<int, double> mid;
+  for (const auto& f : d.frames()) mid[f.frame] = 0.5 * (f.t0 + f.t1);
+  std::istringstream in(test::ReadText(out / "tracks.csv"));
+  std::string line, text;
+  std::getline(in, line);
+  text = line + "\n";
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    const Vec3 v = truth.At(1, mid.at(std::stoi(f[0])))->velocity;
+    for (int k = 0; k < 3; ++k) f[11 + k] = fmt::format("{:.17g}", v[k]);
+    text += fmt::format("{}\n", fmt::join(f, ","));
+  }
+  test::WriteText(out / "tracks.csv", text);
+  const io::RunEvaluation ev = io::EvaluateRun(ds, out);
+  ASSERT_GT(ev.records.size(), 5u);
+  for (const auto& r : ev.records) EXPECT_LT(r.error().norm(), 1e-6) << "frame " << r.frame;
+}
