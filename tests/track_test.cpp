@@ -168,7 +168,7 @@ TEST(Tracker, BirthAssociationAndDeath) {
   o.max_age = 1;
   Tracker tr(o);
   auto det = [](double x, double y, double t) {
-    detect::Detection d;
+    Detection d;
     d.box = Box(x, y).box;
     d.t = t;
     return d;
@@ -176,7 +176,7 @@ TEST(Tracker, BirthAssociationAndDeath) {
   std::vector<int> ids;
   for (int k = 0; k < 5; ++k) {
     const double t = 0.1 * k;
-    std::vector<detect::Detection> dets = {det(10 + 1.0 * k, 0, t), det(30, 5 - 0.8 * k, t)};
+    std::vector<Detection> dets = {det(10 + 1.0 * k, 0, t), det(30, 5 - 0.8 * k, t)};
     if (k >= 3) dets.pop_back();  // the second object leaves
     tr.Predict(t);
     const auto a = tr.Associate(dets);
@@ -202,8 +202,8 @@ TEST(Tracker, BirthAssociationAndDeath) {
 }
 
 namespace {
-detect::Detection Det(double x, double y, double l, double w) {
-  detect::Detection d;
+Detection Det(double x, double y, double l, double w) {
+  Detection d;
   d.box = Box(x, y).box;
   d.box.l = l;
   d.box.w = w;
@@ -214,7 +214,7 @@ detect::Detection Det(double x, double y, double l, double w) {
 Tracker ConfirmedTracks(const TrackerOptions& o, const std::vector<std::pair<double, double>>& centres) {
   Tracker tr(o);
   tr.Predict(0);
-  std::vector<detect::Detection> dets;
+  std::vector<Detection> dets;
   std::vector<BoxMeasurement> meas;
   for (const auto& [x, y] : centres) {
     dets.push_back(Det(x, y, 4.5, 1.8));

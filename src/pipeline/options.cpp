@@ -397,7 +397,9 @@ std::string OptionsMarkdown() {
     const std::string value = r.kind == OptionRef::Kind::kNumber || r.kind == OptionRef::Kind::kInteger
                                   ? Number(r.get_number())
                                   : "`" + r.get_text() + "`";
-    md += fmt::format("| `{}` | {} | {} | {} | `src/{}` |\n", r.name, kind, value, r.RangeText(), r.header);
+    std::string range = r.RangeText();
+    for (size_t at = range.find('|'); at != std::string::npos; at = range.find('|', at + 2)) range.replace(at, 1, "\\|");
+    md += fmt::format("| `{}` | {} | {} | {} | `src/{}` |\n", r.name, kind, value, range, r.header);
   }
   return md;
 }

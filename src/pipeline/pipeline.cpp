@@ -75,9 +75,9 @@ Method ParseMethod(const std::string& name) {
 }
 
 Pipeline::Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector)
-    : o_(std::move(options)), method_(ParseMethod(o_.method)), lidar_velocity_(method_ == Method::kLidar || method_ == Method::kFusion),
-      camera_(method_ == Method::kFusion), rig_(std::move(rig)), poses_(poses), detector_(std::move(detector)), tracker_(o_.tracker) {
-  ValidateOptions(o_);
+    : options_(std::move(options)), method_(ParseMethod(options_.method)), lidar_velocity_(method_ == Method::kLidar || method_ == Method::kFusion),
+      camera_(method_ == Method::kFusion), rig_(std::move(rig)), poses_(poses), detector_(std::move(detector)), tracker_(options_.tracker) {
+  ValidateOptions(options_);
 }
 
 Pipeline::~Pipeline() = default;
@@ -87,7 +87,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   r.frame = in.frame;
   r.t0 = in.t0;
   r.t1 = in.t1;
-  r.t_ref = undistort::ReferenceTime(o_.undistort, in.t0, in.t1);
+  r.t_ref = undistort::ReferenceTime(options_.undistort, in.t0, in.t1);
   FrameState s(in);
   s.t_meas = 0.5 * (in.t0 + in.t1);
   StageTimer timer(r.stage_ms);
@@ -111,7 +111,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
 }
 
 void Pipeline::UndistortEgo(FrameState& s, FrameResult& r) const {
-  r.corrected_world = ego::ToWorld(*s.in.cloud_lidar, s.in.t0, s.in.t1, *poses_, rig_.T_B_L, o_.ego);
+  r.corrected_world = ego::ToWorld(*s.in.cloud_lidar, s.in.t0, s.in.t1, *poses_, rig_.T_B_L, options_.ego);
   s.world = r.corrected_world;
 }
 
@@ -137,7 +137,7 @@ void Pipeline::AssociateAndExtract(FrameState& s) {
   s.dets = tracker_.MergeSplitDetections(std::move(s.dets));
   s.assoc = tracker_.Associate(s.dets);
   s.queries = MakeQueries(s);
-  s.object_points = detect::ExtractObjectPoints(s.world, s.in.t0, s.ctx.sensor_world, s.queries, o_.extract, &s.low_points);
+  s.object_points = detect::ExtractObjectPoints(s.world, s.in.t0, s.ctx.sensor_world, s.queries, options_.extract, &s.low_points);
 }
 
 std::vector<detect::ObjectQuery> Pipeline::MakeQueries(const FrameState& s) const {
@@ -150,7 +150,7 @@ std::vector<detect::ObjectQuery> Pipeline::MakeQueries(const FrameState& s) cons
     const track::Track& tr = tracker_.tracks()[static_cast<size_t>(s.assoc[d])];
     if (tr.hits >= 2) {
       q.velocity = tr.kf.velocity();
-      if (tr.hits >= o_.tracker.min_hits) {
+      if (tr.hits >= options_.tracker.min_hits) {
         Box3 b = tr.kf.box();   // predicted to t_meas
         b.bottom_center += (s.dets[d].t - s.t_meas) * tr.kf.velocity();
         q.track_box = b;
@@ -172,9 +172,9 @@ void Pipeline::MeasureCameraEgo(FrameState& s, FrameResult& r) const {
   else s.gray = *s.in.image;
   // Measured on the static scene; the INS poses when that fails or is switched off.
   const double period = s.in.t1 - s.in.t0;
-  if (!o_.camera_ego.enabled || !frame_memory_ || !(s.in.t0 - frame_memory_->t < 1.5 * period)) return;
+  if (!options_.camera_ego.enabled || !frame_memory_ || !(s.in.t0 - frame_memory_->t < 1.5 * period)) return;
   s.ego_motion = fusion::EstimateCameraEgoMotion(frame_memory_->gray, s.gray, frame_memory_->static_world, frame_memory_->T_W_C,
-                                                 s.T_W_C, *rig_.camera, o_.camera_ego);
+                                                 s.T_W_C, *rig_.camera, options_.camera_ego);
   ++r.counters[s.ego_motion->valid ? "camera_ego_measured" : "camera_ego_ins_" + s.ego_motion->reason];
 }
 
@@ -219,15 +219,15 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
     P.push_back(s.world.xyz[i]);
     dt.push_back(s.world.t[i]);
   }
-  velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(P, dt, o_.lidar, q.velocity);
-  if (q.velocity_rough && o_.second_sighting_search) {
+  velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(P, dt, options_.lidar, q.velocity);
+  if (q.velocity_rough && options_.second_sighting_search) {
     const double span = std::max(1e-3, s.t_meas - tr.last_update_t);
-    const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(s.meas[d], o_.tracker.kalman.box_center_sigma_m) / (span * span);
-    lv = velocity::SecondSightingSearch(P, dt, o_.lidar, lv, *q.velocity, S);
-  } else if (o_.recovery_search) {
+    const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(s.meas[d], options_.tracker.kalman.box_center_sigma_m) / (span * span);
+    lv = velocity::SecondSightingSearch(P, dt, options_.lidar, lv, *q.velocity, S);
+  } else if (options_.recovery_search) {
     bool recovered = false;
-    lv = velocity::RecoverySearch(P, dt, o_.lidar, lv, tr.kf.velocity(), tr.kf.velocity_covariance(), tr.hits,
-                                  o_.recovery_window_updates, mem.search, &recovered);
+    lv = velocity::RecoverySearch(P, dt, options_.lidar, lv, tr.kf.velocity(), tr.kf.velocity_covariance(), tr.hits,
+                                  options_.recovery_window_updates, mem.search, &recovered);
     if (recovered) ++r.counters["lidar_recovery_search"];
   }
   if (!lv.valid) return;
@@ -241,14 +241,14 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
     c_now += pts_t0[k];
   }
   c_now /= static_cast<double>(P.size());
-  if (o_.lidar_with_centroid && mem.last_centroid && s.in.t0 > mem.last_centroid_t) {
+  if (options_.lidar_with_centroid && mem.last_centroid && s.in.t0 > mem.last_centroid_t) {
     const Vec3 v_c = velocity::CentroidVelocity(*mem.last_centroid, mem.last_centroid_t, c_now, s.in.t0);
-    velocity::CombineWithCentroid(lv.v, lv.covariance, v_c, o_.centroid_velocity_sigma_mps, &*s.meas[d].velocity,
+    velocity::CombineWithCentroid(lv.v, lv.covariance, v_c, options_.centroid_velocity_sigma_mps, &*s.meas[d].velocity,
                                   &s.meas[d].velocity_covariance);
   }
   s.centroids[d] = c_now;
   s.centroid_t[d] = s.in.t0;
-  if (o_.refine.enabled && !s.dets[d].fitted_to_points) RefineCentre(s, d, pts_t0, lv.v, r);
+  if (options_.refine.enabled && !s.dets[d].fitted_to_points) RefineCentre(s, d, pts_t0, lv.v, r);
   if (camera_) QueueCamera(s, d, std::move(pts_t0), c_now, lv.v, r);
 }
 
@@ -261,12 +261,12 @@ void Pipeline::MeasureBaseline(FrameState& s, size_t d) const {
     if (mem.last_points.empty() || !(s.in.t0 > mem.last_points_t)) return;
     std::vector<Vec3> cur;
     for (int i : idx) cur.push_back(s.world.xyz[i]);
-    m.velocity = velocity::HeldVelocity(mem.last_points, cur, s.in.t0 - mem.last_points_t, o_.held);
-    m.velocity_covariance = Mat3::Identity() * o_.held.velocity_sigma_mps * o_.held.velocity_sigma_mps;
+    m.velocity = velocity::HeldVelocity(mem.last_points, cur, s.in.t0 - mem.last_points_t, options_.held);
+    m.velocity_covariance = Mat3::Identity() * options_.held.velocity_sigma_mps * options_.held.velocity_sigma_mps;
   } else if (method_ == Method::kCentroid) {
     if (!mem.last_centroid || !(s.centroid_t[d] > mem.last_centroid_t)) return;
     m.velocity = velocity::CentroidVelocity(*mem.last_centroid, mem.last_centroid_t, s.centroids[d], s.centroid_t[d]);
-    m.velocity_covariance = Mat3::Identity() * o_.centroid_velocity_sigma_mps * o_.centroid_velocity_sigma_mps;
+    m.velocity_covariance = Mat3::Identity() * options_.centroid_velocity_sigma_mps * options_.centroid_velocity_sigma_mps;
   }
 }
 
@@ -275,7 +275,7 @@ void Pipeline::RefineCentre(FrameState& s, size_t d, const std::vector<Vec3>& po
   for (size_t k = 0; k < points_t0.size(); ++k) at_box[k] = points_t0[k] + (s.dets[d].t - s.in.t0) * v;
   TrackMemory& mem = memory_.at(tracker_.tracks()[static_cast<size_t>(s.assoc[d])].id);
   track::BoxMeasurement& m = s.meas[d];
-  if (detect::ApplyCentreRefinement(m.box, at_box, o_.refine, mem.refine, &m.refined_sigma_along_m, &m.refined_sigma_across_m))
+  if (detect::ApplyCentreRefinement(m.box, at_box, options_.refine, mem.refine, &m.refined_sigma_along_m, &m.refined_sigma_across_m))
     ++r.counters["box_centre_refined"];
 }
 
@@ -290,19 +290,19 @@ void Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0,
   }
   const Vec3 radial = centroid_t0 - s.ctx.sensor_world;
   const detect::ObjectQuery& q = s.queries[d];
-  const bool established = q.velocity && !q.velocity_rough && tr.hits >= o_.tracker.min_hits;
+  const bool established = q.velocity && !q.velocity_rough && tr.hits >= options_.tracker.min_hits;
   const Vec3 v_seed = fusion::CameraSeedVelocity(v_lidar, radial, established ? q.velocity : std::nullopt);
   // The measured camera motion applies when it was measured between exactly these two images.
   const bool same_pair = s.ego_motion && s.ego_motion->valid && mem.camera->t == frame_memory_->t;
   s.camera_requests.push_back(fusion::MakeCameraRequest(*mem.camera, s.gray, s.T_W_C, s.in.t0, std::move(points_t0),
                                                         fusion::RoiRect(s.dets[d].roi), v_seed,
-                                                        same_pair ? &*s.ego_motion : nullptr, o_.camera_ego));
+                                                        same_pair ? &*s.ego_motion : nullptr, options_.camera_ego));
   s.camera_pending.push_back({d, radial, static_cast<size_t>(s.assoc[d]), 0.5 * (s.in.t0 + mem.camera->t)});
 }
 
 void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
   if (s.camera_requests.empty()) return;
-  const std::vector<fusion::CameraVelocity> results = fusion::EstimateCameraVelocities(s.camera_requests, *rig_.camera, o_.camera);
+  const std::vector<fusion::CameraVelocity> results = fusion::EstimateCameraVelocities(s.camera_requests, *rig_.camera, options_.camera);
   for (size_t q = 0; q < s.camera_pending.size(); ++q) {
     const CameraPending& pend = s.camera_pending[q];
     const fusion::CameraVelocity& cam = results[q];
@@ -311,14 +311,14 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
     const auto B = fusion::TangentBasis(pend.radial);
     const fusion::VelocityEstimate lidar{m.velocity.value(), m.velocity_covariance};
     const fusion::VelocityEstimate predicted{tr.kf.velocity(), tr.kf.velocity_covariance()};
-    const bool established = tr.hits >= o_.tracker.min_hits;
-    if (!fusion::CameraConsistent(cam, B, lidar, established ? &predicted : nullptr, o_.camera.gate_chi2)) {
+    const bool established = tr.hits >= options_.tracker.min_hits;
+    if (!fusion::CameraConsistent(cam, B, lidar, established ? &predicted : nullptr, options_.camera.gate_chi2)) {
       const std::string reason = cam.valid ? "inconsistent" : cam.reason;
       if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
       continue;
     }
     ++r.counters["camera_used"];
-    if (o_.camera.update_at_image_time && tr.kf_before_predict) {
+    if (options_.camera.update_at_image_time && tr.kf_before_predict) {
       // The track updated at the camera velocity's own time, then carried to mid-frame, where the
       // box and the lidar velocity update it as usual.
       tr.kf = track::UpdatedInPlaneAt(*tr.kf_before_predict, pend.t_camera, B, cam.v, cam.covariance, s.t_meas);
@@ -402,8 +402,8 @@ TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& 
   // Moving: fast enough, and significantly so (the horizontal speed beyond its own uncertainty).
   const Eigen::Vector2d vh = rep.velocity.head<2>();
   const double significance = vh.dot(rep.velocity_covariance.topLeftCorner<2, 2>().ldlt().solve(vh));
-  rep.corrected = method_ != Method::kNone && vh.norm() >= o_.undistort.moving_speed_mps &&
-                  significance >= o_.undistort.moving_significance_chi2;
+  rep.corrected = method_ != Method::kNone && vh.norm() >= options_.undistort.moving_speed_mps &&
+                  significance >= options_.undistort.moving_significance_chi2;
   if (rep.corrected) undistort::UndistortPoints(r.corrected_world, points, s.in.t0, r.t_ref, rep.velocity);
   std::vector<Vec3> pts;
   for (int i : points) {
@@ -415,7 +415,7 @@ TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& 
 }
 
 void Pipeline::RememberFrame(const FrameState& s) {
-  if (!camera_ || s.gray.empty() || !o_.camera_ego.enabled) return;
+  if (!camera_ || s.gray.empty() || !options_.camera_ego.enabled) return;
   std::vector<bool> on_object(s.world.size(), false);
   for (const auto& idx : s.corrected_points)
     for (int i : idx) on_object[static_cast<size_t>(i)] = true;

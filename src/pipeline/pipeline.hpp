@@ -62,7 +62,7 @@ class Pipeline {
   Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector);
   ~Pipeline();
   FrameResult Process(const FrameInput& in);   // throws RangeError when the poses miss the frame
-  const PipelineOptions& options() const { return o_; }
+  const PipelineOptions& options() const { return options_; }
 
  private:
   struct FrameState;   // what one frame's stages hand each other (pipeline.cpp)
@@ -88,7 +88,7 @@ class Pipeline {
   void RememberTrack(const FrameState& s, size_t d, int track_id);
   TrackReport Report(const FrameState& s, size_t d, const track::Track& tr, FrameResult& r) const;
 
-  PipelineOptions o_;
+  PipelineOptions options_;
   Method method_;
   bool lidar_velocity_;   // lidar or fusion: the intra-frame lidar estimate
   bool camera_;           // fusion: the camera branch too
