@@ -58,9 +58,9 @@ TEST(Metrics, ChamferOfAShiftedCloudIsTheShift) {
       b.emplace_back(5.0 * i, 5.0 * j, 0.03);
     }
   EXPECT_NEAR(Chamfer(a, b), 0.03, 1e-12);
-  // One extra point of b 2 m from its nearest in a: b's mean becomes (25·0.03 + 2)/26, a's stays.
+  // One extra point of b 2.03 m above its nearest in a: b's mean becomes (25·0.03 + 2.03)/26, a's stays.
   b.emplace_back(0, 0, 2.03);
-  EXPECT_NEAR(Chamfer(a, b), 0.5 * (0.03 + (25 * 0.03 + 2.0) / 26), 1e-12);
+  EXPECT_NEAR(Chamfer(a, b), 0.5 * (0.03 + (25 * 0.03 + 2.03) / 26), 1e-12);
 }
 
 TEST(Metrics, IntegratedDistanceErrorAndMota) {

@@ -82,9 +82,10 @@ TEST(PlanarEstimator, CovarianceSaysWhichDirectionsTheSurfacesConstrain) {
   ASSERT_TRUE(r.valid) << r.reason;
   EXPECT_NEAR(r.v.x(), 5.0, 0.2);
   EXPECT_GT(r.covariance(1, 1), 100 * r.covariance(0, 0));
-  // Along the face the returns say nothing, and the measurement says so: no information there,
-  // not the guess's prior (σ 5 m/s, which the filter already holds as its prediction).
-  EXPECT_GT(std::sqrt(r.covariance(1, 1)), 50.0);
+  // Along the face the returns say next to nothing (the patches' normals, tilted by the range
+  // noise, see a little of y), and the measurement says so, not the guess's prior: σ 5 m/s, ×√3
+  // after the inflation (8.7), which the filter already holds as its prediction.
+  EXPECT_GT(std::sqrt(r.covariance(1, 1)), 2 * 5.0 * std::sqrt(o.covariance_inflation));
   // Across it, the returns alone: the same estimate whatever the guess along the face.
   const LidarVelocity r2 = EstimateLidarVelocity(P, dt, o, Vec3(4, 3, 0));
   ASSERT_TRUE(r2.valid) << r2.reason;

@@ -210,7 +210,7 @@ CameraVelocity RobustMean(const std::vector<FeatureVelocity>& f, const CameraVie
   // The flow floor is not divided by m: errors shared by every feature (drift of the pyramid,
   // depth) do not average out.
   out.covariance = C / std::max(1, m - 1) / m + Mat3::Identity() * (flow_floor * flow_floor + pose_floor * pose_floor) +
-                   depth_sigma_rel * depth_sigma_rel * mean * mean.transpose();  // IDENTITY-CHECK
+                   depth_sigma_rel * depth_sigma_rel * jacobian * jacobian.transpose();
   out.v = mean;
   out.depth_jacobian = jacobian;
   out.features = m;

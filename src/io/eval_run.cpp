@@ -16,9 +16,6 @@ namespace lidvel::io {
 
 namespace {
 
-// Identity check of the restructuring: the truth velocity at t_ref as before (to be removed).
-constexpr bool kVelocityAtMidFrame = false;
-
 Iso3 ObjectPose(const Box3& b) { return MakePose(b.bottom_center, Eigen::AngleAxisd(b.yaw, Vec3::UnitZ()).toRotationMatrix()); }
 
 nlohmann::json ReadJson(const fs::path& p) {
@@ -150,7 +147,7 @@ void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& obj
   const double t_ref = undistort::ReferenceTime(in.run_options.undistort, f.t0, f.t1);
   // The tracks' velocity is the filter's at its measurement time, mid-frame (the box is moved to
   // t_ref, the velocity is not): it is compared with the truth at that time.
-  const double t_velocity = kVelocityAtMidFrame ? 0.5 * (f.t0 + f.t1) : t_ref;
+  const double t_velocity = 0.5 * (f.t0 + f.t1);
   const FrameClouds c = LoadFrameClouds(in, k, cloud_path);
   const Vec3 sensor = (in.ds.gt_ego().At(f.t0) * in.ds.info().T_B_L).translation();
   std::map<int, std::vector<int>> by_object;

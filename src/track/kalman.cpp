@@ -6,8 +6,6 @@
 
 namespace lidvel::track {
 
-constexpr bool kIdentityCheckOldRobust = true;  // IDENTITY-CHECK
-
 KalmanBox::KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& o) : t_(t), o_(o) {
   x_.setZero();
   x_.segment<3>(0) = m.box.bottom_center;
@@ -64,7 +62,6 @@ Mat3 HuberVelocityCovariance(const Vec3& e, const Mat3& P_v, const Mat3& R_v, do
   const Mat3 S_v = P_v + R_v;
   const double d2 = e.dot(S_v.ldlt().solve(e));
   if (d2 <= gate_chi2) return R_v;
-  if (kIdentityCheckOldRobust) return R_v * (d2 / gate_chi2);  // IDENTITY-CHECK
   const double d = std::sqrt(d2), k = std::sqrt(gate_chi2);
   return d / k * S_v - P_v;
 }

@@ -361,7 +361,6 @@ Prior MakePrior(const Vec3& v_start, const LidarVelocityOptions& o) {
 // more than 1/kUnconstrainedSigma² of information is measured, v = J⁺ b/σ̂² there; a direction
 // below it is not (a face seen alone leaves its in-plane directions open), and is reported with
 // σ = kUnconstrainedSigma around the pass's solution — no information, as the covariance says.
-constexpr bool kReturnsOnly = false;  // IDENTITY-CHECK
 constexpr double kUnconstrainedSigma_mps = 100.0;   // beyond any road user's speed
 
 void ReturnsOnlyMeasurement(const PlanarSystem& sys, double s2, const Prior& prior, const Mat3& leak, const LidarVelocityOptions& o,
@@ -413,7 +412,7 @@ bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const
   }
   out.covariance = o.covariance_inflation * M + M * leak * M;
   out.rms_residual_m = std::sqrt(s2_new);
-  if (kReturnsOnly && last && !sys.used_sets.empty()) ReturnsOnlyMeasurement(sys, s2_new, prior, leak, o, v, out);
+  if (last && !sys.used_sets.empty()) ReturnsOnlyMeasurement(sys, s2_new, prior, leak, o, v, out);
   if (!last)
     for (size_t i = 0; i < n; ++i) w[i] = res[i] > 0 ? RobustWeight(o.loss, res[i], o.planar_loss_scale_m) : 1.0;
   return true;
@@ -423,14 +422,24 @@ bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const
 // smear of a wrong start, halving down to the fine size.
 // With a guess (a track's prediction, good to a fraction of the voxel size over 0.1 s) the fine
 // voxels from the first pass: a coarse voxel holds metres of surface, whose spread over the frame's
-// time spread is the estimate's noise.
+// time spread is the estimate's noise. The voxels are drawn again only when their size changes
+// (coarse to fine, without a guess): drawn on the cloud corrected with the current estimate, they
+// group returns by where that estimate puts them, so redrawing them at every pass walks the
+// estimate away by its own noise (started at the truth, 0.03 → 0.27 m/s over five passes on the
+// tests' box). The passes at one size re-weight (IRLS) within fixed sets.
+struct VarianceSets {
+  double h = 0;        // the voxel size the sets were drawn at (0: none yet)
+  PointSets sets;
+};
+
 void VarianceCostPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,
-                      std::vector<double>& w, const LidarVelocityOptions& o, int pass, bool guessed, Vec3& v,
-                      LidarVelocity& out) {
+                      std::vector<double>& w, const LidarVelocityOptions& o, int pass, bool guessed, VarianceSets& drawn,
+                      Vec3& v, LidarVelocity& out) {
   const bool last = pass + 1 == o.passes;
   const int level = guessed ? 10 : std::min(pass, 10);
   const double h = std::max(o.voxel_size_m, o.coarse_voxel_size_m / static_cast<double>(1 << level));
-  PointSets sets = VoxelSets(q, h, o.global_weight, o.min_voxel_points);
+  if (h != drawn.h) drawn = {h, VoxelSets(q, h, o.global_weight, o.min_voxel_points)};
+  PointSets sets = drawn.sets;
   WeightSetsBySpread(sets, q, w, o.range_noise_m);
   out.voxels = static_cast<int>(sets.sets.size()) - (o.global_weight > 0 ? 1 : 0);
   VariancePass vp = SolveVariancePass(P, dt, sets, w);
@@ -462,16 +471,17 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
   Vec3 v = guess.value_or(Vec3::Zero());
   if (!guess && o.cost == Cost::kPlanar) v = SearchCrispestVelocity(P, dt, o.search_max_speed_mps, o.search_voxel_m);
   const Prior prior = MakePrior(v, o);
+  VarianceSets variance_sets;
   for (int pass = 0; pass < o.passes; ++pass) {
     for (size_t i = 0; i < n; ++i) q[i] = P[i] - dt[i] * v;
     out.passes = pass + 1;
     if (o.cost == Cost::kVariance) {
-      VarianceCostPass(P, dt, q, w, o, pass, guess.has_value(), v, out);
+      VarianceCostPass(P, dt, q, w, o, pass, guess.has_value(), variance_sets, v, out);
     } else if (!PlanarPass(P, dt, q, w, o, prior, pass, v, out) && pass + 1 == o.passes) {
       // Coarse voxels may straddle several faces; finer passes may still find planes.
       out.reason = "no planar surface on the object";
       return out;
-    } else if (kReturnsOnly && pass + 1 == o.passes && out.planes_used == 0) {
+    } else if (pass + 1 == o.passes && out.planes_used == 0) {
       // Planar cells, but none crossed by enough scan passes: the returns carry no velocity.
       out.reason = "no planar patch crossed by enough scan passes";
       return out;
