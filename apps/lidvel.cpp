@@ -1,11 +1,13 @@
 // The lidvel command line: simulate, run, eval, suite, demo, bench (SPEC §7).
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "common/allocator.hpp"
 
 #include "common/error.hpp"
+#include "common/interrupt.hpp"
 #include "io/bench.hpp"
 #include "io/eval_run.hpp"
 #include "io/files.hpp"
@@ -19,6 +21,8 @@ using namespace lidvel;
 
 int main(int argc, char** argv) {
   lidvel::KeepLargeAllocations();
+  // Warnings are diagnostics: stderr, so that stdout carries only the results.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("lidvel"));
   CLI::App app{"lidvel: velocity of moving objects from oscillating-scan lidar + camera"};
   app.require_subcommand(1);
   bool quiet = false;
@@ -45,7 +49,7 @@ int main(int argc, char** argv) {
   run->add_option("--detector-2d", options.detector_2d, "2D boxes joined to the 3D ones as camera ROIs")
       ->check(CLI::IsMember({"none", "file", "onnx"}));
   run->add_option("--onnx-model", options.onnx.model, "YOLO-style ONNX model (onnx.model)");
-  run->add_option("--max-frames", settings.max_frames, "process only the first N frames");
+  run->add_option("--max-frames", settings.max_frames, "process only the first N frames")->check(CLI::NonNegativeNumber);
   run->add_flag("--strict", settings.strict, "stop at the first bad frame instead of skipping it");
   run->add_flag("--overwrite", settings.overwrite, "replace an existing output directory");
 
@@ -69,14 +73,21 @@ int main(int argc, char** argv) {
   std::string demo_out = "lidvel-demo";
   bool demo_overwrite = true;
   auto* demo = app.add_subcommand("demo", "the embedded default: simulate a Livox Horizon drive, run, evaluate, report");
-  demo->add_option("-o,--output", demo_out, "output directory (replaced)");
+  demo->add_option("-o,--output", demo_out, "output directory (a previous demo output there is replaced, nothing else)");
 
   std::string bench_dataset, bench_out = "lidvel-bench";
   auto* bench = app.add_subcommand("bench", "time per stage (paper Table IV) and closed-form vs Ceres solver");
   bench->add_option("--dataset", bench_dataset, "dataset to time (default: simulate the embedded demo drive)");
   bench->add_option("-o,--output", bench_out, "work directory (runs, bench.md)");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version print and succeed; every usage error exits 1 (README), not CLI11's 104–109.
+    app.exit(e);
+    return e.get_exit_code() == 0 ? 0 : 1;
+  }
+  InstallInterruptHandlers();
   try {
     if (*simulate) {
       const sim::Scenario sc = io::LoadScenario(scenario_path);
@@ -99,8 +110,18 @@ int main(int argc, char** argv) {
       if (s.frames_skipped > 0) std::printf("skipped frames and their errors are listed in %s/run.json\n", run_out.c_str());
     } else if (*evalc) {
       std::vector<io::RunEvaluation> evals;
-      for (const std::string& r : eval_runs) evals.push_back(io::EvaluateRun(eval_dataset, r));
+      for (const std::string& r : eval_runs) {
+        evals.push_back(io::EvaluateRun(eval_dataset, r));
+        // No (object, frame) matched: a run of another dataset, or of nothing; an RMSE over n = 0 would read as perfect.
+        if (evals.back().records.empty())
+          throw InputError(r, "", "tracks", "no track of this run matches a ground-truth object of " + eval_dataset +
+                                                " (n = 0): is it a run of this dataset?");
+      }
       const std::string path = eval_json.empty() ? (std::filesystem::path(eval_runs.front()) / "metrics.json").string() : eval_json;
+      // metrics.json and records.csv replace only files inside a lidvel output, never a user's own files.
+      for (const std::filesystem::path& p : {std::filesystem::path(path), std::filesystem::path(path).parent_path() / "records.csv"})
+        if (std::filesystem::exists(p) && io::OutputKind(std::filesystem::absolute(p).parent_path()).empty())
+          throw InputError(p.string(), "", "output", "exists outside a lidvel output directory: refusing to replace it");
       io::WriteTextAtomic(path, io::MetricsJson(evals).dump(2) + "\n");
       io::WriteTextAtomic(std::filesystem::path(path).parent_path() / "records.csv", io::RecordsCsv(evals));
       std::printf("%s", io::MetricsTable(evals).c_str());
@@ -114,11 +135,14 @@ int main(int argc, char** argv) {
         if (!suite_config.empty()) pipeline::LoadOptionsYaml(ss.base, suite_config);
         for (auto& r : ss.runs) r.second = suite_detector;
         ss.overwrite = suite_overwrite;
+        ss.inputs = {suite_config};
+        if (std::filesystem::is_directory(suite_name)) ss.inputs.push_back(suite_name);
         scenarios = io::ResolveSuite(suite_name);
         out = suite_out;
       } else {
         ss.runs.push_back({"lidar", "cluster"});
         ss.overwrite = demo_overwrite;
+        ss.kind = "demo";
         scenarios = {io::EmbeddedScenario("demo")};
         out = demo_out;
       }
@@ -134,6 +158,9 @@ int main(int argc, char** argv) {
       io::WriteTextAtomic(std::filesystem::path(bench_out) / "bench.md", report);
       std::printf("%s\nwritten to %s/bench.md\n", report.c_str(), bench_out.c_str());
     }
+  } catch (const Interrupted& e) {
+    std::fprintf(stderr, "lidvel: %s\n", e.what());
+    return 128 + e.signal();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lidvel: error: %s\n", e.what());
     return 1;

@@ -19,6 +19,7 @@ PACKAGES=(
   libnanoflann-dev                   # k-d trees (crispness, nearest neighbours)
   libboost-dev                       # Boost.Geometry (rotated-box IoU)
   python3-onnx                       # tests: builds the tiny YOLO-shaped ONNX graphs (SPEC §5)
+  clang libclang-rt-14-dev           # make fuzz: libFuzzer targets (fuzz/)
 )
 
 missing=()

@@ -93,14 +93,13 @@ TEST(Detection2D, YamlFilesByFrameOrImageTime) {
   ASSERT_EQ(d.boxes.at(1).size(), 1u);
   EXPECT_EQ(d.boxes.at(1)[0].cls, "pedestrian");
   EXPECT_NEAR(d.boxes.at(1)[0].y2, 60, 1e-9);
-  // Errors name the file and the key.
+  // A bad file costs its frame only; its error names the file and the key.
   test::WriteText(tmp / "000000.yaml", "ob_num: 1\nob1: {object_name: car, bbox_x1: 50, bbox_x2: 40, bbox_y1: 0, bbox_y2: 9}\n");
-  try {
-    io::ReadDetection2dDirectory(tmp.path(), frames, 0.1);
-    ADD_FAILURE();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("000000.yaml: field 'ob1.bbox_x2'"), std::string::npos) << e.what();
-  }
+  const auto bad = io::ReadDetection2dDirectory(tmp.path(), frames, 0.1);
+  ASSERT_EQ(bad.bad_frames.count(0), 1u);
+  EXPECT_EQ(bad.boxes.count(0), 0u);
+  EXPECT_EQ(bad.boxes.at(2).size(), 2u);
+  EXPECT_NE(bad.bad_frames.at(0).find("000000.yaml: field 'ob1.bbox_x2'"), std::string::npos) << bad.bad_frames.at(0);
   fs::remove(tmp / "000000.yaml");
   test::WriteText(tmp / "frame_a.yaml", "ob_num: 0\n");
   EXPECT_THROW(io::ReadDetection2dDirectory(tmp.path(), frames, 0.1), InputError);

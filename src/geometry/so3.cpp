@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 namespace lidvel {
 
@@ -70,8 +71,10 @@ Iso3 PoseFromRowMajor(const double* m) {
   Iso3 T = Iso3::Identity();
   // Re-orthonormalise: files carry printed decimals, and slerp needs a true rotation.
   Eigen::JacobiSVD<Mat3> svd(M.block<3, 3>(0, 0), Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 R = svd.matrixU() * svd.matrixV().transpose();
-  if (R.determinant() < 0) R = -R;
+  const Mat3 R = svd.matrixU() * svd.matrixV().transpose();
+  // An improper block (a mirror) has no nearest rotation worth the name: negating it would turn a
+  // z-flip into a 180° yaw. Readers validate their matrices first; this is the last guard.
+  if (R.determinant() < 0) throw std::invalid_argument("PoseFromRowMajor: the rotation block is a mirror (determinant < 0)");
   T.linear() = R;
   T.translation() = M.block<3, 1>(0, 3);
   return T;

@@ -21,7 +21,9 @@ Iso3 Interpolate(const Iso3& T_a, const Iso3& T_b, double s);
 
 Mat3 RotationFromRpyDeg(double roll_deg, double pitch_deg, double yaw_deg);
 Iso3 MakePose(const Vec3& xyz, const Mat3& R);
-Iso3 PoseFromRowMajor(const double* m16);     // 16 numbers of a row-major 4x4
+// 16 numbers of a row-major 4x4; the rotation block's rounding is re-orthonormalised, a mirror
+// throws std::invalid_argument.
+Iso3 PoseFromRowMajor(const double* m16);
 void PoseToRowMajor(const Iso3& T, double* m16);
 double YawOf(const Mat3& R);                  // heading of the x axis in the world xy plane
 double WrapAngle(double a);                   // to (-pi, pi]

@@ -37,7 +37,7 @@ std::string RunBench(const fs::path& dataset_in, const fs::path& work, bool prog
   fs::path dataset = dataset_in;
   if (dataset.empty()) {
     dataset = work / "dataset";
-    fs::remove_all(dataset);
+    // Replaced only when it is the previous bench's dataset (StagedDirectory checks the marker).
     sim::GenerateDataset(EmbeddedScenario("demo"), dataset, {true, progress});
   }
   out += fmt::format("Time per stage on {} (ms per frame; 2-core machine)\n\n", dataset.string());

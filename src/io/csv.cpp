@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "common/error.hpp"
+#include "io/files.hpp"
 
 namespace lidvel::io {
 
@@ -23,6 +24,7 @@ std::vector<std::string> SplitCsvLine(const std::string& line) {
 }
 
 CsvReader::CsvReader(const std::string& path, const std::vector<std::string>& required) : path_(path) {
+  CheckRegularFile(path, "", "");
   std::ifstream in(path);
   if (!in) throw InputError(path, "", "", "cannot open file");
   std::string l;

@@ -3,10 +3,12 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/error.hpp"
 #include "io/csv.hpp"
+#include "io/files.hpp"
 #include "io/pcd.hpp"
 #include "io/yaml_util.hpp"
 
@@ -17,6 +19,27 @@ namespace {
 // Point times are float32 in the files: 0.1 s carries ~7e-9 s of rounding. A time this far past
 // the frame end is still an error; anything closer is rounding.
 constexpr double kFrameTimeSlack_s = 1e-6;
+// dataset.yaml prints its 4×4s with 9 significant digits (~1e-9); a rotation block further than
+// this from orthonormal was not written as one (a scale, a shear, a typo), and is refused rather
+// than re-orthonormalised into some other rotation.
+constexpr double kRigidTolerance = 1e-6;
+
+// A sensor mount from 16 row-major numbers: an InputError naming `key` unless it is a rigid
+// motion (orthonormal rotation block with determinant +1, last row 0 0 0 1).
+Iso3 RigidPose(const YamlContext& y, const std::vector<double>& m, const std::string& key) {
+  Mat4 M;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) M(r, c) = m[4 * r + c];
+  const Mat3 R = M.block<3, 3>(0, 0);
+  const double det = R.determinant();
+  if ((M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > kRigidTolerance)
+    y.Fail(key, "last row must be 0 0 0 1");
+  const double ortho = (R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff();
+  if (det < 0) y.Fail(key, fmt::format("rotation block is a mirror (determinant {:.6g}): not a rigid motion", det));
+  if (ortho > kRigidTolerance)
+    y.Fail(key, fmt::format("rotation block is not orthonormal (|RᵀR − I| = {:.3g}, determinant {:.6g}): not a rigid motion", ortho, det));
+  return PoseFromRowMajor(m.data());
+}
 
 std::string MatrixLine(const Iso3& T) {
   double m[16];
@@ -86,22 +109,18 @@ std::vector<ObjectState> ReadObjectsCsv(const std::string& path) {
   return out;
 }
 
-Dataset Dataset::Open(const fs::path& dir) {
-  Dataset d;
-  d.dir_ = dir;
-  if (!fs::is_directory(dir)) throw InputError(dir.string(), "", "", "dataset directory does not exist");
-  const std::string yaml_path = (dir / "dataset.yaml").string();
-  const YAML::Node root = LoadYamlFile(yaml_path);
+DatasetInfo ReadDatasetInfo(const YAML::Node& root, const std::string& yaml_path) {
   const YamlContext y(yaml_path);
+  DatasetInfo info;
   y.CheckKeys(root, "", {"format_version", "name", "lidar", "frame_rate_hz", "T_B_L", "T_B_C", "camera"});
-  d.info_.format_version = static_cast<int>(y.Integer(root, "format_version", "", 1, true, 1, 1));
-  d.info_.name = y.Text(root, "name", "", "");
+  info.format_version = static_cast<int>(y.Integer(root, "format_version", "", 1, true, 1, 1));
+  info.name = y.Text(root, "name", "", "");
   const YAML::Node lidar = y.Map(root, "lidar", "", true);
   y.CheckKeys(lidar, "lidar", {"model"});
-  d.info_.lidar_model = y.Text(lidar, "model", "lidar", "", true);
-  d.info_.frame_rate_hz = y.Number(root, "frame_rate_hz", "", 10, true, 0.1, 1000);
-  d.info_.T_B_L = PoseFromRowMajor(y.Numbers(root, "T_B_L", "", 16, true).data());
-  if (root["T_B_C"]) d.info_.T_B_C = PoseFromRowMajor(y.Numbers(root, "T_B_C", "", 16, true).data());
+  info.lidar_model = y.Text(lidar, "model", "lidar", "", true);
+  info.frame_rate_hz = y.Number(root, "frame_rate_hz", "", 10, true, 0.1, 1000);
+  info.T_B_L = RigidPose(y, y.Numbers(root, "T_B_L", "", 16, true), "T_B_L");
+  if (root["T_B_C"]) info.T_B_C = RigidPose(y, y.Numbers(root, "T_B_C", "", 16, true), "T_B_C");
   if (const YAML::Node c = y.Map(root, "camera", "", false); c.IsMap()) {
     y.CheckKeys(c, "camera", {"width", "height", "fx", "fy", "cx", "cy"});
     CameraIntrinsics K;
@@ -111,14 +130,31 @@ Dataset Dataset::Open(const fs::path& dir) {
     K.fy = y.Number(c, "fy", "camera", 0, true, 1e-6);
     K.cx = y.Number(c, "cx", "camera", 0, true);
     K.cy = y.Number(c, "cy", "camera", 0, true);
-    d.info_.camera = K;
+    info.camera = K;
   }
+  return info;
+}
+
+Dataset Dataset::Open(const fs::path& dir) {
+  Dataset d;
+  d.dir_ = dir;
+  if (!fs::is_directory(dir)) throw InputError(dir.string(), "", "", "dataset directory does not exist");
+  const std::string yaml_path = (dir / "dataset.yaml").string();
+  d.info_ = ReadDatasetInfo(LoadYamlFile(yaml_path), yaml_path);
 
   const std::string frames_path = (dir / "frames.csv").string();
   CsvReader csv(frames_path, {"frame", "t0", "t1", "lidar", "image"});
+  std::map<long, std::string> seen;   // frame number → where it was first listed
   while (csv.Next()) {
     FrameRecord f;
-    f.frame = static_cast<int>(csv.Integer("frame"));
+    // Frame numbers name the output files (clouds/NNNNNN.pcd): one that does not fit an int, or
+    // appears twice, would silently overwrite another frame's output.
+    const long frame = csv.Integer("frame");
+    if (frame < 0 || frame > kMaxFrameNumber)
+      throw InputError(frames_path, csv.Where(), "frame", fmt::format("frame number {} is outside [0, {}]", frame, kMaxFrameNumber));
+    if (const auto [it, fresh] = seen.emplace(frame, csv.Where()); !fresh)
+      throw InputError(frames_path, csv.Where(), "frame", fmt::format("frame number {} appears twice (first at {})", frame, it->second));
+    f.frame = static_cast<int>(frame);
     f.t0 = csv.Number("t0");
     f.t1 = csv.Number("t1");
     f.lidar = csv.Text("lidar");
@@ -181,9 +217,37 @@ cv::Mat Dataset::LoadImage(size_t i) const {
   const FrameRecord& f = frames_.at(i);
   if (f.image.empty()) return {};
   const std::string path = (dir_ / f.image).string();
-  if (!fs::exists(path)) throw InputError(path, "frame " + std::to_string(f.frame), "image", "file does not exist");
-  cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
-  if (img.empty()) throw InputError(path, "frame " + std::to_string(f.frame), "image", "not a readable image (corrupt?)");
+  const std::string where = "frame " + std::to_string(f.frame);
+  CheckRegularFile(path, where, "image");
+  const auto size_error = [&](int w, int h) {
+    const CameraIntrinsics& K = *info_.camera;
+    return InputError(path, where, "image_size",
+                      fmt::format("image is {}×{} pixels, dataset.yaml's camera is {}×{}", w, h, K.width, K.height));
+  };
+  // A PNG's size is in its IHDR chunk (bytes 16–23, big-endian): checked before decoding, so a
+  // header claiming 60000² pixels is refused instead of allocated.
+  {
+    std::ifstream in(path, std::ios::binary);
+    unsigned char head[24] = {};
+    in.read(reinterpret_cast<char*>(head), sizeof head);
+    static constexpr unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (in.gcount() == sizeof head && std::equal(kPng, kPng + 8, head)) {
+      auto be32 = [&](int at) {
+        return (uint32_t{head[at]} << 24) | (uint32_t{head[at + 1]} << 16) | (uint32_t{head[at + 2]} << 8) | head[at + 3];
+      };
+      const uint32_t w = be32(16), h = be32(20);
+      if (info_.camera && (w != static_cast<uint32_t>(info_.camera->width) || h != static_cast<uint32_t>(info_.camera->height)))
+        throw size_error(static_cast<int>(std::min<uint32_t>(w, INT32_MAX)), static_cast<int>(std::min<uint32_t>(h, INT32_MAX)));
+    }
+  }
+  cv::Mat img;
+  try {
+    img = cv::imread(path, cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {
+    throw InputError(path, where, "image", std::string("not a readable image: ") + e.what());
+  }
+  if (img.empty()) throw InputError(path, where, "image", "not a readable image (corrupt?)");
+  if (info_.camera && (img.cols != info_.camera->width || img.rows != info_.camera->height)) throw size_error(img.cols, img.rows);
   return img;
 }
 
@@ -191,13 +255,14 @@ std::vector<int32_t> Dataset::LoadLabels(size_t i) const {
   const FrameRecord& f = frames_.at(i);
   const fs::path path = dir_ / "gt" / "labels" / (FrameName(f.frame) + ".bin");
   if (!fs::exists(path)) return {};
+  CheckRegularFile(path, "frame " + std::to_string(f.frame), "labels");
   std::ifstream in(path, std::ios::binary);
   std::vector<int32_t> labels(fs::file_size(path) / sizeof(int32_t));
   in.read(reinterpret_cast<char*>(labels.data()), static_cast<std::streamsize>(labels.size() * sizeof(int32_t)));
   return labels;
 }
 
-DatasetWriter::DatasetWriter(const fs::path& dir, bool overwrite) : staged_(dir, overwrite) {
+DatasetWriter::DatasetWriter(const fs::path& dir, bool overwrite) : staged_(dir, overwrite, "dataset") {
   fs::create_directories(staged_.staging() / "lidar");
 }
 

@@ -4,6 +4,7 @@
 // line or frame, and field of every problem; frames load lazily, one at a time.
 #include <filesystem>
 #include <optional>
+#include <yaml-cpp/yaml.h>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -81,5 +82,9 @@ class CsvReader;
 // The box columns x y z yaw l w h of the current row (gt/objects.csv, tracks.csv).
 Box3 ReadBoxColumns(const CsvReader& csv);
 std::string FrameName(int frame);   // 000042
+// dataset.yaml's content (SPEC §6), every value checked; InputError naming `path` and the key.
+DatasetInfo ReadDatasetInfo(const YAML::Node& root, const std::string& path);
+// The largest frame number frames.csv may hold: frame numbers are ints throughout.
+inline constexpr long kMaxFrameNumber = 2147483647;
 
 }  // namespace lidvel::io

@@ -57,14 +57,20 @@ std::string Detection3dYaml(const std::vector<detect::CornerBox>& boxes) {
 
 std::map<int, std::vector<detect::CornerBox>> ReadDetectionDirectory(const std::filesystem::path& dir,
                                                                      const std::vector<std::pair<int, double>>& frame_t0,
-                                                                     double period) {
+                                                                     double period, std::map<int, std::string>* bad_frames) {
   if (!std::filesystem::is_directory(dir))
     throw InputError(dir.string(), "", "detections", "the file detector needs this directory (one NNNNNN.yaml per frame)");
   std::map<int, std::vector<detect::CornerBox>> out;
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     if (e.path().extension() != ".yaml") continue;
-    if (const std::optional<int> frame = DetectionFileFrame(e.path(), frame_t0, period))
-      out[*frame] = ReadDetection3dYaml(e.path().string());
+    if (const std::optional<int> frame = DetectionFileFrame(e.path(), frame_t0, period)) {
+      try {
+        out[*frame] = ReadDetection3dYaml(e.path().string());
+      } catch (const InputError& err) {
+        if (!bad_frames) throw;
+        (*bad_frames)[*frame] = err.what();
+      }
+    }
   }
   return out;
 }
@@ -128,7 +134,13 @@ Detection2dDirectory ReadDetection2dDirectory(const std::filesystem::path& dir, 
       ++out.unmatched_files;
       continue;
     }
-    auto boxes = ReadDetection2dYaml(f.string());
+    std::vector<detect::Box2D> boxes;
+    try {
+      boxes = ReadDetection2dYaml(f.string());
+    } catch (const InputError& err) {
+      out.bad_frames[*frame] = err.what();
+      continue;
+    }
     auto& dst = out.boxes[*frame];
     dst.insert(dst.end(), boxes.begin(), boxes.end());
   }

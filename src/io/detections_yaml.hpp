@@ -27,13 +27,17 @@ std::optional<int> DetectionFileFrame(const std::filesystem::path& file, const s
                                       double frame_period_s);
 
 // Every file under `dir` (3D boxes, frame-index or image-time names); InputError names file and key.
+// With `bad_frames`, a file that does not parse costs only its frame: its error is stored under
+// the frame's number (the run skips that frame) instead of thrown.
 std::map<int, std::vector<detect::CornerBox>> ReadDetectionDirectory(const std::filesystem::path& dir,
                                                                      const std::vector<std::pair<int, double>>& frame_t0 = {},
-                                                                     double frame_period_s = 0.1);
+                                                                     double frame_period_s = 0.1,
+                                                                     std::map<int, std::string>* bad_frames = nullptr);
 
 struct Detection2dDirectory {
   std::map<int, std::vector<detect::Box2D>> boxes;
   int unmatched_files = 0;   // image times with no lidar frame (skipped and counted)
+  std::map<int, std::string> bad_frames;   // frame → the error of its unreadable file (the run skips the frame)
 };
 Detection2dDirectory ReadDetection2dDirectory(const std::filesystem::path& dir, const std::vector<std::pair<int, double>>& frame_t0,
                                               double frame_period_s);

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "common/error.hpp"
+#include "common/interrupt.hpp"
 #include "ego/ego_motion.hpp"
 #include "geometry/trajectories.hpp"
 #include "io/dataset.hpp"
@@ -35,17 +36,22 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
   const nlohmann::json run = ReadJson(run_dir / "run.json");
   RunEvaluation ev;
   ev.scenario = ds.info().name.empty() ? dataset_dir.filename().string() : ds.info().name;
-  ev.method = run["options"]["method"].get<std::string>();
-  ev.timing = run["time_per_stage"];
-  const std::string reference = run["options"]["undistort"]["reference"].get<std::string>();
-  const double cam_offset = run["options"]["undistort"]["camera_time_offset_s"].get<double>();
-  const std::string ego_model = run["options"]["ego"]["model"].get<std::string>();
+  std::string reference;
+  double cam_offset = 0, smoothing_window_s = 0;
   ego::EgoOptions ego_opts;
-  if (ego_model == "frame_constant_velocity") ego_opts.model = ego::EgoOptions::Model::kFrameConstantVelocity;
-  // The raw cloud as the run saw it: the same pose smoothing (runs written before the option: none).
-  const auto& ego_json = run["options"]["ego"];
-  const PoseStream poses =
-      ego::SmoothPoses(ds.poses(), ego_json.contains("smoothing_window_s") ? ego_json["smoothing_window_s"].get<double>() : 0.0);
+  try {
+    ev.method = run.at("options").at("method").get<std::string>();
+    ev.timing = run.at("time_per_stage");
+    reference = run.at("options").at("undistort").at("reference").get<std::string>();
+    cam_offset = run.at("options").at("undistort").at("camera_time_offset_s").get<double>();
+    const auto& ego_json = run.at("options").at("ego");
+    if (ego_json.at("model").get<std::string>() == "frame_constant_velocity") ego_opts.model = ego::EgoOptions::Model::kFrameConstantVelocity;
+    // The raw cloud as the run saw it: the same pose smoothing (runs written before the option: none).
+    if (ego_json.contains("smoothing_window_s")) smoothing_window_s = ego_json.at("smoothing_window_s").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError((run_dir / "run.json").string(), "", "options", std::string("not a lidvel run.json: ") + e.what());
+  }
+  const PoseStream poses = ego::SmoothPoses(ds.poses(), smoothing_window_s);
 
   const Trajectories truth(ds.gt_objects());
   std::map<int, std::vector<TrackRow>> tracks_by_frame;
@@ -61,6 +67,7 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
 
   for (size_t k = 0; k < ds.frames().size(); ++k) {
     const FrameRecord& f = ds.frames()[k];
+    ThrowIfInterrupted();
     const fs::path cloud_path = run_dir / "clouds" / (FrameName(f.frame) + ".pcd");
     if (!fs::exists(cloud_path)) continue;  // skipped by the run
     const double t_ref = reference == "frame_end" ? f.t1 : reference == "camera" ? f.t0 + cam_offset : f.t0;

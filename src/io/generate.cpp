@@ -1,6 +1,7 @@
 // Lives in io/ because it writes files; the simulation itself is sim/simulator.
 #include "sim/generate.hpp"
 
+#include "common/interrupt.hpp"
 #include "common/progress.hpp"
 #include "io/dataset.hpp"
 #include "sim/simulator.hpp"
@@ -22,6 +23,7 @@ void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out,
   writer.WriteGroundTruth(sim.TrueEgoPoses(), sim.GroundTruthObjects());
   Progress progress("simulate " + scenario.name, static_cast<size_t>(sim.frame_count()), options.progress);
   for (int k = 0; k < sim.frame_count(); ++k) {
+    ThrowIfInterrupted();
     const SimFrame f = sim.RenderFrame(k);
     writer.WriteFrame(k, f.t0, f.t1, f.cloud, &f.labels, f.image.empty() ? nullptr : &f.image);
     progress.Update(static_cast<size_t>(k + 1));

@@ -2,7 +2,6 @@
 
 #include <cstring>
 #include <pcl/PCLPointCloud2.h>
-#include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 
 #include "common/error.hpp"
@@ -36,13 +35,6 @@ template <typename T>
 void Put(uint8_t* dst, double v) {
   const T x = static_cast<T>(v);
   std::memcpy(dst, &x, sizeof(T));
-}
-
-template <typename T>
-double Get(const uint8_t* src) {
-  T x;
-  std::memcpy(&x, src, sizeof(T));
-  return static_cast<double>(x);
 }
 
 }  // namespace
@@ -90,52 +82,6 @@ void WritePcd(const std::string& path, const std::vector<PcdColumn>& columns) {
       throw InputError(path, "", "", "PCD write failed");
     }
   });
-}
-
-std::vector<PcdColumn> ReadPcd(const std::string& path) {
-  if (!fs::exists(path)) throw InputError(path, "", "", "file does not exist");
-  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
-  pcl::PCLPointCloud2 cloud;
-  pcl::PCDReader reader;
-  int rc = -1;
-  try {
-    rc = reader.read(path, cloud);
-  } catch (const std::exception& e) {
-    throw InputError(path, "", "", std::string("not a readable PCD file: ") + e.what());
-  }
-  if (rc < 0) throw InputError(path, "", "", "not a readable PCD file (corrupt header or truncated data)");
-  const size_t n = static_cast<size_t>(cloud.width) * cloud.height;
-  if (cloud.data.size() < n * cloud.point_step)
-    throw InputError(path, "", "", "truncated data: header says " + std::to_string(n) + " points");
-  std::vector<PcdColumn> out;
-  for (const pcl::PCLPointField& f : cloud.fields) {
-    if (f.count != 1 || f.name == "_") continue;
-    PcdColumn c;
-    c.name = f.name;
-    c.values.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-      const uint8_t* src = cloud.data.data() + i * cloud.point_step + f.offset;
-      double v = 0;
-      switch (f.datatype) {
-        case pcl::PCLPointField::INT8: v = Get<int8_t>(src); break;
-        case pcl::PCLPointField::UINT8: v = Get<uint8_t>(src); break;
-        case pcl::PCLPointField::INT16: v = Get<int16_t>(src); break;
-        case pcl::PCLPointField::UINT16: v = Get<uint16_t>(src); break;
-        case pcl::PCLPointField::INT32: v = Get<int32_t>(src); break;
-        case pcl::PCLPointField::UINT32: v = Get<uint32_t>(src); break;
-        case pcl::PCLPointField::FLOAT32: v = Get<float>(src); break;
-        case pcl::PCLPointField::FLOAT64: v = Get<double>(src); break;
-        default: throw InputError(path, "", f.name, "unsupported PCD field type");
-      }
-      c.values[i] = v;
-    }
-    c.type = f.datatype == pcl::PCLPointField::FLOAT64 ? PcdType::kFloat64
-             : f.datatype == pcl::PCLPointField::UINT8 ? PcdType::kUint8
-             : f.datatype == pcl::PCLPointField::UINT32 ? PcdType::kUint32
-             : f.datatype == pcl::PCLPointField::INT32 ? PcdType::kInt32 : PcdType::kFloat32;
-    out.push_back(std::move(c));
-  }
-  return out;
 }
 
 std::vector<PcdColumn> PointColumns(const PointCloud& c) {

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/error.hpp"
+#include "common/interrupt.hpp"
 #include "common/progress.hpp"
 #include "ego/ego_motion.hpp"
 #include "io/dataset.hpp"
@@ -21,7 +22,10 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
                       const RunSettings& settings) {
   const Dataset ds = Dataset::Open(dataset_dir);
   pipeline::ValidateOptions(options);
-  StagedDirectory staged(out, settings.overwrite);
+  if (settings.max_frames < -1)
+    throw InputError("", "", "max_frames", fmt::format("{} is negative (−1 or omitted: all frames)", settings.max_frames));
+  // The output must never replace what it reads: the dataset, the ONNX model.
+  StagedDirectory staged(out, settings.overwrite, "run", {dataset_dir, options.onnx.model});
   fs::create_directories(staged.staging() / "clouds");
   pipeline::SensorRig rig{ds.info().T_B_L, ds.info().T_B_C, ds.info().camera};
   // Boxes on disk: detections/ (3D) and detections_2d/ (2D), whichever the file detector finds;
@@ -30,6 +34,7 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   for (const FrameRecord& f : ds.frames()) frame_t0.emplace_back(f.frame, f.t0);
   const double period = 1.0 / ds.info().frame_rate_hz;
   std::map<int, std::vector<detect::CornerBox>> boxes;
+  std::map<int, std::string> bad_detection_frames;   // frame → why its detection file was unreadable
   Detection2dDirectory boxes_2d;
   const PoseStream poses = ego::SmoothPoses(ds.poses(), options.ego.smoothing_window_s);
   pipeline::DetectorInputs det_inputs;
@@ -39,12 +44,13 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   det_inputs.has_camera = ds.info().camera.has_value();
   const bool file = options.detector == "file";
   if (file && (fs::is_directory(ds.dir() / "detections") || !fs::is_directory(ds.dir() / "detections_2d"))) {
-    boxes = ReadDetectionDirectory(ds.dir() / "detections", frame_t0, period);
+    boxes = ReadDetectionDirectory(ds.dir() / "detections", frame_t0, period, &bad_detection_frames);
     det_inputs.boxes = &boxes;
   }
   if (options.detector_2d == "file" || (file && fs::is_directory(ds.dir() / "detections_2d"))) {
     boxes_2d = ReadDetection2dDirectory(ds.dir() / "detections_2d", frame_t0, period);
     det_inputs.boxes_2d = &boxes_2d.boxes;
+    bad_detection_frames.insert(boxes_2d.bad_frames.begin(), boxes_2d.bad_frames.end());
   }
   pipeline::Pipeline pipe(options, rig, &poses, pipeline::MakeDetector(options, det_inputs));
   std::map<std::string, int> counters;
@@ -55,12 +61,17 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   std::map<std::string, std::vector<double>> stage_ms;
   std::vector<double> frame_ms;
   nlohmann::ordered_json skipped = nlohmann::ordered_json::array();
+  nlohmann::ordered_json image_errors = nlohmann::ordered_json::array();
   RunSummary summary;
   const size_t n = settings.max_frames >= 0 ? std::min<size_t>(ds.frames().size(), settings.max_frames) : ds.frames().size();
   Progress progress("run " + options.method, n, settings.progress);
   for (size_t k = 0; k < n; ++k) {
     const FrameRecord& f = ds.frames()[k];
+    ThrowIfInterrupted();
     try {
+      // A detection file that did not parse costs its frame (the boxes it should have given are unknown).
+      if (const auto bad = bad_detection_frames.find(f.frame); bad != bad_detection_frames.end())
+        throw InputError((ds.dir() / "detections").string(), "frame " + std::to_string(f.frame), "detections", bad->second);
       const PointCloud cloud = ds.LoadCloud(k);
       if (cloud.empty()) throw InputError((ds.dir() / f.lidar).string(), "frame " + std::to_string(f.frame), "", "empty frame");
       if (!ds.poses().Covers(f.t0, f.t1))
@@ -73,8 +84,9 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
         try {
           image = ds.LoadImage(k);
         } catch (const InputError& e) {
-          spdlog::warn("frame {}: {}", f.frame, e.what());
-          ++counters["image_unreadable"];
+          spdlog::warn("frame {}: camera image not used: {}", f.frame, e.what());
+          ++counters[e.field() == "image_size" ? "image_wrong_size" : "image_unreadable"];
+          image_errors.push_back({{"frame", f.frame}, {"error", e.what()}});
         }
       }
       const auto t_start = std::chrono::steady_clock::now();
@@ -114,13 +126,15 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   j["options"] = nlohmann::ordered_json::parse(pipeline::OptionsJson(options));
   j["frames"] = {{"total", ds.frames().size()}, {"processed", summary.frames_processed}, {"skipped", summary.frames_skipped}};
   j["skipped"] = skipped;
+  j["image_errors"] = image_errors;
   j["camera"] = counters;
   nlohmann::ordered_json timing;
   for (const auto& [stage, v] : stage_ms) timing[stage] = stats(v);
   timing["frame"] = stats(frame_ms);
   j["time_per_stage"] = timing;
   summary.mean_frame_ms = timing["frame"]["mean_ms"].get<double>();
-  WriteTextAtomic(staged.staging() / "run.json", j.dump(2) + "\n");
+  // Error texts quote the input's bytes, which need not be UTF-8: replaced, not a failed run.
+  WriteTextAtomic(staged.staging() / "run.json", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
   staged.Commit();
   return summary;
 }

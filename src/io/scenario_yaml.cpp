@@ -1,5 +1,6 @@
 #include "io/scenario_yaml.hpp"
 
+#include <cmath>
 #include <fmt/format.h>
 #include <set>
 
@@ -117,11 +118,48 @@ sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
   return s;
 }
 
+// Per-unit costs of the simulator, measured with `lidvel simulate` on the demo scenario (40
+// frames, 1520×568 camera) on the shared 2-core development machine: 26.9 s and 70 MB with the
+// camera, 2.7 s and 14 MB without (960 k lidar shots). Lidar: 14.6 bytes and 2.8 µs a shot;
+// camera: 1.6 bytes and 0.7 µs a pixel. Rounded towards the cost, so the estimate is an upper bound.
+constexpr double kBytesPerLidarShot = 25;          // x y z intensity t float32, line uint8, label int32
+constexpr double kBytesPerPixel = 2;
+constexpr double kLidarShotsPerSecond = 3e5;
+constexpr double kCameraPixelsPerSecond = 1.4e6;
+
+void CheckCost(const sim::Scenario& s, const YamlContext& y) {
+  const SimulationCost c = EstimateSimulationCost(s);
+  const std::string figures = fmt::format("{:.0f} frames, {:.3g} lidar points, {:.3g} camera pixels: about {:.3g} GB and {:.2g} h to simulate",
+                                          c.frames, c.lidar_points, c.camera_pixels, c.bytes / 1e9, c.seconds / 3600);
+  if (c.bytes > kMaxDatasetBytes)
+    y.Fail("duration_s", fmt::format("{} (limit {:.0f} GB): shorten duration_s, lower frame_rate_hz or the camera size", figures, kMaxDatasetBytes / 1e9));
+  if (c.seconds > kMaxSimulateSeconds)
+    y.Fail("duration_s", fmt::format("{} (limit {:.0f} h): shorten duration_s, lower frame_rate_hz or the camera size", figures, kMaxSimulateSeconds / 3600));
+}
+
 }  // namespace
+
+SimulationCost EstimateSimulationCost(const sim::Scenario& s) {
+  SimulationCost c;
+  c.frames = std::round(s.duration_s * s.frame_rate_hz);
+  // Shots in a tenth of a second of the model's pattern, scaled to the whole drive.
+  std::vector<sim::Shot> shots;
+  sim::MakeScanPattern(s.lidar.model, s.frame_rate_hz)->Shots(0.0, 0.1, shots);
+  c.lidar_points = static_cast<double>(shots.size()) * 10.0 * s.duration_s;
+  if (s.camera) {
+    c.camera_pixels = c.frames * s.camera->intrinsics.width * s.camera->intrinsics.height;
+    c.seconds += c.camera_pixels / kCameraPixelsPerSecond;
+  }
+  c.bytes = c.lidar_points * kBytesPerLidarShot + c.camera_pixels * kBytesPerPixel;
+  c.seconds += c.lidar_points / kLidarShotsPerSecond;
+  return c;
+}
 
 sim::Scenario LoadScenario(const std::string& path) {
   const YamlContext y(path);
-  return Parse(LoadYamlFile(path), y);
+  sim::Scenario s = Parse(LoadYamlFile(path), y);
+  CheckCost(s, y);
+  return s;
 }
 
 sim::Scenario ParseScenario(const std::string& text, const std::string& name) {
@@ -132,7 +170,9 @@ sim::Scenario ParseScenario(const std::string& text, const std::string& name) {
   } catch (const YAML::Exception& e) {
     throw InputError(name, "line " + std::to_string(e.mark.line + 1), "", "YAML syntax error: " + e.msg);
   }
-  return Parse(root, y);
+  sim::Scenario s = Parse(root, y);
+  CheckCost(s, y);
+  return s;
 }
 
 }  // namespace lidvel::io

@@ -59,7 +59,7 @@ constexpr const char* kHeader =
 }  // namespace
 
 std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const fs::path& out, const SuiteSettings& s) {
-  StagedDirectory staged(out, s.overwrite);
+  StagedDirectory staged(out, s.overwrite, s.kind, s.inputs);
   const fs::path root = staged.staging();
   std::vector<RunEvaluation> evals;
   for (const sim::Scenario& sc : scenarios) {

@@ -16,6 +16,8 @@ struct SuiteSettings {
                                                               {"fusion", "oracle"}};
   bool overwrite = false;
   bool progress = true;
+  std::string kind = "suite";       // the output marker's kind: --overwrite replaces only the same kind
+  std::vector<std::filesystem::path> inputs;   // never replaced by the output (the scenario directory, the config)
   pipeline::PipelineOptions base;   // options shared by every run (--config)
 };
 

@@ -4,12 +4,14 @@
 #include <filesystem>
 #include <fmt/format.h>
 
+#include "io/files.hpp"
+
 namespace lidvel::io {
 
 std::string Join(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
 
 YAML::Node LoadYamlFile(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw InputError(path, "", "", "file does not exist");
+  CheckRegularFile(path, "", "");
   try {
     return YAML::LoadFile(path);
   } catch (const YAML::Exception& e) {
@@ -22,6 +24,7 @@ void YamlContext::CheckKeys(const YAML::Node& map, const std::string& path,
                             const std::vector<std::string>& allowed) const {
   if (!map.IsMap()) Fail(path.empty() ? "<root>" : path, "expected a mapping");
   for (const auto& kv : map) {
+    if (!kv.first.IsScalar()) Fail(path.empty() ? "<root>" : path, "a key is not a plain name (a list or mapping used as a key)");
     const std::string k = kv.first.as<std::string>();
     bool ok = false;
     for (const std::string& a : allowed) ok |= (a == k);

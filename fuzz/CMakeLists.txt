@@ -1,0 +1,41 @@
+# libFuzzer targets for lidvel's readers (issue 15), built with Debian's clang in their own build
+# directory (`make fuzz`): libFuzzer + ASan + UBSan on the reader sources only, not the whole core,
+# so that the build stays short; the libraries the readers link are the system's.
+cmake_minimum_required(VERSION 3.25)
+project(lidvel_fuzz LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "libFuzzer needs clang: configure with CXX=clang++")
+endif()
+set(ROOT ${CMAKE_CURRENT_SOURCE_DIR}/..)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(MPI QUIET COMPONENTS C)
+find_package(PCL REQUIRED COMPONENTS common io)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+set(SAN -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+# The readers and what they call; pcd.cpp (the writer) and run_output.cpp come along because the
+# reading functions share their translation units with writers.
+add_library(fuzz_core STATIC
+  ${ROOT}/src/io/pcd_read.cpp ${ROOT}/src/io/pcd.cpp ${ROOT}/src/io/files.cpp ${ROOT}/src/io/csv.cpp
+  ${ROOT}/src/io/dataset.cpp ${ROOT}/src/io/yaml_util.cpp ${ROOT}/src/io/scenario_yaml.cpp
+  ${ROOT}/src/io/detections_yaml.cpp ${ROOT}/src/io/run_output.cpp
+  ${ROOT}/src/geometry/so3.cpp ${ROOT}/src/geometry/pose_stream.cpp ${ROOT}/src/geometry/box.cpp
+  ${ROOT}/src/sim/scan_pattern.cpp ${ROOT}/src/detect/detection2d.cpp ${ROOT}/src/track/hungarian.cpp
+  ${ROOT}/src/pipeline/options.cpp ${ROOT}/src/common/interrupt.cpp)
+target_include_directories(fuzz_core PUBLIC ${ROOT}/src ${OpenCV_INCLUDE_DIRS})
+target_include_directories(fuzz_core PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_options(fuzz_core PUBLIC ${SAN} -g -O1)
+target_compile_options(fuzz_core PRIVATE -fsanitize=fuzzer-no-link)
+target_link_libraries(fuzz_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} yaml-cpp fmt::fmt nlohmann_json::nlohmann_json ${PCL_LIBRARIES})
+
+foreach(t pcd csv scenario dataset config detections)
+  add_executable(fuzz_${t} fuzz_${t}.cpp)
+  target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(fuzz_${t} PRIVATE fuzz_core -fsanitize=fuzzer ${SAN})
+endforeach()
