@@ -2,7 +2,7 @@
 # directory (`make fuzz`): libFuzzer + ASan + UBSan on the reader sources only, not the whole core,
 # so that the build stays short; the libraries the readers link are the system's.
 cmake_minimum_required(VERSION 3.25)
-project(lidvel_fuzz LANGUAGES CXX)
+project(lidvel_fuzz LANGUAGES C CXX)   # C: PCL's VTK needs MPI::MPI_C
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

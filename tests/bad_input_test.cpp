@@ -614,10 +614,14 @@ TEST_F(BadInput, EvalRunJsonNotLidvel) {
 class Interrupt : public BadInput, public ::testing::WithParamInterface<const char*> {};
 
 TEST_P(Interrupt, StopsCleanlyAndRemovesPartial) {
-  // Long enough to be mid-way when the signal comes (a second of simulated drive takes ~1 s).
+  // Long enough to be mid-way when the signal comes (about a minute to simulate).
   WriteText(dir_ / "long.yaml", "name: long\nduration_s: 60\ncamera: {width: 320, height: 120, fx: 200, fy: 200, cx: 160, cy: 60}\n");
+  // The signal is sent once the staging directory exists: the handlers are installed by then (a
+  // signal during the dynamic loading of the libraries, before main, kills as it always would).
+  const std::string partial = (dir_ / "out.partial").string();
   const std::string cmd = "sh -c '" + std::string(LIDVEL_BINARY) + " simulate " + (dir_ / "long.yaml").string() + " -o " +
-                          out().string() + " & p=$!; sleep 2; kill -" + GetParam() + " $p; wait $p'";
+                          out().string() + " & p=$!; i=0; while [ ! -d " + partial + " ] && [ $i -lt 600 ]; do sleep 0.1; i=$((i+1)); done; " +
+                          "sleep 0.5; kill -" + GetParam() + " $p; wait $p'";
   const Result r = Shell(cmd, dir_);
   EXPECT_EQ(r.code, 128 + (std::string(GetParam()) == "INT" ? 2 : 15)) << r.all();
   EXPECT_NE(r.err.find("interrupted"), std::string::npos) << r.err;

@@ -102,3 +102,16 @@ TEST(Box, ContainsUsesTheBoxFrame) {
   EXPECT_TRUE(c[0].isApprox(Vec3(9, 7, 0), 1e-12));
   EXPECT_TRUE((c[4] - c[0]).isApprox(Vec3(0, 0, 1.5), 1e-12));
 }
+
+TEST(So3, PoseFromRowMajorRefusesAMirror) {
+  // A z-flip: the nearest orthonormal matrix has determinant −1; negating it (as before) gave
+  // diag(−1, −1, 1), a 180° yaw nobody wrote.
+  const double flip[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, -1, 1.8, 0, 0, 0, 1};
+  EXPECT_THROW(PoseFromRowMajor(flip), std::invalid_argument);
+  // Printed decimals of a true rotation are still accepted, re-orthonormalised.
+  const double c = std::cos(0.3), s = std::sin(0.3);
+  const double yaw[16] = {c + 1e-9, -s, 0, 1, s, c, 0, 2, 0, 0, 1, 3, 0, 0, 0, 1};
+  const Iso3 T = PoseFromRowMajor(yaw);
+  EXPECT_NEAR((T.linear().transpose() * T.linear() - Mat3::Identity()).norm(), 0, 1e-12);
+  EXPECT_NEAR(T.linear()(1, 0), s, 1e-8);
+}

@@ -102,6 +102,45 @@ TEST(Scenario, MissingFileIsAnInputError) {
   EXPECT_THROW(io::LoadScenario("/nonexistent/scenario.yaml"), InputError);
 }
 
+TEST(Pcd, BinaryCompressedWithLiteralsAndBackReferences) {
+  // Nine uint8 points 'a' 'b' 'c' 'a' 'b' 'c' …: LZF as PCL writes it, a literal run of 3 bytes
+  // (control 2) then a back reference of 6 bytes at distance 3 (control (6 − 2) << 5, offset 3 − 1).
+  const std::string header = "FIELDS x\nSIZE 1\nTYPE U\nCOUNT 1\nWIDTH 9\nHEIGHT 1\nPOINTS 9\nDATA binary_compressed\n";
+  const std::string lzf = std::string("\x02" "abc", 4) + std::string("\x80\x02", 2);
+  auto block = [&](uint32_t packed, uint32_t unpacked, const std::string& body) {
+    std::string s = header;
+    s.append(reinterpret_cast<const char*>(&packed), 4).append(reinterpret_cast<const char*>(&unpacked), 4);
+    return s + body;
+  };
+  const auto cols = io::ParsePcd(block(6, 9, lzf), "c.pcd");
+  ASSERT_EQ(cols.size(), 1u);
+  ASSERT_EQ(cols[0].values.size(), 9u);
+  for (int i = 0; i < 9; ++i) EXPECT_EQ(cols[0].values[i], "abc"[i % 3]) << i;
+  // A reference before the start, a size the data does not give, a ratio no LZF block reaches.
+  EXPECT_THROW(io::ParsePcd(block(6, 9, std::string("\x02" "abc", 4) + std::string("\x80\x05", 2)), "c.pcd"), InputError);
+  EXPECT_THROW(io::ParsePcd(block(4, 9, std::string("\x02" "abc", 4)), "c.pcd"), InputError);
+  EXPECT_THROW(io::ParsePcd(header + std::string("\x06\0\0\0\xff\xff\xff\x7f", 8) + lzf, "c.pcd"), InputError);
+}
+
+TEST(Pcd, HeaderValuesAreCheckedBeforeUse) {
+  auto error = [](const std::string& pcd) {
+    try {
+      io::ParsePcd(pcd, "h.pcd");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string ok = "FIELDS x y\nSIZE 4 4\nTYPE F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2\n";
+  EXPECT_EQ(error(ok), "");
+  EXPECT_NE(error("FIELDS x y\nSIZE 4\nTYPE F F\nWIDTH 1\nPOINTS 1\nDATA ascii\n1 2\n").find("field 'SIZE'"), std::string::npos);
+  EXPECT_NE(error("FIELDS x y\nSIZE 4 4\nTYPE F F\nWIDTH 2\nPOINTS 2\nDATA ascii\n1 2\n").find("field 'POINTS'"), std::string::npos);
+  EXPECT_NE(error("FIELDS x x\nSIZE 4 4\nTYPE F F\nWIDTH 1\nPOINTS 1\nDATA ascii\n1 2\n").find("twice"), std::string::npos);
+  EXPECT_NE(error("FIELDS x\nSIZE 2\nTYPE F\nWIDTH 1\nPOINTS 1\nDATA ascii\n1\n").find("field 'SIZE'"), std::string::npos);
+  EXPECT_NE(error("FIELDS x\nSIZE 4\nTYPE F\nWIDTH -1\nPOINTS 1\nDATA ascii\n1\n").find("field 'WIDTH'"), std::string::npos);
+  EXPECT_NE(error("FIELDS x\nSIZE 4\nTYPE F\nWIDTH 1\nPOINTS 1\nDATA lzma\n1\n").find("field 'DATA'"), std::string::npos);
+}
+
 TEST(Pcd, RoundTripKeepsEveryColumnExactly) {
   TempDir dir("pcd");
   std::vector<io::PcdColumn> cols(3);
