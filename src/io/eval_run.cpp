@@ -5,6 +5,7 @@
 #include <set>
 
 #include "common/error.hpp"
+#include "common/interrupt.hpp"
 #include "ego/ego_motion.hpp"
 #include "geometry/trajectories.hpp"
 #include "io/dataset.hpp"
@@ -206,7 +207,10 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
   ev.method = in.run_options.method;
   ev.timing = run.contains("time_per_stage") ? run["time_per_stage"] : nlohmann::json::object();
   std::map<int, PerObject> objects;
-  for (size_t k = 0; k < ds.frames().size(); ++k) EvaluateFrame(in, k, objects, ev);
+  for (size_t k = 0; k < ds.frames().size(); ++k) {
+    ThrowIfInterrupted();
+    EvaluateFrame(in, k, objects, ev);
+  }
   for (auto& [id, po] : objects) {
     po.summary.crisp_raw = eval::WindowedCrispness(po.raw, o.crispness);
     po.summary.crisp_corrected = eval::WindowedCrispness(po.corrected, o.crispness);
