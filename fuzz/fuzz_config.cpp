@@ -4,13 +4,13 @@
 
 #include "common/error.hpp"
 #include "fuzz_util.hpp"
-#include "pipeline/options.hpp"
+#include "io/options_yaml.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = lidvel::fuzz::WriteScratch("config.yaml", data, size);
   lidvel::pipeline::PipelineOptions o;
   try {
-    lidvel::pipeline::LoadOptionsYaml(o, path);
+    lidvel::io::LoadOptionsYaml(o, path);
     lidvel::pipeline::ValidateOptions(o);
   } catch (const lidvel::InputError&) {
   } catch (const std::invalid_argument&) {
