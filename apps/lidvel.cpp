@@ -1,4 +1,4 @@
-// The lidvel command line: simulate, run, eval, suite, demo, bench (SPEC §7).
+// The lidvel command line: simulate, run, info, eval, suite, demo, bench (SPEC §7).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <spdlog/spdlog.h>
@@ -9,6 +9,7 @@
 #include "io/bench.hpp"
 #include "io/eval_run.hpp"
 #include "io/files.hpp"
+#include "io/frame_source.hpp"
 #include "io/run_dataset.hpp"
 #include "io/scenario_yaml.hpp"
 #include "io/suite.hpp"
@@ -31,11 +32,12 @@ int main(int argc, char** argv) {
   simulate->add_option("-o,--output", sim_out, "dataset directory to write")->required();
   simulate->add_flag("--overwrite", overwrite, "replace an existing output directory");
 
-  std::string dataset, run_out, config;
+  std::vector<std::string> inputs;
+  std::string run_out, config;
   pipeline::PipelineOptions options;
   io::RunSettings settings;
-  auto* run = app.add_subcommand("run", "run the pipeline on a dataset directory");
-  run->add_option("dataset", dataset, "dataset directory (SPEC §6)")->required();
+  auto* run = app.add_subcommand("run", "run the pipeline on a dataset directory or ROS 1 bags");
+  run->add_option("input", inputs, "dataset directory (SPEC §6), or one or more .bag files of one recording (any order)")->required();
   run->add_option("-o,--output", run_out, "run output directory to write")->required();
   run->add_option("--config", config, "YAML file of options (see README; printed into run.json)");
   run->add_option("--method", options.method, "velocity method")->check(CLI::IsMember({"none", "centroid", "held", "lidar", "fusion"}));
@@ -48,6 +50,27 @@ int main(int argc, char** argv) {
   run->add_option("--max-frames", settings.max_frames, "process only the first N frames");
   run->add_flag("--strict", settings.strict, "stop at the first bad frame instead of skipping it");
   run->add_flag("--overwrite", settings.overwrite, "replace an existing output directory");
+  // Bag inputs (docs/bags.md).
+  auto add_bag_options = [](CLI::App* c, io::BagOptions& b) {
+    c->add_option("--lidar-topic", b.lidar_topic, "lidar topic (default: the one CustomMsg / PointCloud2 topic)");
+    c->add_option("--image-topic", b.image_topic, "image topic (default: the one Image / CompressedImage topic)");
+    c->add_option("--camera-info-topic", b.camera_info_topic, "camera info topic (default: beside the image topic)");
+    c->add_option("--pose-topic", b.pose_topic, "pose topic: Odometry, PoseStamped, or /tf (default: the one such topic)");
+    c->add_option("--world-frame", b.world_frame, "world frame of /tf poses")->capture_default_str();
+    c->add_option("--base-frame", b.base_frame, "vehicle frame: poses' child, extrinsics' parent")->capture_default_str();
+    c->add_option("--calib", b.calib, "YAML with T_B_L, T_B_C, camera, D supplying or overriding the bag's");
+    c->add_option("--image-match", b.image_match_fraction, "an image matches the frame whose start is nearest, within this fraction of the period")
+        ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  };
+  add_bag_options(run, settings.bag);
+  bool no_result_bag = false;
+  run->add_flag("--no-result-bag", no_result_bag, "bag input: do not write OUT/result.bag");
+
+  std::vector<std::string> info_bags;
+  io::BagOptions info_options;
+  auto* info = app.add_subcommand("info", "what ROS 1 bags hold and which topics `run` would take");
+  info->add_option("bags", info_bags, ".bag files of one recording")->required();
+  add_bag_options(info, info_options);
 
   std::string eval_dataset, eval_json;
   std::vector<std::string> eval_runs;
@@ -93,10 +116,13 @@ int main(int argc, char** argv) {
         if (run->count("--onnx-model") > 0) options.onnx.model = given.onnx.model;
       }
       settings.progress = !quiet;
-      const io::RunSummary s = io::RunDataset(dataset, run_out, options, settings);
+      settings.result_bag = !no_result_bag;
+      const io::RunSummary s = io::RunInput(inputs, run_out, options, settings);
       std::printf("run written to %s: %d frames processed, %d skipped, %.1f ms per frame\n", run_out.c_str(),
                   s.frames_processed, s.frames_skipped, s.mean_frame_ms);
       if (s.frames_skipped > 0) std::printf("skipped frames and their errors are listed in %s/run.json\n", run_out.c_str());
+    } else if (*info) {
+      std::printf("%s", io::BagInfo(info_bags, info_options).c_str());
     } else if (*evalc) {
       std::vector<io::RunEvaluation> evals;
       for (const std::string& r : eval_runs) evals.push_back(io::EvaluateRun(eval_dataset, r));

@@ -1,10 +1,14 @@
 #pragma once
-// The `run` command: a dataset through the pipeline into a run output directory. A frame whose
-// file is bad (corrupt, NaN, times outside the frame, poses missing) is skipped, counted and
-// reported in run.json — or, with `strict`, stops the run with that error.
+// The `run` command: an input (a dataset directory, or one or more ROS 1 bags of one recording)
+// through the pipeline into a run output directory. One loop for every input kind: each is a
+// FrameSource (io/frame_source.hpp). A frame whose data is bad (corrupt, NaN, times outside the
+// frame, poses missing) is skipped, counted and reported in run.json — or, with `strict`, stops
+// the run with that error.
 #include <filesystem>
 #include <string>
+#include <vector>
 
+#include "io/frame_source.hpp"
 #include "pipeline/options.hpp"
 
 namespace lidvel::io {
@@ -15,6 +19,8 @@ struct RunSettings {
   bool strict = false;
   int max_frames = -1;             // −1: all
   std::string recorded_dataset;    // non-empty: the dataset path run.json records (a staged suite's final path)
+  BagOptions bag;                  // bag inputs only
+  bool result_bag = true;          // bag inputs: also write OUT/result.bag
 };
 
 struct RunSummary {
@@ -23,6 +29,9 @@ struct RunSummary {
   double mean_frame_ms = 0;
 };
 
+// INPUT: one dataset directory, or one or more .bag files (any order; one stream).
+RunSummary RunInput(const std::vector<std::string>& inputs, const std::filesystem::path& out,
+                    const pipeline::PipelineOptions& options, const RunSettings& settings);
 RunSummary RunDataset(const std::filesystem::path& dataset, const std::filesystem::path& out,
                       const pipeline::PipelineOptions& options, const RunSettings& settings);
 

@@ -5,6 +5,7 @@
 #include "common/error.hpp"
 #include "io/csv.hpp"
 #include "io/dataset.hpp"
+#include "io/frame_source.hpp"
 #include "io/pcd.hpp"
 
 namespace lidvel::io {
@@ -14,16 +15,17 @@ std::string TracksCsvHeader() {
          "refit_x,refit_y,refit_z,refit_l,refit_w,refit_h,corrected\n";
 }
 
-std::string TracksCsvRows(const pipeline::FrameResult& r) {
+std::string TracksCsvRows(const pipeline::FrameResult& r, int64_t origin_ns) {
   std::string s;
+  const std::string t_text = origin_ns != 0 ? AbsoluteTimeText(origin_ns, r.t_ref) : fmt::format("{:.9f}", r.t_ref);
   for (const auto& t : r.tracks) {
     const Vec3& p = t.box.bottom_center;
     const Mat3& C = t.velocity_covariance;
     const Vec3& q = t.refit.bottom_center;
     s += fmt::format(
-        "{},{:.9f},{},{},{:.4f},{:.4f},{:.4f},{:.6f},{:.3f},{:.3f},{:.3f},{:.5f},{:.5f},{:.5f},{:.6e},{:.6e},{:.6e},{:.6e},"
+        "{},{},{},{},{:.4f},{:.4f},{:.4f},{:.6f},{:.3f},{:.3f},{:.3f},{:.5f},{:.5f},{:.5f},{:.6e},{:.6e},{:.6e},{:.6e},"
         "{:.6e},{:.6e},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.3f},{}\n",
-        r.frame, r.t_ref, t.track_id, t.cls, p.x(), p.y(), p.z(), t.box.yaw, t.box.l, t.box.w, t.box.h, t.velocity.x(),
+        r.frame, t_text, t.track_id, t.cls, p.x(), p.y(), p.z(), t.box.yaw, t.box.l, t.box.w, t.box.h, t.velocity.x(),
         t.velocity.y(), t.velocity.z(), C(0, 0), C(0, 1), C(0, 2), C(1, 1), C(1, 2), C(2, 2), q.x(), q.y(), q.z(), t.refit.l,
         t.refit.w, t.refit.h, t.corrected ? 1 : 0);
   }

@@ -21,7 +21,9 @@ struct TrackRow {
 };
 
 std::string TracksCsvHeader();
-std::string TracksCsvRows(const pipeline::FrameResult& r);
+// origin_ns ≠ 0 (an input with epoch stamps): `t` is written as the absolute time with
+// nanosecond digits (SPEC §9); 0: the relative time as it is.
+std::string TracksCsvRows(const pipeline::FrameResult& r, int64_t origin_ns = 0);
 std::vector<TrackRow> ReadTracksCsv(const std::string& path);
 
 struct CorrectedCloud {
