@@ -19,6 +19,14 @@ PACKAGES=(
   libnanoflann-dev                   # k-d trees (crispness, nearest neighbours)
   libboost-dev                       # Boost.Geometry (rotated-box IoU)
   python3-onnx                       # tests: builds the tiny YOLO-shaped ONNX graphs (SPEC §5)
+  # ROS 1 bags (docs/bags.md): rosbag storage, serialization and the message headers; no ROS
+  # master, catkin or Python at run time.
+  librosbag-storage-dev libroscpp-core-dev libstd-msgs-dev libsensor-msgs-dev libnav-msgs-dev
+  libgeometry-msgs-dev libtf2-msgs-dev libvisualization-msgs-dev
+  # tests: write bags with tools lidvel did not write (python3-rosbag, genpy-generated Livox
+  # classes), read result.bag back, decode/encode images for them
+  python3-rosbag python3-genpy python3-genmsg python3-std-msgs python3-sensor-msgs python3-nav-msgs
+  python3-geometry-msgs python3-tf2-msgs python3-visualization-msgs python3-opencv
 )
 
 missing=()
