@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
   simulate->add_option("scenario", scenario_path, "scenario YAML (SPEC §6)")->required();
   simulate->add_option("-o,--output", sim_out, "dataset directory to write")->required();
   simulate->add_flag("--overwrite", overwrite, "replace an existing output directory");
+  bool sim_bag = false;
+  simulate->add_flag("--bag", sim_bag, "also write the drive as a Livox ROS 1 bag, DATASET/drive.bag");
 
   std::vector<std::string> inputs;
   std::string run_out, config;
@@ -103,8 +105,9 @@ int main(int argc, char** argv) {
   try {
     if (*simulate) {
       const sim::Scenario sc = io::LoadScenario(scenario_path);
-      sim::GenerateDataset(sc, sim_out, {overwrite, !quiet});
+      sim::GenerateDataset(sc, sim_out, {overwrite, !quiet, sim_bag});
       std::printf("dataset written to %s\n", sim_out.c_str());
+      if (sim_bag) std::printf("bag written to %s/drive.bag\n", sim_out.c_str());
     } else if (*run) {
       if (!config.empty()) {
         // The config first, then the explicit command-line choices on top.

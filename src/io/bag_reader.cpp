@@ -306,7 +306,8 @@ class BagSet {
       } catch (const rosbag::BagUnindexedException& e) {
         throw InputError(p, "", "", std::string("the bag has no index (recording interrupted?): run `rosbag reindex ") + p + "` first");
       } catch (const std::exception& e) {
-        throw InputError(p, "", "", std::string("not a readable ROS 1 bag (truncated or corrupt?): ") + e.what());
+        throw InputError(p, "", "", std::string("not a readable ROS 1 bag (truncated or corrupt?): ") + e.what() +
+                                        " (a recording cut short may be repaired with `rosbag reindex`)");
       }
       bags_.push_back(std::move(bag));
     }

@@ -3,6 +3,7 @@
 
 #include "common/progress.hpp"
 #include "io/dataset.hpp"
+#include "io/result_bag.hpp"
 #include "sim/simulator.hpp"
 
 namespace lidvel::sim {
@@ -27,6 +28,8 @@ void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out,
     progress.Update(static_cast<size_t>(k + 1));
   }
   writer.Commit();
+  // The bag from the committed dataset, so that both hold the same frames bit for bit.
+  if (options.bag) io::WriteDatasetBag(io::Dataset::Open(out), out / "drive.bag", io::kSimulatedBagEpoch_ns);
 }
 
 }  // namespace lidvel::sim

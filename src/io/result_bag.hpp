@@ -23,6 +23,15 @@ namespace lidvel::io {
 // 3 pedestrian, −1 other.
 const std::vector<std::string>& TrackFieldNames();
 
+class Dataset;
+// `lidvel simulate --bag`: a dataset directory written as a car records it (docs/bags.md):
+// livox_ros_driver/CustomMsg on /livox/lidar, sensor_msgs/Image bgr8 on /camera/image_raw with
+// CameraInfo beside it, nav_msgs/Odometry map → base_link on /ins/odometry, /tf_static base_link →
+// livox_frame and camera_optical. Stamps are the dataset's times plus epoch_ns; each message is
+// recorded at its arrival (the lidar frame after its scan, the image after its exposure).
+void WriteDatasetBag(const Dataset& dataset, const std::filesystem::path& bag_path, int64_t epoch_ns);
+constexpr int64_t kSimulatedBagEpoch_ns = 1700000000LL * 1000000000LL;
+
 class ResultBagWriter {
  public:
   ResultBagWriter(const std::filesystem::path& path, int64_t origin_ns, std::string world_frame = "map",

@@ -9,6 +9,7 @@ namespace lidvel::sim {
 struct GenerateOptions {
   bool overwrite = false;
   bool progress = true;
+  bool bag = false;   // also write the drive as a Livox recording, DATASET/drive.bag (docs/bags.md)
 };
 
 void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options = {});

@@ -13,7 +13,8 @@ What a recording looks like and what this script therefore does:
   file gets the static transforms, as `rosbag record --split` would);
 - --lidar custom|custom2|pc2_<layout> chooses livox_ros_driver/CustomMsg,
   livox_ros_driver2/CustomMsg or a sensor_msgs/PointCloud2 layout (see POINTCLOUD2_LAYOUTS);
-- --image raw|jpeg|png chooses sensor_msgs/Image bgr8 or sensor_msgs/CompressedImage;
+- --image raw|jpeg|png chooses sensor_msgs/Image bgr8 or sensor_msgs/CompressedImage (yuv422: an
+  Image in an encoding lidvel does not read);
 - --distort K1 warps the images with a radial (plumb-bob k1) distortion and writes it in D.
 
 Prints the MD5 of the generated CustomMsg class (genmsg's definition hash) on the first line so
@@ -166,7 +167,8 @@ def main():
     ap.add_argument("--epoch", type=int, default=1700000000, help="seconds added to every dataset time")
     ap.add_argument("--split", type=float, default=None, help="cut at this many seconds of record time")
     ap.add_argument("--lidar", default="custom")
-    ap.add_argument("--image", default="raw", choices=["raw", "jpeg", "png"])
+    ap.add_argument("--image", default="raw", choices=["raw", "jpeg", "png", "yuv422"],
+                    help="yuv422: an encoding lidvel does not read (bad input)")
     ap.add_argument("--distort", type=float, default=0.0, help="plumb-bob k1 applied to the images")
     ap.add_argument("--no-tf-static", action="store_true", help="leave the extrinsics out (bad input)")
     ap.add_argument("--poses-until", type=float, default=None, help="drop poses after this dataset time (bad input)")
@@ -265,6 +267,10 @@ def main():
         if a.image == "raw":
             m = Image(header=cam_header, height=img.shape[0], width=img.shape[1], encoding="bgr8", is_bigendian=0,
                       step=img.shape[1] * 3, data=img.tobytes())
+            out.append(("/camera/image_raw", m))
+        elif a.image == "yuv422":
+            m = Image(header=cam_header, height=img.shape[0], width=img.shape[1], encoding="yuv422", is_bigendian=0,
+                      step=img.shape[1] * 2, data=bytes(img.shape[0] * img.shape[1] * 2))
             out.append(("/camera/image_raw", m))
         else:
             ok, buf = cv2.imencode("." + ("jpg" if a.image == "jpeg" else "png"), img, [cv2.IMWRITE_JPEG_QUALITY, 95])
