@@ -172,6 +172,58 @@ TEST_F(Bags, PointCloud2LayoutsAndCompressedImages) {
   }
 }
 
+// How far a bag run's velocities are from the dataset run's, per axis in units of the dataset
+// run's σ (its covariance): the median and the largest over all rows and axes.
+struct Difference {
+  double median_sigma = 0, max_sigma = 0;
+};
+Difference VelocityDifference(const fs::path& ds_run, const fs::path& bag_run) {
+  const auto a = CsvRows(ds_run / "tracks.csv"), b = CsvRows(bag_run / "tracks.csv");
+  std::vector<double> d;
+  const int var_column[3] = {14, 17, 19};
+  for (size_t i = 1; i < std::min(a.size(), b.size()); ++i) {
+    if (a[i][0] != b[i][0] || a[i][2] != b[i][2]) continue;   // compare the same track in the same frame
+    for (int k = 0; k < 3; ++k)
+      d.push_back(std::abs(std::stod(a[i][11 + k]) - std::stod(b[i][11 + k])) / std::sqrt(std::stod(a[i][var_column[k]])));
+  }
+  if (d.empty()) return {1e9, 1e9};
+  std::sort(d.begin(), d.end());
+  return {d[d.size() / 2], d.back()};
+}
+
+TEST_F(Bags, JpegImagesAndPlumbBobDistortion) {
+  // Lossy images change what the camera measures, so the tracks are compared statistically: JPEG
+  // (quality 95) adds ~1 grey level of quantisation noise to images simulated with σ = 2 noise,
+  // which moves the camera's velocity within its own uncertainty: the median difference below
+  // 0.25 σ, the largest below 2 σ, and the same number of track rows.
+  {
+    const fs::path bag = *tmp_ / "jpeg.bag", out = *tmp_ / "jpeg_run";
+    ASSERT_EQ(WriteBag(ds(), bag, "--image jpeg", *tmp_ / "log").code, 0);
+    ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+    EXPECT_EQ(CsvRows(ds_run() / "tracks.csv").size(), CsvRows(out / "tracks.csv").size());
+    const Difference d = VelocityDifference(ds_run(), out);
+    EXPECT_LT(d.median_sigma, 0.25);
+    EXPECT_LT(d.max_sigma, 2.0);
+  }
+  // A hand-made radial distortion (k1 = −0.2: up to ~30 px at this camera's corners) written into
+  // the images and the camera info. lidvel undistorts the images; that leaves the two bilinear
+  // resamplings (distort, undistort), a blur of a fraction of a pixel, so the same statistical
+  // bounds hold. Ignoring the distortion (--calib D: zeros) must be clearly worse.
+  const fs::path bag = *tmp_ / "distorted.bag", out = *tmp_ / "distorted_run", ignored = *tmp_ / "ignored_run";
+  ASSERT_EQ(WriteBag(ds(), bag, "--distort -0.2", *tmp_ / "log").code, 0);
+  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+  lidvel::test::WriteText(*tmp_ / "nodistortion.yaml", "D: [0, 0, 0, 0, 0]\n");
+  ASSERT_EQ(Lidvel("run " + bag.string() + " --calib " + (*tmp_ / "nodistortion.yaml").string() + " -o " + ignored.string() +
+                       " --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+  EXPECT_NE(lidvel::test::ReadText(out / "run.json").find("undistorted (plumb_bob)"), std::string::npos);
+  const Difference undistorted = VelocityDifference(ds_run(), out), ignored_d = VelocityDifference(ds_run(), ignored);
+  std::printf("velocity difference / sigma: undistorted median %.3f max %.3f; ignored median %.3f max %.3f\n",
+              undistorted.median_sigma, undistorted.max_sigma, ignored_d.median_sigma, ignored_d.max_sigma);
+  EXPECT_LT(undistorted.median_sigma, 0.25);
+  EXPECT_LT(undistorted.max_sigma, 2.0);
+  EXPECT_GT(ignored_d.median_sigma, 2 * undistorted.median_sigma);
+}
+
 TEST_F(Bags, SimulateBagIsALivoxRecordingOtherToolsRead) {
   // The same scenario and seed simulate the same dataset; its drive.bag must give its tracks.
   const fs::path ds2 = *tmp_ / "ds2", out = *tmp_ / "sim_bag_run";

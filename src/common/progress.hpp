@@ -17,14 +17,17 @@ class Progress {
     if (!enabled_ || total_ == 0) return;
     const int pct = static_cast<int>(100 * done / total_);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    // Rate and time left from the mean so far (a long bag run's frames cost about the same).
+    const double rate = s > 0 ? static_cast<double>(done) / s : 0;
+    const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0;
     if (tty_) {
       const int width = 30, filled = width * pct / 100;
-      std::fprintf(stderr, "\r%s [%s%s] %zu/%zu %5.1fs", label_.c_str(), std::string(filled, '#').c_str(),
-                   std::string(width - filled, ' ').c_str(), done, total_, s);
+      std::fprintf(stderr, "\r%s [%s%s] %zu/%zu %5.1fs %.1f/s %.0fs left ", label_.c_str(), std::string(filled, '#').c_str(),
+                   std::string(width - filled, ' ').c_str(), done, total_, s, rate, left);
       if (done == total_) std::fprintf(stderr, "\n");
     } else if (pct / 10 != last_decile_ || done == total_) {
       last_decile_ = pct / 10;
-      std::fprintf(stderr, "%s: %zu/%zu (%d%%) %.1fs\n", label_.c_str(), done, total_, pct, s);
+      std::fprintf(stderr, "%s: %zu/%zu (%d%%) %.1fs, %.1f/s, %.0fs left\n", label_.c_str(), done, total_, pct, s, rate, left);
     }
     std::fflush(stderr);
   }
