@@ -4,6 +4,7 @@
 #include "common/interrupt.hpp"
 #include "common/progress.hpp"
 #include "io/dataset.hpp"
+#include "io/result_bag.hpp"
 #include "sim/simulator.hpp"
 
 namespace lidvel::io {
@@ -29,6 +30,8 @@ void GenerateDataset(const sim::Scenario& scenario, const std::filesystem::path&
     progress.Update(static_cast<size_t>(k + 1));
   }
   writer.Commit();
+  // The bag from the committed dataset, so that both hold the same frames bit for bit.
+  if (options.bag) io::WriteDatasetBag(io::Dataset::Open(out), out / "drive.bag", io::kSimulatedBagEpoch_ns);
 }
 
 }  // namespace lidvel::io

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -11,139 +12,249 @@
 #include "common/progress.hpp"
 #include "ego/ego_motion.hpp"
 #include "io/dataset.hpp"
-#include "io/files.hpp"
 #include "io/detections_yaml.hpp"
+#include "io/files.hpp"
+#include "io/result_bag.hpp"
 #include "io/run_output.hpp"
 #include "pipeline/pipeline.hpp"
 #include <opencv2/core.hpp>
 
 namespace lidvel::io {
 
-RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pipeline::PipelineOptions& options,
-                      const RunSettings& settings) {
-  const Dataset ds = Dataset::Open(dataset_dir);
-  pipeline::ValidateOptions(options);
-  if (settings.max_frames < -1)
-    throw InputError("", "", "max_frames", fmt::format("{} is negative (−1 or omitted: all frames)", settings.max_frames));
-  // The output must never replace what it reads: the dataset, the ONNX model.
-  StagedDirectory staged(out, settings.overwrite, "run", {dataset_dir, options.onnx.model});
-  fs::create_directories(staged.staging() / "clouds");
-  pipeline::SensorRig rig{ds.info().T_B_L, ds.info().T_B_C, ds.info().camera};
-  // Boxes on disk: detections/ (3D) and detections_2d/ (2D), whichever the file detector finds;
-  // detector_2d file insists on the 2D directory.
-  std::vector<std::pair<int, double>> frame_t0;
-  for (const FrameRecord& f : ds.frames()) frame_t0.emplace_back(f.frame, f.t0);
-  const double period = 1.0 / ds.info().frame_rate_hz;
+namespace {
+
+// The dataset directory of SPEC §6 as a FrameSource: its times are already relative.
+class DatasetSource : public FrameSource {
+ public:
+  explicit DatasetSource(const fs::path& dir)
+      : ds_(Dataset::Open(dir)), rig_{ds_.info().T_B_L, ds_.info().T_B_C, ds_.info().camera} {}
+  const Dataset& dataset() const { return ds_; }
+  size_t size() const override { return ds_.frames().size(); }
+  const pipeline::SensorRig& rig() const override { return rig_; }
+  const PoseStream& poses() const override { return ds_.poses(); }
+  double frame_rate_hz() const override { return ds_.info().frame_rate_hz; }
+  int64_t time_origin_ns() const override { return 0; }
+  std::pair<double, double> Span(size_t k) const override { return {ds_.frames()[k].t0, ds_.frames()[k].t1}; }
+  SourceFrame Load(size_t k, bool with_image) override {
+    const FrameRecord& f = ds_.frames()[k];
+    SourceFrame s;
+    s.frame = f.frame;
+    s.t0 = f.t0;
+    s.t1 = f.t1;
+    s.image_t = f.t0;   // the simulator's camera exposes at the frame start
+    s.where = (ds_.dir() / f.lidar).string() + ": frame " + std::to_string(f.frame);
+    s.cloud = ds_.LoadCloud(k);
+    if (s.cloud.empty()) throw InputError((ds_.dir() / f.lidar).string(), "frame " + std::to_string(f.frame), "", "empty frame");
+    if (with_image && !f.image.empty()) {
+      // A missing, corrupt or wrong-size image degrades this frame to lidar only: counted, listed.
+      try {
+        s.image = ds_.LoadImage(k);
+      } catch (const InputError& e) {
+        spdlog::warn("frame {}: camera image not used: {}", f.frame, e.what());
+        ++image_counts[e.field() == "image_size" ? "image_wrong_size" : "image_unreadable"];
+        image_errors.push_back({{"frame", f.frame}, {"error", e.what()}});
+      }
+    }
+    return s;
+  }
+  nlohmann::ordered_json Describe() const override { return {{"kind", "dataset"}}; }
+  std::map<std::string, int> image_counts;
+  nlohmann::ordered_json image_errors = nlohmann::ordered_json::array();
+
+ private:
+  Dataset ds_;
+  pipeline::SensorRig rig_;
+};
+
+nlohmann::ordered_json Stats(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  double mean = 0;
+  for (double x : v) mean += x;
+  mean /= static_cast<double>(v.size());
+  return nlohmann::ordered_json{{"mean_ms", mean},
+                                {"median_ms", v[v.size() / 2]},
+                                {"p95_ms", v[std::min(v.size() - 1, static_cast<size_t>(0.95 * v.size()))]}};
+}
+
+// What the detectors may need besides the frames, read once: the truth (oracle) and boxes on disk
+// (file) exist only for dataset directories; the ONNX model's bytes for any input.
+struct DetectorFiles {
   std::map<int, std::vector<detect::CornerBox>> boxes;
-  std::map<int, std::string> bad_detection_frames;   // frame → why its detection file was unreadable
   Detection2dDirectory boxes_2d;
-  const PoseStream poses = ego::SmoothPoses(ds.poses(), options.ego.smoothing_window_s);
-  pipeline::DetectorInputs det_inputs;
-  det_inputs.truth = &ds.gt_objects();
-  det_inputs.poses = &poses;
-  det_inputs.T_B_L = ds.info().T_B_L;
-  det_inputs.has_camera = ds.info().camera.has_value();
-  const bool file = options.detector == "file";
-  if (file && (fs::is_directory(ds.dir() / "detections") || !fs::is_directory(ds.dir() / "detections_2d"))) {
-    boxes = ReadDetectionDirectory(ds.dir() / "detections", frame_t0, period, &bad_detection_frames);
-    det_inputs.boxes = &boxes;
-  }
-  if (options.detector_2d == "file" || (file && fs::is_directory(ds.dir() / "detections_2d"))) {
-    boxes_2d = ReadDetection2dDirectory(ds.dir() / "detections_2d", frame_t0, period);
-    det_inputs.boxes_2d = &boxes_2d.boxes;
-    bad_detection_frames.insert(boxes_2d.bad_frames.begin(), boxes_2d.bad_frames.end());
-  }
+  std::map<int, std::string> bad_frames;   // frame → why its detection file was unreadable
   std::vector<unsigned char> onnx_model;
+};
+
+pipeline::DetectorInputs ReadDetectorInputs(const DatasetSource* dataset, const pipeline::PipelineOptions& options, double period,
+                                            const PoseStream& poses, const pipeline::SensorRig& rig, DetectorFiles& files) {
+  pipeline::DetectorInputs in;
+  in.poses = &poses;
+  in.T_B_L = rig.T_B_L;
+  in.has_camera = rig.camera.has_value();
+  if (dataset) {
+    const Dataset& ds = dataset->dataset();
+    in.truth = &ds.gt_objects();
+    // Boxes on disk: detections/ (3D) and detections_2d/ (2D), whichever the file detector finds;
+    // detector_2d file insists on the 2D directory.
+    std::vector<std::pair<int, double>> frame_t0;
+    for (const FrameRecord& f : ds.frames()) frame_t0.emplace_back(f.frame, f.t0);
+    const bool file = options.detector == "file";
+    if (file && (fs::is_directory(ds.dir() / "detections") || !fs::is_directory(ds.dir() / "detections_2d"))) {
+      files.boxes = ReadDetectionDirectory(ds.dir() / "detections", frame_t0, period, &files.bad_frames);
+      in.boxes = &files.boxes;
+    }
+    if (options.detector_2d == "file" || (file && fs::is_directory(ds.dir() / "detections_2d"))) {
+      files.boxes_2d = ReadDetection2dDirectory(ds.dir() / "detections_2d", frame_t0, period);
+      in.boxes_2d = &files.boxes_2d.boxes;
+      files.bad_frames.insert(files.boxes_2d.bad_frames.begin(), files.boxes_2d.bad_frames.end());
+    }
+  }
   if (options.detector == "onnx" || options.detector_2d == "onnx") {
     if (options.onnx.model.empty()) throw InputError("", "", "onnx.model", "the onnx detector needs a model: --onnx-model PATH");
-    onnx_model = ReadBinaryFile(options.onnx.model, "onnx.model");
-    det_inputs.onnx_model = &onnx_model;
+    files.onnx_model = ReadBinaryFile(options.onnx.model, "onnx.model");
+    in.onnx_model = &files.onnx_model;
   }
-  pipeline::Pipeline pipe(options, rig, &poses, pipeline::MakeDetector(options, det_inputs));
-  std::map<std::string, int> counters;
-  if (boxes_2d.unmatched_files > 0) counters["detections_2d_files_without_frame"] = boxes_2d.unmatched_files;
-  const bool needs_image = options.method == "fusion" || options.detector == "onnx" || options.detector_2d == "onnx";
+  return in;
+}
 
+// The input as a frame stream: a dataset directory, or one or more .bag files of one recording.
+std::unique_ptr<FrameSource> OpenSource(const std::vector<std::string>& inputs, const pipeline::PipelineOptions& options,
+                                        const RunSettings& settings, DatasetSource** dataset) {
+  if (inputs.empty()) throw InputError("", "", "", "no input given");
+  const bool bags = std::all_of(inputs.begin(), inputs.end(), [](const std::string& p) { return IsBagPath(p); });
+  if (!bags && (inputs.size() > 1 || !fs::is_directory(inputs.front())))
+    throw InputError(inputs.front(), "", "",
+                     fs::exists(inputs.front()) ? "not a dataset directory or a .bag file (several inputs must all be .bag files)"
+                                                : "does not exist");
+  *dataset = nullptr;
+  if (bags) {
+    if (options.detector == "oracle" || options.detector == "file" || options.detector_2d == "file")
+      throw std::invalid_argument("detector '" + options.detector + (options.detector_2d == "file" ? "' / detector_2d 'file'" : "'") +
+                                  " needs a dataset directory (ground truth or detections/); on a bag use --detector cluster or onnx");
+    return OpenBags(inputs, settings.bag);
+  }
+  auto d = std::make_unique<DatasetSource>(inputs.front());
+  *dataset = d.get();
+  return d;
+}
+
+// What the frame loop gathers for run.json.
+struct RunRecord {
   std::string tracks = TracksCsvHeader();
   std::map<std::string, std::vector<double>> stage_ms;
   std::vector<double> frame_ms;
+  std::map<std::string, int> counters;
   nlohmann::ordered_json skipped = nlohmann::ordered_json::array();
-  nlohmann::ordered_json image_errors = nlohmann::ordered_json::array();
   RunSummary summary;
-  const size_t n = settings.max_frames >= 0 ? std::min<size_t>(ds.frames().size(), settings.max_frames) : ds.frames().size();
-  Progress progress("run " + options.method, n, settings.progress);
-  for (size_t k = 0; k < n; ++k) {
-    const FrameRecord& f = ds.frames()[k];
-    ThrowIfInterrupted();
-    try {
-      // A detection file that did not parse costs its frame (the boxes it should have given are unknown).
-      if (const auto bad = bad_detection_frames.find(f.frame); bad != bad_detection_frames.end())
-        throw InputError((ds.dir() / "detections").string(), "frame " + std::to_string(f.frame), "detections", bad->second);
-      const PointCloud cloud = ds.LoadCloud(k);
-      if (cloud.empty()) throw InputError((ds.dir() / f.lidar).string(), "frame " + std::to_string(f.frame), "", "empty frame");
-      if (!ds.poses().Covers(f.t0, f.t1))
-        throw InputError((ds.dir() / "poses.csv").string(), "frame " + std::to_string(f.frame), "t",
-                         fmt::format("poses do not cover the frame [{:.6f}, {:.6f}] (poses span [{:.6f}, {:.6f}])", f.t0,
-                                     f.t1, ds.poses().begin_time(), ds.poses().end_time()));
-      cv::Mat image;
-      if (needs_image && !f.image.empty()) {
-        // A missing or corrupt image degrades this frame to lidar only; it is counted, not fatal.
-        try {
-          image = ds.LoadImage(k);
-        } catch (const InputError& e) {
-          spdlog::warn("frame {}: camera image not used: {}", f.frame, e.what());
-          ++counters[e.field() == "image_size" ? "image_wrong_size" : "image_unreadable"];
-          image_errors.push_back({{"frame", f.frame}, {"error", e.what()}});
-        }
-      }
-      const auto t_start = std::chrono::steady_clock::now();
-      pipeline::FrameInput in{f.frame, f.t0, f.t1, &cloud, image.empty() ? nullptr : &image};
-      const pipeline::FrameResult r = pipe.Process(in);
-      for (const auto& [name, c] : r.counters) counters[name] += c;
-      frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
-      for (const auto& [stage, ms] : r.stage_ms) stage_ms[stage].push_back(ms);
-      tracks += TracksCsvRows(r);
-      WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r);
-      ++summary.frames_processed;
-    } catch (const InputError& e) {
-      if (settings.strict) throw;
-      spdlog::warn("skipping frame {}: {}", f.frame, e.what());
-      skipped.push_back({{"frame", f.frame}, {"error", e.what()}});
-      ++summary.frames_skipped;
-    }
-    progress.Update(k + 1);
-  }
-  if (summary.frames_processed == 0)
-    throw InputError(dataset_dir.string(), "", "", fmt::format("no frame could be processed ({} skipped)", summary.frames_skipped));
-  WriteTextAtomic(staged.staging() / "tracks.csv", tracks);
+};
 
-  auto stats = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    double mean = 0;
-    for (double x : v) mean += x;
-    mean /= static_cast<double>(v.size());
-    return nlohmann::ordered_json{{"mean_ms", mean},
-                                  {"median_ms", v[v.size() / 2]},
-                                  {"p95_ms", v[std::min(v.size() - 1, static_cast<size_t>(0.95 * v.size()))]}};
-  };
+void WriteRunJson(const fs::path& path, const std::vector<std::string>& inputs, bool bags, const FrameSource& source,
+                  const DatasetSource* dataset, const pipeline::PipelineOptions& options, const RunSettings& settings,
+                  RunRecord& rec) {
   nlohmann::ordered_json j;
   j["tool"] = "lidvel";
   j["version"] = LIDVEL_VERSION;
-  j["dataset"] = settings.recorded_dataset.empty() ? fs::absolute(dataset_dir).string() : settings.recorded_dataset;
+  if (bags) {
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const std::string& b : inputs) list.push_back(fs::absolute(b).string());
+    j["dataset"] = list;
+  } else {
+    j["dataset"] = settings.recorded_dataset.empty() ? fs::absolute(inputs.front()).string() : settings.recorded_dataset;
+  }
+  j["input"] = source.Describe();
   j["options"] = nlohmann::ordered_json::parse(pipeline::OptionsJson(options));
-  j["frames"] = {{"total", ds.frames().size()}, {"processed", summary.frames_processed}, {"skipped", summary.frames_skipped}};
-  j["skipped"] = skipped;
-  j["image_errors"] = image_errors;
-  j["camera"] = counters;
+  j["frames"] = {{"total", source.size()}, {"processed", rec.summary.frames_processed}, {"skipped", rec.summary.frames_skipped}};
+  j["skipped"] = rec.skipped;
+  if (dataset)
+    for (const auto& [name, c] : dataset->image_counts) rec.counters[name] = c;
+  j["camera"] = rec.counters;
+  j["image_errors"] = dataset ? dataset->image_errors : nlohmann::ordered_json::array();
   nlohmann::ordered_json timing;
-  for (const auto& [stage, v] : stage_ms) timing[stage] = stats(v);
-  timing["frame"] = stats(frame_ms);
+  for (const auto& [stage, v] : rec.stage_ms) timing[stage] = Stats(v);
+  timing["frame"] = Stats(rec.frame_ms);
   j["time_per_stage"] = timing;
-  summary.mean_frame_ms = timing["frame"]["mean_ms"].get<double>();
+  rec.summary.mean_frame_ms = timing["frame"]["mean_ms"].get<double>();
   // Error texts quote the input's bytes, which need not be UTF-8: replaced, not a failed run.
-  WriteTextAtomic(staged.staging() / "run.json", j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
+  WriteTextAtomic(path, j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
+}
+
+}  // namespace
+
+std::string AbsoluteTimeText(int64_t origin_ns, double t_rel_s) {
+  const int64_t ns = origin_ns + static_cast<int64_t>(std::llround(t_rel_s * 1e9));
+  const int64_t s = ns >= 0 ? ns / 1000000000 : -((-ns + 999999999) / 1000000000);
+  return fmt::format("{}.{:09d}", s, ns - s * 1000000000);
+}
+
+RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out, const pipeline::PipelineOptions& options,
+                    const RunSettings& settings) {
+  pipeline::ValidateOptions(options);
+  if (settings.max_frames < -1)
+    throw InputError("", "", "max_frames", fmt::format("{} is negative (−1 or omitted: all frames)", settings.max_frames));
+  DatasetSource* dataset = nullptr;
+  const std::unique_ptr<FrameSource> source = OpenSource(inputs, options, settings, &dataset);
+  const bool bags = dataset == nullptr;
+  // The output must never replace what it reads: the inputs, the ONNX model.
+  std::vector<fs::path> read(inputs.begin(), inputs.end());
+  read.push_back(options.onnx.model);
+  StagedDirectory staged(out, settings.overwrite, "run", read);
+  fs::create_directories(staged.staging() / "clouds");
+  const pipeline::SensorRig rig = source->rig();
+  const PoseStream poses = ego::SmoothPoses(source->poses(), options.ego.smoothing_window_s);
+  DetectorFiles files;
+  const pipeline::DetectorInputs det_inputs = ReadDetectorInputs(dataset, options, 1.0 / source->frame_rate_hz(), poses, rig, files);
+  pipeline::Pipeline pipe(options, rig, &poses, pipeline::MakeDetector(options, det_inputs));
+  RunRecord rec;
+  if (files.boxes_2d.unmatched_files > 0) rec.counters["detections_2d_files_without_frame"] = files.boxes_2d.unmatched_files;
+  const bool needs_image = options.method == "fusion" || options.detector == "onnx" || options.detector_2d == "onnx";
+  std::unique_ptr<ResultBagWriter> result_bag;
+  if (bags && settings.result_bag)
+    result_bag = std::make_unique<ResultBagWriter>(staged.staging() / "result.bag", source->time_origin_ns());
+  const size_t n = settings.max_frames >= 0 ? std::min<size_t>(source->size(), settings.max_frames) : source->size();
+  Progress progress("run " + options.method, n, settings.progress);
+  for (size_t k = 0; k < n; ++k) {
+    ThrowIfInterrupted();
+    const auto [t0, t1] = source->Span(k);
+    try {
+      SourceFrame f = source->Load(k, needs_image);
+      // A detection file that did not parse costs its frame (the boxes it should have given are unknown).
+      if (const auto bad = files.bad_frames.find(f.frame); bad != files.bad_frames.end())
+        throw InputError(f.where, "frame " + std::to_string(f.frame), "detections", bad->second);
+      if (!source->poses().Covers(f.t0, f.t1))
+        throw InputError(f.where, "", "t",
+                         fmt::format("poses do not cover the frame [{:.6f}, {:.6f}] s (poses span [{:.6f}, {:.6f}] s)", f.t0,
+                                     f.t1, source->poses().begin_time(), source->poses().end_time()));
+      const auto t_start = std::chrono::steady_clock::now();
+      pipeline::FrameInput in{f.frame, f.t0, f.t1, &f.cloud, f.image.empty() ? nullptr : &f.image};
+      const pipeline::FrameResult r = pipe.Process(in);
+      for (const auto& [name, c] : r.counters) rec.counters[name] += c;
+      rec.frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
+      for (const auto& [stage, ms] : r.stage_ms) rec.stage_ms[stage].push_back(ms);
+      rec.tracks += TracksCsvRows(r, source->time_origin_ns());
+      WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r);
+      // The cloud before the object correction: ego-motion undistortion only (SPEC §3 step 1).
+      if (result_bag) result_bag->Write(r, ego::ToWorld(f.cloud, f.t0, f.t1, poses, rig.T_B_L, options.ego), poses.At(r.t_ref));
+      ++rec.summary.frames_processed;
+    } catch (const InputError& e) {
+      if (settings.strict) throw;
+      spdlog::warn("skipping frame {}: {}", k, e.what());
+      rec.skipped.push_back({{"frame", k}, {"t0", AbsoluteTimeText(source->time_origin_ns(), t0)}, {"error", e.what()}});
+      ++rec.summary.frames_skipped;
+    }
+    progress.Update(k + 1);
+  }
+  if (rec.summary.frames_processed == 0)
+    throw InputError(inputs.front(), "", "", fmt::format("no frame could be processed ({} skipped)", rec.summary.frames_skipped));
+  WriteTextAtomic(staged.staging() / "tracks.csv", rec.tracks);
+  if (result_bag) result_bag->Close();
+  WriteRunJson(staged.staging() / "run.json", inputs, bags, *source, dataset, options, settings, rec);
   staged.Commit();
-  return summary;
+  return rec.summary;
+}
+
+RunSummary RunDataset(const fs::path& dataset, const fs::path& out, const pipeline::PipelineOptions& options,
+                      const RunSettings& settings) {
+  return RunInput({dataset.string()}, out, options, settings);
 }
 
 }  // namespace lidvel::io
