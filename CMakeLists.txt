@@ -31,7 +31,7 @@ find_package(benchmark REQUIRED)
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS
   src/common/*.cpp src/geometry/*.cpp src/ego/*.cpp src/detect/*.cpp src/velocity/*.cpp
   src/fusion/*.cpp src/track/*.cpp src/undistort/*.cpp src/eval/*.cpp src/sim/*.cpp
-  src/io/*.cpp src/pipeline/*.cpp)
+  src/io/*.cpp src/pipeline/*.cpp src/odometry/*.cpp)
 # The scenario library, embedded so that `lidvel suite library` and `lidvel demo` work from any
 # directory: scenarios/*.yaml become strings in a generated source.
 file(GLOB SCENARIO_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scenarios/*.yaml)

@@ -46,6 +46,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"none", "file", "onnx"}));
   run->add_option("--onnx-model", options.onnx.model, "YOLO-style ONNX model (onnx.model)");
   run->add_option("--max-frames", settings.max_frames, "process only the first N frames");
+  std::string ego_source;
+  run->add_option("--ego", ego_source, "ego-motion source (ego.source): the INS poses or the lidar odometry")
+      ->check(CLI::IsMember({"ins", "odometry"}));
   run->add_flag("--strict", settings.strict, "stop at the first bad frame instead of skipping it");
   run->add_flag("--overwrite", settings.overwrite, "replace an existing output directory");
 
@@ -92,6 +95,8 @@ int main(int argc, char** argv) {
         if (run->count("--detector-2d") > 0) options.detector_2d = given.detector_2d;
         if (run->count("--onnx-model") > 0) options.onnx.model = given.onnx.model;
       }
+      if (!ego_source.empty())
+        options.ego.source = ego_source == "odometry" ? ego::EgoOptions::Source::kOdometry : ego::EgoOptions::Source::kIns;
       settings.progress = !quiet;
       const io::RunSummary s = io::RunDataset(dataset, run_out, options, settings);
       std::printf("run written to %s: %d frames processed, %d skipped, %.1f ms per frame\n", run_out.c_str(),
@@ -104,6 +109,7 @@ int main(int argc, char** argv) {
       io::WriteTextAtomic(path, io::MetricsJson(evals).dump(2) + "\n");
       io::WriteTextAtomic(std::filesystem::path(path).parent_path() / "records.csv", io::RecordsCsv(evals));
       std::printf("%s", io::MetricsTable(evals).c_str());
+      std::printf("\nego-motion, relative pose error over 10 m segments (KITTI metric):\n%s", io::EgoTable(evals).c_str());
       std::printf("metrics written to %s\n", path.c_str());
     } else if (*suite || *demo) {
       io::SuiteSettings ss;

@@ -7,6 +7,9 @@
 namespace lidvel::ego {
 
 struct EgoOptions {
+  // ins: the dataset's poses.csv. odometry: the lidar odometry (src/odometry/), world = the body
+  // frame at the first frame's start; a dataset without poses.csv uses it whatever this says.
+  enum class Source { kIns, kOdometry } source = Source::kIns;
   // per_point: T_W_B(t_i) interpolated between the bracketing INS samples.
   // frame_constant_velocity: the paper's model, one constant velocity between T_W_B(t0), T_W_B(t1).
   enum class Model { kPerPoint, kFrameConstantVelocity } model = Model::kPerPoint;

@@ -18,6 +18,15 @@ PoseStream::PoseStream(std::vector<StampedPose> samples) : samples_(std::move(sa
                                    i, samples_[i].t, i - 1, samples_[i - 1].t));
 }
 
+void PoseStream::Append(const std::vector<StampedPose>& more) {
+  for (const StampedPose& p : more) {
+    if (!samples_.empty() && !(p.t > samples_.back().t))
+      throw RangeError(fmt::format("pose stream: appended sample at t={:.9f} is not after the last at t={:.9f}", p.t,
+                                   samples_.back().t));
+    samples_.push_back(p);
+  }
+}
+
 bool PoseStream::Covers(double t) const {
   return !samples_.empty() && t >= samples_.front().t - kTimeEpsilon &&
          t <= samples_.back().t + kTimeEpsilon;

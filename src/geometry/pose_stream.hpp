@@ -18,6 +18,10 @@ class PoseStream {
   PoseStream() = default;
   explicit PoseStream(std::vector<StampedPose> samples);  // throws if times are not increasing
 
+  // Extends the stream (a pose source that grows frame by frame, the odometry): the samples must
+  // be in time order and after the last one (RangeError otherwise).
+  void Append(const std::vector<StampedPose>& samples);
+
   bool Covers(double t) const;
   bool Covers(double t_begin, double t_end) const { return Covers(t_begin) && Covers(t_end); }
   Iso3 At(double t) const;  // throws RangeError outside [front, back]

@@ -60,6 +60,46 @@ std::vector<StampedPose> ReadPosesCsv(const std::string& path) {
   return out;
 }
 
+namespace {
+// Plausibility bounds of imu.csv: a vehicle turns far below 35 rad/s (2000 °/s, the BMI088's
+// largest range) and feels far below 16 g (its accelerometer's); a rate in °/s or a force in g
+// mislabelled as SI shows up as a dead-still or a ~10× off reading, not as these.
+constexpr double kMaxImuRate_rps = 35.0;
+constexpr double kMaxImuForce_mps2 = 160.0;
+}  // namespace
+
+std::string ImuCsv(const std::vector<odometry::ImuSample>& imu) {
+  std::string out = "t,wx,wy,wz,ax,ay,az\n";
+  for (const auto& s : imu)
+    out += fmt::format("{:.9f},{:.9f},{:.9f},{:.9f},{:.6f},{:.6f},{:.6f}\n", s.t, s.gyro.x(), s.gyro.y(), s.gyro.z(), s.accel.x(),
+                       s.accel.y(), s.accel.z());
+  return out;
+}
+
+std::vector<odometry::ImuSample> ReadImuCsv(const std::string& path) {
+  CsvReader csv(path, {"t", "wx", "wy", "wz", "ax", "ay", "az"});
+  std::vector<odometry::ImuSample> out;
+  while (csv.Next()) {
+    odometry::ImuSample s;
+    s.t = csv.Number("t");
+    s.gyro = Vec3(csv.Number("wx"), csv.Number("wy"), csv.Number("wz"));
+    s.accel = Vec3(csv.Number("ax"), csv.Number("ay"), csv.Number("az"));
+    for (int k = 0; k < 3; ++k) {
+      const char* w[3] = {"wx", "wy", "wz"};
+      const char* a[3] = {"ax", "ay", "az"};
+      if (std::abs(s.gyro[k]) > kMaxImuRate_rps)
+        throw InputError(path, csv.Where(), w[k], fmt::format("angular rate {:.6g} rad/s is beyond ±{} rad/s (degrees instead of radians?)", s.gyro[k], kMaxImuRate_rps));
+      if (std::abs(s.accel[k]) > kMaxImuForce_mps2)
+        throw InputError(path, csv.Where(), a[k], fmt::format("acceleration {:.6g} m/s² is beyond ±{} m/s²", s.accel[k], kMaxImuForce_mps2));
+    }
+    if (!out.empty() && !(s.t > out.back().t))
+      throw InputError(path, csv.Where(), "t", fmt::format("time {:.9f} is not after the previous row's {:.9f}", s.t, out.back().t));
+    out.push_back(s);
+  }
+  if (out.size() < 2) throw InputError(path, "", "", "fewer than two IMU samples");
+  return out;
+}
+
 Box3 ReadBoxColumns(const CsvReader& csv) {
   Box3 b;
   b.bottom_center = Vec3(csv.Number("x"), csv.Number("y"), csv.Number("z"));
@@ -130,7 +170,9 @@ Dataset Dataset::Open(const fs::path& dir) {
     d.frames_.push_back(f);
   }
   if (d.frames_.empty()) throw InputError(frames_path, "", "", "no frames");
-  d.poses_ = PoseStream(ReadPosesCsv((dir / "poses.csv").string()));
+  // Without poses.csv the run takes its ego-motion from the lidar odometry (SPEC §9).
+  if (fs::exists(dir / "poses.csv")) d.poses_ = PoseStream(ReadPosesCsv((dir / "poses.csv").string()));
+  if (fs::exists(dir / "imu.csv")) d.imu_ = ReadImuCsv((dir / "imu.csv").string());
 
   if (fs::exists(dir / "gt" / "ego.csv")) d.gt_ego_ = PoseStream(ReadPosesCsv((dir / "gt" / "ego.csv").string()));
   if (fs::exists(dir / "gt" / "objects.csv")) d.gt_objects_ = ReadObjectsCsv((dir / "gt" / "objects.csv").string());
@@ -240,6 +282,10 @@ void DatasetWriter::WriteFrame(int frame, double t0, double t1, const PointCloud
 
 void DatasetWriter::WritePoses(const std::vector<StampedPose>& poses) {
   WriteTextAtomic(staged_.staging() / "poses.csv", PosesCsv(poses));
+}
+
+void DatasetWriter::WriteImu(const std::vector<odometry::ImuSample>& imu) {
+  WriteTextAtomic(staged_.staging() / "imu.csv", ImuCsv(imu));
 }
 
 void DatasetWriter::WriteGroundTruth(const std::vector<StampedPose>& ego, const std::vector<ObjectState>& objects) {

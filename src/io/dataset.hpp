@@ -12,6 +12,7 @@
 #include "geometry/point_cloud.hpp"
 #include "geometry/pose_stream.hpp"
 #include "io/files.hpp"
+#include "odometry/imu.hpp"
 
 namespace lidvel::io {
 
@@ -39,7 +40,8 @@ class Dataset {
   const fs::path& dir() const { return dir_; }
   const DatasetInfo& info() const { return info_; }
   const std::vector<FrameRecord>& frames() const { return frames_; }
-  const PoseStream& poses() const { return poses_; }
+  const PoseStream& poses() const { return poses_; }   // empty when the dataset has no poses.csv
+  const std::vector<odometry::ImuSample>& imu() const { return imu_; }   // empty without imu.csv
 
   // Validated frame: finite coordinates, times inside [0, t1 − t0) and non-decreasing.
   PointCloud LoadCloud(size_t i) const;
@@ -56,6 +58,7 @@ class Dataset {
   std::vector<FrameRecord> frames_;
   PoseStream poses_, gt_ego_;
   std::vector<ObjectState> gt_objects_;
+  std::vector<odometry::ImuSample> imu_;
 };
 
 class DatasetWriter {
@@ -65,6 +68,7 @@ class DatasetWriter {
   void WriteFrame(int frame, double t0, double t1, const PointCloud& cloud_lidar,
                   const std::vector<int32_t>* labels, const cv::Mat* image);
   void WritePoses(const std::vector<StampedPose>& poses);
+  void WriteImu(const std::vector<odometry::ImuSample>& imu);
   void WriteGroundTruth(const std::vector<StampedPose>& ego, const std::vector<ObjectState>& objects);
   void Commit();   // frames.csv, then the directory moves in place
   const fs::path& staging() const { return staged_.staging(); }
@@ -76,6 +80,10 @@ class DatasetWriter {
 
 std::string PosesCsv(const std::vector<StampedPose>& poses);
 std::vector<StampedPose> ReadPosesCsv(const std::string& path);
+// imu.csv (t,wx,wy,wz,ax,ay,az; rad/s, m/s², body frame): times strictly increasing, every value
+// finite, rates and forces within what a vehicle IMU can report (a gross unit error is caught).
+std::string ImuCsv(const std::vector<odometry::ImuSample>& imu);
+std::vector<odometry::ImuSample> ReadImuCsv(const std::string& path);
 std::vector<ObjectState> ReadObjectsCsv(const std::string& path);
 class CsvReader;
 // The box columns x y z yaw l w h of the current row (gt/objects.csv, tracks.csv).

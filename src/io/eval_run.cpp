@@ -44,12 +44,41 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
   if (ego_model == "frame_constant_velocity") ego_opts.model = ego::EgoOptions::Model::kFrameConstantVelocity;
   // The raw cloud as the run saw it: the same pose smoothing (runs written before the option: none).
   const auto& ego_json = run["options"]["ego"];
-  const PoseStream poses =
-      ego::SmoothPoses(ds.poses(), ego_json.contains("smoothing_window_s") ? ego_json["smoothing_window_s"].get<double>() : 0.0);
+  if (run.contains("ego") && run["ego"].contains("source")) ev.ego_source = run["ego"]["source"].get<std::string>();
+  const bool odometry = ev.ego_source == "odometry";
+  const fs::path ego_csv = run_dir / "ego.csv";
+  if (odometry && !fs::exists(ego_csv)) throw InputError(ego_csv.string(), "", "", "an odometry run must hold its poses (ego.csv)");
+  std::optional<PoseStream> run_poses;
+  if (fs::exists(ego_csv)) run_poses = PoseStream(ReadPosesCsv(ego_csv.string()));
+  // An odometry run's world is the body frame at its first pose; the truth's world is the
+  // scenario's. The run is carried into the truth's world by the one transform that makes its
+  // first pose the true one: whatever drifts after that counts as error.
+  Iso3 T_gt_run = Iso3::Identity();
+  if (odometry) T_gt_run = ds.gt_ego().At(run_poses->begin_time()) * run_poses->samples().front().T.inverse();
+  PoseStream poses;
+  if (odometry) {
+    std::vector<StampedPose> aligned = run_poses->samples();
+    for (StampedPose& p : aligned) p.T = T_gt_run * p.T;
+    poses = PoseStream(std::move(aligned));
+  } else {
+    poses = ego::SmoothPoses(ds.poses(), ego_json.contains("smoothing_window_s") ? ego_json["smoothing_window_s"].get<double>() : 0.0);
+  }
+  const Mat3 R_gt_run = T_gt_run.linear();
 
   const Trajectories truth(ds.gt_objects());
   std::map<int, std::vector<TrackRow>> tracks_by_frame;
-  for (const TrackRow& r : ReadTracksCsv((run_dir / "tracks.csv").string())) tracks_by_frame[r.frame].push_back(r);
+  for (TrackRow r : ReadTracksCsv((run_dir / "tracks.csv").string())) {
+    if (odometry) {
+      r.box.bottom_center = T_gt_run * r.box.bottom_center;
+      r.box.yaw = WrapAngle(r.box.yaw + YawOf(R_gt_run));
+      r.refit.bottom_center = T_gt_run * r.refit.bottom_center;
+      r.refit.yaw = WrapAngle(r.refit.yaw + YawOf(R_gt_run));
+      r.velocity = R_gt_run * r.velocity;
+      r.covariance = R_gt_run * r.covariance * R_gt_run.transpose();
+    }
+    tracks_by_frame[r.frame].push_back(r);
+  }
+  std::vector<Iso3> ego_est, ego_gt;
 
   struct PerObject {
     eval::ObjectSummary summary;
@@ -64,6 +93,10 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
     const fs::path cloud_path = run_dir / "clouds" / (FrameName(f.frame) + ".pcd");
     if (!fs::exists(cloud_path)) continue;  // skipped by the run
     const double t_ref = reference == "frame_end" ? f.t1 : reference == "camera" ? f.t0 + cam_offset : f.t0;
+    if (run_poses && run_poses->Covers(f.t0)) {
+      ego_est.push_back(run_poses->At(f.t0));
+      ego_gt.push_back(ds.gt_ego().At(f.t0));
+    }
     const PointCloud raw = ego::ToWorld(ds.LoadCloud(k), f.t0, f.t1, poses, ds.info().T_B_L, ego_opts);
     const std::vector<int32_t> labels = ds.LoadLabels(k);
     if (labels.size() != raw.size())
@@ -74,7 +107,7 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
     std::vector<int32_t> point_track(raw.size(), -1);
     for (size_t i = 0; i < cc.xyz.size(); ++i) {
       if (cc.index[i] >= raw.size()) throw InputError(cloud_path.string(), "point " + std::to_string(i), "index", "out of range");
-      corrected[cc.index[i]] = cc.xyz[i];
+      corrected[cc.index[i]] = odometry ? Vec3(T_gt_run * cc.xyz[i]) : cc.xyz[i];
       point_track[cc.index[i]] = cc.track[i];
     }
     const Vec3 sensor = (ds.gt_ego().At(f.t0) * ds.info().T_B_L).translation();
@@ -164,6 +197,7 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
     for (const auto& row : frame_tracks)
       if (row.corrected && !matched_tracks.count(row.track_id)) ++ev.tracking.false_positives;
   }
+  if (ego_est.size() >= 2) ev.ego_rpe = eval::SegmentRelativePoseError(ego_est, ego_gt);
   for (auto& [id, po] : objects) {
     po.summary.crisp_raw = eval::WindowedCrispness(po.raw, o.crispness);
     po.summary.crisp_corrected = eval::WindowedCrispness(po.corrected, o.crispness);
@@ -207,6 +241,12 @@ nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, cons
                         {"false_positives", e->tracking.false_positives}, {"id_switches", e->tracking.id_switches},
                         {"mota", e->tracking.mota()}};
       sj["time_per_stage"] = e->timing;
+      sj["ego"] = {{"source", e->ego_source}};
+      if (e->ego_rpe)
+        sj["ego"]["relative_pose_error_10m"] = {{"segments", e->ego_rpe->segments},
+                                                {"translation_pct", e->ego_rpe->translation_pct},
+                                                {"max_translation_pct", e->ego_rpe->max_translation_pct},
+                                                {"rotation_deg_per_m", e->ego_rpe->rotation_deg_per_m}};
       m["scenarios"][e->scenario] = sj;
       all.insert(all.end(), e->records.begin(), e->records.end());
       objs.insert(objs.end(), e->objects.begin(), e->objects.end());
@@ -247,6 +287,17 @@ std::string MetricsTable(const std::vector<RunEvaluation>& evals, const EvalOpti
                      e.scenario.substr(0, 22), e.method, sm.n, sm.v_rmse, sm.v_median, sm.v_rmse_radial, sm.v_rmse_tangential,
                      100 * sm.mpe, 100 * sm.mpe_raw, 100 * sm.cde, sm.nees, c.raw, c.corrected, c.truth,
                      100 * c.distance_error, sm.iou, e.tracking.id_switches);
+  }
+  return s;
+}
+
+std::string EgoTable(const std::vector<RunEvaluation>& evals) {
+  std::string s = fmt::format("{:<22} {:<9} {:<9} {:>8} {:>8} {:>8} {:>9}\n", "scenario", "method", "ego", "segments",
+                              "RPE_t%", "max_t%", "RPE_deg/m");
+  for (const auto& e : evals) {
+    if (!e.ego_rpe) continue;
+    s += fmt::format("{:<22} {:<9} {:<9} {:>8} {:>8.3f} {:>8.3f} {:>9.4f}\n", e.scenario.substr(0, 22), e.method, e.ego_source,
+                     e.ego_rpe->segments, e.ego_rpe->translation_pct, e.ego_rpe->max_translation_pct, e.ego_rpe->rotation_deg_per_m);
   }
   return s;
 }

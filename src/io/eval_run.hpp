@@ -3,12 +3,14 @@
 // frame into the records of eval/metrics.
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "eval/crispness.hpp"
 #include "eval/metrics.hpp"
+#include "eval/relative_pose_error.hpp"
 
 namespace lidvel::io {
 
@@ -25,6 +27,9 @@ struct RunEvaluation {
   std::vector<eval::ObjectSummary> objects;
   eval::TrackingCounts tracking;
   nlohmann::json timing;            // run.json's time_per_stage
+  std::string ego_source = "ins";   // run.json's ego.source (runs written before it: ins)
+  // OUT/ego.csv against gt/ego.csv at the processed frames' starts (runs without ego.csv: none).
+  std::optional<eval::RelativePoseError> ego_rpe;
 };
 
 RunEvaluation EvaluateRun(const std::filesystem::path& dataset, const std::filesystem::path& run, const EvalOptions& o = {});
@@ -34,5 +39,7 @@ nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, cons
 // One row per matched (object, frame): the raw material of every summary.
 std::string RecordsCsv(const std::vector<RunEvaluation>& evals);
 std::string MetricsTable(const std::vector<RunEvaluation>& evals, const EvalOptions& o = {});
+// The ego-motion table: source and relative pose error per run.
+std::string EgoTable(const std::vector<RunEvaluation>& evals);
 
 }  // namespace lidvel::io

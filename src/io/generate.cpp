@@ -19,6 +19,7 @@ void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out,
   if (scenario.camera) info.camera = scenario.camera->intrinsics;
   writer.WriteInfo(info);
   writer.WritePoses(sim.InsPoses());
+  writer.WriteImu(sim.ImuSamples());
   writer.WriteGroundTruth(sim.TrueEgoPoses(), sim.GroundTruthObjects());
   Progress progress("simulate " + scenario.name, static_cast<size_t>(sim.frame_count()), options.progress);
   for (int k = 0; k < sim.frame_count(); ++k) {

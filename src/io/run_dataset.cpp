@@ -12,6 +12,7 @@
 #include "io/dataset.hpp"
 #include "io/detections_yaml.hpp"
 #include "io/run_output.hpp"
+#include "odometry/lidar_odometry.hpp"
 #include "pipeline/pipeline.hpp"
 #include <opencv2/core.hpp>
 
@@ -31,7 +32,16 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   const double period = 1.0 / ds.info().frame_rate_hz;
   std::map<int, std::vector<detect::CornerBox>> boxes;
   Detection2dDirectory boxes_2d;
-  const PoseStream poses = ego::SmoothPoses(ds.poses(), options.ego.smoothing_window_s);
+  // The ego-motion: the INS poses, smoothed, or the lidar odometry, whose stream grows by each
+  // frame's poses just before the pipeline takes that frame (SPEC §9).
+  const bool use_odometry = options.ego.source == ego::EgoOptions::Source::kOdometry || ds.poses().empty();
+  const std::string ego_reason = options.ego.source == ego::EgoOptions::Source::kOdometry ? "ego.source is odometry"
+                                                                                         : "the dataset has no poses.csv";
+  PoseStream poses = use_odometry ? PoseStream() : ego::SmoothPoses(ds.poses(), options.ego.smoothing_window_s);
+  std::optional<odometry::LidarOdometry> odo;
+  if (use_odometry) odo.emplace(options.odometry, ds.info().T_B_L);
+  nlohmann::ordered_json odo_stats = {{"frames", 0}, {"frames_with_imu", 0}, {"points_excluded", 0}, {"points_contradicted", 0}};
+  double first_t = 0, last_t = 0;
   pipeline::DetectorInputs det_inputs;
   det_inputs.truth = &ds.gt_objects();
   det_inputs.poses = &poses;
@@ -63,7 +73,7 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
     try {
       const PointCloud cloud = ds.LoadCloud(k);
       if (cloud.empty()) throw InputError((ds.dir() / f.lidar).string(), "frame " + std::to_string(f.frame), "", "empty frame");
-      if (!ds.poses().Covers(f.t0, f.t1))
+      if (!use_odometry && !poses.Covers(f.t0, f.t1))
         throw InputError((ds.dir() / "poses.csv").string(), "frame " + std::to_string(f.frame), "t",
                          fmt::format("poses do not cover the frame [{:.6f}, {:.6f}] (poses span [{:.6f}, {:.6f}])", f.t0,
                                      f.t1, ds.poses().begin_time(), ds.poses().end_time()));
@@ -78,11 +88,29 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
         }
       }
       const auto t_start = std::chrono::steady_clock::now();
+      double odometry_ms = 0;
+      if (odo) {
+        // The tracker's moving tracks, as it last left them, are kept out of the registration.
+        std::vector<odometry::MovingBox> moving;
+        for (const track::Track& tr : pipe.tracker().tracks())
+          if (tr.hits >= 2) moving.push_back({tr.kf.box(), tr.kf.velocity(), tr.kf.time()});
+        const odometry::FrameOdometry fo =
+            odo->RegisterFrame(cloud, f.t0, f.t1, ds.imu().empty() ? nullptr : &ds.imu(), moving);
+        poses.Append(fo.poses);
+        odo_stats["frames"] = odo_stats["frames"].get<int>() + 1;
+        odo_stats["frames_with_imu"] = odo_stats["frames_with_imu"].get<int>() + (fo.used_imu ? 1 : 0);
+        odo_stats["points_excluded"] = odo_stats["points_excluded"].get<int>() + fo.excluded;
+        odo_stats["points_contradicted"] = odo_stats["points_contradicted"].get<int>() + fo.contradicted;
+        odometry_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+      }
       pipeline::FrameInput in{f.frame, f.t0, f.t1, &cloud, image.empty() ? nullptr : &image};
       const pipeline::FrameResult r = pipe.Process(in);
       for (const auto& [name, c] : r.counters) counters[name] += c;
       frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
       for (const auto& [stage, ms] : r.stage_ms) stage_ms[stage].push_back(ms);
+      if (odo) stage_ms["odometry"].push_back(odometry_ms);
+      if (summary.frames_processed == 0) first_t = f.t0;
+      last_t = f.t1;
       tracks += TracksCsvRows(r);
       WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r);
       ++summary.frames_processed;
@@ -97,6 +125,15 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   if (summary.frames_processed == 0)
     throw InputError(dataset_dir.string(), "", "", fmt::format("no frame could be processed ({} skipped)", summary.frames_skipped));
   WriteTextAtomic(staged.staging() / "tracks.csv", tracks);
+  // ego.csv: the poses the frames were placed with, from the sample at or before the first
+  // processed frame's start to the one at or after the last one's end.
+  {
+    const auto& s = poses.samples();
+    size_t a = 0, b = s.size();
+    while (a + 1 < s.size() && s[a + 1].t <= first_t) ++a;
+    while (b > a + 1 && s[b - 2].t >= last_t) --b;
+    WriteTextAtomic(staged.staging() / "ego.csv", PosesCsv(std::vector<StampedPose>(s.begin() + static_cast<long>(a), s.begin() + static_cast<long>(b))));
+  }
 
   auto stats = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());
@@ -115,6 +152,13 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
   j["frames"] = {{"total", ds.frames().size()}, {"processed", summary.frames_processed}, {"skipped", summary.frames_skipped}};
   j["skipped"] = skipped;
   j["camera"] = counters;
+  j["ego"] = {{"source", use_odometry ? "odometry" : "ins"}};
+  if (use_odometry) {
+    j["ego"]["reason"] = ego_reason;
+    j["ego"]["world_frame"] = "body frame at the first frame's start";
+    j["ego"]["imu"] = !ds.imu().empty() && options.odometry.use_imu;
+    j["ego"]["odometry"] = odo_stats;
+  }
   nlohmann::ordered_json timing;
   for (const auto& [stage, v] : stage_ms) timing[stage] = stats(v);
   timing["frame"] = stats(frame_ms);

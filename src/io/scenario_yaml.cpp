@@ -76,10 +76,15 @@ sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
     s.camera = cam;
   }
   if (const YAML::Node n = y.Map(root, "ins", "", false); n.IsMap()) {
-    y.CheckKeys(n, "ins", {"rate_hz", "position_noise_m", "rotation_noise_deg"});
+    y.CheckKeys(n, "ins", {"rate_hz", "position_noise_m", "rotation_noise_deg", "gyro_noise_dps", "gyro_bias_dps",
+                           "accel_noise_mps2", "accel_bias_mps2"});
     s.ins.rate_hz = y.Number(n, "rate_hz", "ins", s.ins.rate_hz, false, 10, 2000);
     s.ins.position_noise_m = y.Number(n, "position_noise_m", "ins", s.ins.position_noise_m, false, 0, 1);
     s.ins.rotation_noise_deg = y.Number(n, "rotation_noise_deg", "ins", s.ins.rotation_noise_deg, false, 0, 5);
+    s.ins.gyro_noise_dps = y.Number(n, "gyro_noise_dps", "ins", s.ins.gyro_noise_dps, false, 0, 10);
+    s.ins.gyro_bias_dps = y.Number(n, "gyro_bias_dps", "ins", s.ins.gyro_bias_dps, false, 0, 10);
+    s.ins.accel_noise_mps2 = y.Number(n, "accel_noise_mps2", "ins", s.ins.accel_noise_mps2, false, 0, 5);
+    s.ins.accel_bias_mps2 = y.Number(n, "accel_bias_mps2", "ins", s.ins.accel_bias_mps2, false, 0, 5);
   }
   if (const YAML::Node e = y.Map(root, "ego", "", false); e.IsMap()) {
     y.CheckKeys(e, "ego", {"start", "speed_mps", "accel_mps2", "yaw_rate_dps"});
@@ -161,8 +166,10 @@ std::string ScenarioToYaml(const sim::Scenario& s) {
                      "noise_std: {:.17g}, samples_per_axis: {}, {}}}\n",
                      K.width, K.height, K.fx, K.fy, K.cx, K.cy, s.camera->noise_std, s.camera->samples_per_axis, MountYaml(s.camera->mount));
   }
-  y += fmt::format("ins: {{rate_hz: {:.17g}, position_noise_m: {:.17g}, rotation_noise_deg: {:.17g}}}\n", s.ins.rate_hz,
-                   s.ins.position_noise_m, s.ins.rotation_noise_deg);
+  y += fmt::format("ins: {{rate_hz: {:.17g}, position_noise_m: {:.17g}, rotation_noise_deg: {:.17g}, gyro_noise_dps: {:.17g}, "
+                   "gyro_bias_dps: {:.17g}, accel_noise_mps2: {:.17g}, accel_bias_mps2: {:.17g}}}\n", s.ins.rate_hz,
+                   s.ins.position_noise_m, s.ins.rotation_noise_deg, s.ins.gyro_noise_dps, s.ins.gyro_bias_dps,
+                   s.ins.accel_noise_mps2, s.ins.accel_bias_mps2);
   y += "ego: {" + MotionYaml(s.ego) + "}\n";
   if (!s.objects.empty()) {
     y += "objects:\n";

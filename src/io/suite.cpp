@@ -115,11 +115,17 @@ std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const fs::path
   for (const auto& e : evals)
     report += fmt::format("| {} | {} | {} | {} | {} | {} | {:.3f} |\n", e.scenario, e.method, e.tracking.gt_object_frames,
                           e.tracking.misses, e.tracking.false_positives, e.tracking.id_switches, e.tracking.mota());
-  report += "\n## Time per stage (ms per frame, mean)\n\n| scenario | method | ego | detect | associate | velocity | track | undistort | frame |\n|---|---|---|---|---|---|---|---|---|\n";
+  report += "\n## Ego-motion\n\nOUT/ego.csv against gt/ego.csv at every frame start: relative pose error over 10 m "
+            "segments (the KITTI odometry metric).\n\n| scenario | method | source | segments | translation % | max % | rotation °/m |\n|---|---|---|---|---|---|---|\n";
+  for (const auto& e : evals)
+    if (e.ego_rpe)
+      report += fmt::format("| {} | {} | {} | {} | {:.3f} | {:.3f} | {:.4f} |\n", e.scenario, e.method, e.ego_source, e.ego_rpe->segments,
+                            e.ego_rpe->translation_pct, e.ego_rpe->max_translation_pct, e.ego_rpe->rotation_deg_per_m);
+  report += "\n## Time per stage (ms per frame, mean)\n\n| scenario | method | ego | odometry | detect | associate | velocity | track | undistort | frame |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& e : evals) {
     auto ms = [&](const char* k) { return e.timing.contains(k) ? e.timing[k]["mean_ms"].get<double>() : 0.0; };
-    report += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", e.scenario, e.method, ms("ego"),
-                          ms("detect"), ms("associate"), ms("velocity"), ms("track"), ms("undistort"), ms("frame"));
+    report += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", e.scenario, e.method, ms("ego"),
+                          ms("odometry"), ms("detect"), ms("associate"), ms("velocity"), ms("track"), ms("undistort"), ms("frame"));
   }
   WriteTextAtomic(root / "report.md", report);
   staged.Commit();

@@ -107,6 +107,8 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
       Flag("lidar_with_centroid", o.lidar_with_centroid),
       Choice<Model>("ego.model", o.ego.model, {{"per_point", Model::kPerPoint}, {"frame_constant_velocity", Model::kFrameConstantVelocity}}),
       Num("ego.smoothing_window_s", o.ego.smoothing_window_s),
+      Choice<ego::EgoOptions::Source>("ego.source", o.ego.source, {{"ins", ego::EgoOptions::Source::kIns}, {"odometry", ego::EgoOptions::Source::kOdometry}}),
+      Flag("odometry.use_imu", o.odometry.use_imu),
       Num("oracle.center_sigma_m", o.oracle.center_sigma_m),
       Num("oracle.size_sigma_m", o.oracle.size_sigma_m),
       Num("oracle.heading_sigma_deg", o.oracle.heading_sigma_deg),

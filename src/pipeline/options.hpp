@@ -13,6 +13,7 @@
 #include "ego/ego_motion.hpp"
 #include "fusion/camera_ego.hpp"
 #include "fusion/camera_velocity.hpp"
+#include "odometry/odometry_options.hpp"
 #include "track/tracker.hpp"
 #include "undistort/undistort.hpp"
 #include "velocity/held.hpp"
@@ -30,6 +31,7 @@ struct PipelineOptions {
   double centroid_velocity_sigma_mps = 1.5;  // measurement noise of the centroid-difference velocity
   bool lidar_with_centroid = false;          // lidar: fuse the inter-frame centroid displacement too
   ego::EgoOptions ego;
+  odometry::OdometryOptions odometry;   // with ego.source odometry; only use_imu is listed (the rest: defaults)
   detect::OracleOptions oracle;
   detect::ClusterOptions cluster;
   detect::ExtractOptions extract;

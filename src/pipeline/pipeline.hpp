@@ -55,6 +55,7 @@ class Pipeline {
   Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector);
   FrameResult Process(const FrameInput& in);   // throws RangeError when the poses miss the frame
   const PipelineOptions& options() const { return o_; }
+  const track::Tracker& tracker() const { return tracker_; }   // read-only: the odometry leaves the moving tracks out
 
  private:
   // What the camera branch keeps of a track's last frame: the image and the object's returns.

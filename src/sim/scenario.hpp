@@ -36,6 +36,14 @@ struct InsSpec {
   double rate_hz = 200;
   double position_noise_m = 0.01;
   double rotation_noise_deg = 0.02;
+  // The lidar's IMU (imu.csv), sampled at rate_hz. White noise is per sample; each axis's
+  // constant bias is drawn once from N(0, bias²). The defaults are a Bosch BMI088 as in a Livox
+  // Horizon/Avia: gyro 0.014 °/s/√Hz over a 100 Hz bandwidth ≈ 0.14 °/s, an uncalibrated
+  // turn-on offset of a few tenths of °/s; accelerometer 175 µg/√Hz ≈ 0.02 m/s², bias ≈ 0.05 m/s².
+  double gyro_noise_dps = 0.14;
+  double gyro_bias_dps = 0.2;
+  double accel_noise_mps2 = 0.02;
+  double accel_bias_mps2 = 0.05;
 };
 
 // Planar motion with constant acceleration and yaw rate; the speed never goes below zero.

@@ -4,13 +4,17 @@
 #include <tbb/parallel_for.h>
 
 #include "common/rng.hpp"
+#include "sim/motion.hpp"
 
 namespace lidvel::sim {
 
 namespace {
 
 // Random-stream identifiers: each kind of draw has its own stream of the scenario seed.
-enum Stream : uint64_t { kStatic = 1, kLidar = 2, kCamera = 3, kIns = 4, kPaint = 5 };
+enum Stream : uint64_t { kStatic = 1, kLidar = 2, kCamera = 3, kIns = 4, kPaint = 5, kImu = 6 };
+
+// Standard gravity (m/s²): the accelerometer reads the specific force a − g, g = (0, 0, −9.80665).
+constexpr double kGravity_mps2 = 9.80665;
 
 // INS samples start this long before the first frame and end this long after the last, so that
 // every point of every frame has a bracketing pair of poses.
@@ -156,6 +160,40 @@ std::vector<StampedPose> Simulator::InsPoses() const {
     const Vec3 dr(rng.Normal(i, 3), rng.Normal(i, 4), rng.Normal(i, 5));
     out[i].T.translation() += sp * dp;
     out[i].T.linear() = out[i].T.linear() * ExpSO3(sr * dr);
+  }
+  return out;
+}
+
+Vec3 Simulator::ImuGyroBias() const {
+  const CounterRng rng(scenario_.seed, kImu);
+  // Index 0 of the stream holds the biases; the samples' noise starts at index 1.
+  return scenario_.ins.gyro_bias_dps * kDegToRad * Vec3(rng.Normal(0, 0), rng.Normal(0, 1), rng.Normal(0, 2));
+}
+
+std::vector<odometry::ImuSample> Simulator::ImuSamples() const {
+  const CounterRng rng(scenario_.seed, kImu);
+  const InsSpec& ins = scenario_.ins;
+  const Vec3 gyro_bias = ImuGyroBias();
+  const Vec3 accel_bias = ins.accel_bias_mps2 * Vec3(rng.Normal(0, 3), rng.Normal(0, 4), rng.Normal(0, 5));
+  const Motion& m = scenario_.ego;
+  std::vector<odometry::ImuSample> out;
+  for (const StampedPose& p : TrueEgoPoses()) {
+    const PlanarState s = Evaluate(m, p.t);
+    const Mat3 R_W_B = p.T.linear();
+    // Planar motion: ω = (0, 0, yaw rate) in the world and, the body's z being the world's, in
+    // the body; acceleration d/dt[v (cos θ, sin θ)] = a (cos θ, sin θ) + v ω (−sin θ, cos θ).
+    const double v = s.velocity.norm();
+    const double a = (m.accel_mps2 > 0 || v > 0) ? m.accel_mps2 : 0.0;   // a braked stop holds still
+    const Vec3 heading(std::cos(s.yaw), std::sin(s.yaw), 0), left(-std::sin(s.yaw), std::cos(s.yaw), 0);
+    const Vec3 accel_world = a * heading + v * s.yaw_rate * left;
+    const uint64_t i = out.size() + 1;
+    odometry::ImuSample x;
+    x.t = p.t;
+    x.gyro = R_W_B.transpose() * Vec3(0, 0, s.yaw_rate) + gyro_bias +
+             ins.gyro_noise_dps * kDegToRad * Vec3(rng.Normal(i, 0), rng.Normal(i, 1), rng.Normal(i, 2));
+    x.accel = R_W_B.transpose() * (accel_world + Vec3(0, 0, kGravity_mps2)) + accel_bias +
+              ins.accel_noise_mps2 * Vec3(rng.Normal(i, 3), rng.Normal(i, 4), rng.Normal(i, 5));
+    out.push_back(x);
   }
   return out;
 }

@@ -9,6 +9,7 @@
 #include "geometry/object_state.hpp"
 #include "geometry/point_cloud.hpp"
 #include "geometry/pose_stream.hpp"
+#include "odometry/imu.hpp"
 #include "sim/scan_pattern.hpp"
 #include "sim/world.hpp"
 
@@ -39,6 +40,10 @@ class Simulator {
   Iso3 TrueEgoPose(double t) const { return Evaluate(scenario_.ego, t).T(); }
   std::vector<StampedPose> TrueEgoPoses() const;   // at the INS rate, noise-free
   std::vector<StampedPose> InsPoses() const;       // at the INS rate, with the INS noise
+  // The lidar's IMU at the INS rate over the same span: the true body rate and specific force
+  // plus each axis's constant bias and white noise (scenario ins: block).
+  std::vector<odometry::ImuSample> ImuSamples() const;
+  Vec3 ImuGyroBias() const;                        // rad/s, the bias ImuSamples() adds
   std::vector<ObjectState> GroundTruthObjects(double rate_hz = 100.0) const;
   // Each moving object's returns of frame f, in the world, carried by the object's true rigid
   // motion from their own times to t0 (the image time): object id → points.

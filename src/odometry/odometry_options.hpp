@@ -1,0 +1,57 @@
+#pragma once
+// Every parameter of the lidar odometry, with its default, in one place (STYLE: one options
+// struct a stage, as KISS-ICP's KISSConfig). Distances in metres, times in seconds.
+namespace lidvel::odometry {
+
+struct OdometryOptions {
+  // Points nearer than this are the vehicle itself or the mount; beyond max_range the returns are
+  // too sparse to register and the local map ends there.
+  double min_range_m = 1.5;
+  double max_range_m = 100.0;
+  // Local map: a voxel hash map of this size holding at most max_points_per_voxel points each
+  // (KISS-ICP's 1 m for a 100 m range, 20 points); each frame enters it downsampled to
+  // frame_voxel_m, and registers with keypoints downsampled to registration_voxel_m.
+  double map_voxel_m = 1.0;
+  int max_points_per_voxel = 20;
+  double frame_voxel_m = 0.5;
+  double registration_voxel_m = 1.0;
+  // A voxel whose points' smallest covariance eigenvalue is below planarity × the middle one is a
+  // plane: its correspondences are point-to-plane, the others point-to-point.
+  double planarity = 0.1;
+  int min_plane_points = 5;
+  // Gauss–Newton: at most this many iterations, stopping when the update is below the tolerance
+  // (norm of the 6-vector, m and rad).
+  int max_iterations = 50;
+  double convergence = 1e-5;
+  // Deskew passes: the frame deskewed with the predicted motion, registered, deskewed again
+  // with the registered motion and registered again.
+  int deskew_passes = 2;
+  // Adaptive correspondence threshold (KISS-ICP §III-C): 3σ of the prediction's deviation from
+  // the registered pose, σ over the frames whose motion exceeds min_motion_m; until then
+  // initial_threshold_m. Never below min_threshold_m: the map points lie up to half a voxel
+  // apart, so a perfectly aligned point's nearest neighbour is that far.
+  double initial_threshold_m = 2.0;
+  double min_threshold_m = 0.3;
+  double min_motion_m = 0.1;
+  // The robust kernel's scale (Geman–McClure) is this fraction of the threshold (KISS-ICP: 1/3).
+  double kernel_fraction = 1.0 / 3.0;
+  // Moving objects: the points inside a moving track's box, predicted to mid-frame and grown by
+  // exclusion_margin_m plus half the distance the object covers in a frame, are neither
+  // registered nor mapped. A track moving slower than exclusion_min_speed_mps is static scene.
+  double exclusion_margin_m = 0.5;
+  double exclusion_min_speed_mps = 0.5;
+  // A registered point farther than the threshold from every map point, in a voxel the map
+  // already holds at least contradiction_min_points in, contradicts the map: something moved
+  // there; it is not mapped.
+  int contradiction_min_points = 5;
+  // The lidar's IMU: the gyro-integrated rotation as the prediction and in the deskew.
+  bool use_imu = true;
+  // The first frame has no map and no motion history: its motion is found by registering the
+  // frame's later half on its earlier half (an oscillating scanner covers its field of view
+  // several times a frame), iterated this many times.
+  int bootstrap_iterations = 6;
+  // Pose samples a frame contributes to the pose stream (the gyro-shaped rotation inside it).
+  int samples_per_frame = 10;
+};
+
+}  // namespace lidvel::odometry

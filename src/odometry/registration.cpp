@@ -1,0 +1,62 @@
+#include "odometry/registration.hpp"
+
+#include <Eigen/Cholesky>
+
+namespace lidvel::odometry {
+
+namespace {
+
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+}  // namespace
+
+RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap& map, const Iso3& initial,
+                             double max_correspondence_m, double kernel_m, const OdometryOptions& o) {
+  RegistrationSummary s;
+  s.T = initial;
+  if (source.empty() || map.empty()) return s;
+  const double k2 = kernel_m * kernel_m;
+  for (s.iterations = 1; s.iterations <= o.max_iterations; ++s.iterations) {
+    Mat6 H = Mat6::Zero();
+    Vec6 g = Vec6::Zero();
+    s.correspondences = s.planar = 0;
+    for (const Vec3& p_src : source) {
+      const Vec3 p = s.T * p_src;
+      const auto nb = map.Nearest(p, max_correspondence_m);
+      if (!nb) continue;
+      ++s.correspondences;
+      if (nb->planar) {
+        ++s.planar;
+        const double r = nb->normal.dot(p - nb->point);
+        Vec6 J;
+        J.head<3>() = nb->normal;
+        J.tail<3>() = p.cross(nb->normal);   // nᵀ(−[p]×) = (p × n)ᵀ
+        const double w = k2 / ((kernel_m + r * r) * (kernel_m + r * r));
+        H.noalias() += w * J * J.transpose();
+        g.noalias() += w * r * J;
+      } else {
+        const Vec3 r = p - nb->point;
+        Eigen::Matrix<double, 3, 6> J;
+        J.leftCols<3>().setIdentity();
+        J.rightCols<3>() = -Hat(p);
+        const double w = k2 / ((kernel_m + r.squaredNorm()) * (kernel_m + r.squaredNorm()));
+        H.noalias() += w * J.transpose() * J;
+        g.noalias() += w * J.transpose() * r;
+      }
+    }
+    if (s.correspondences < 6) break;
+    const Vec6 d = -H.ldlt().solve(g);
+    if (!d.allFinite()) break;
+    const Mat3 dR = ExpSO3(d.tail<3>());
+    s.T = MakePose(dR * s.T.translation() + d.head<3>(), dR * s.T.linear());
+    if (d.norm() < o.convergence) {
+      s.converged = true;
+      break;
+    }
+  }
+  s.iterations = std::min(s.iterations, o.max_iterations);
+  return s;
+}
+
+}  // namespace lidvel::odometry

@@ -1,0 +1,26 @@
+#pragma once
+// Scan-to-map registration: point-to-plane ICP by Gauss–Newton with a robust kernel. Each
+// keypoint's correspondence is its nearest map point within the threshold; where that point's
+// voxel is a plane the residual is the distance along the plane's normal, nᵀ(T p − q), else the
+// full 3D difference T p − q. The update is a left perturbation T ← exp(δ) T, δ = (δt, δθ), so the
+// Jacobian of T p is [I, −[T p]×]. Each residual is weighted by the Geman–McClure kernel
+// w(r) = κ² / (κ + r²)² (KISS-ICP's), κ the kernel scale.
+#include <vector>
+
+#include "odometry/odometry_options.hpp"
+#include "odometry/voxel_map.hpp"
+
+namespace lidvel::odometry {
+
+struct RegistrationSummary {
+  Iso3 T = Iso3::Identity();     // the registered pose: source frame to the map's
+  int iterations = 0;
+  int correspondences = 0;       // at the last iteration
+  int planar = 0;                // of which point-to-plane
+  bool converged = false;        // the update fell below the tolerance
+};
+
+RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap& map, const Iso3& initial,
+                             double max_correspondence_m, double kernel_m, const OdometryOptions& o);
+
+}  // namespace lidvel::odometry
