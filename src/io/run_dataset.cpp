@@ -94,8 +94,15 @@ RunSummary RunDataset(const fs::path& dataset_dir, const fs::path& out, const pi
         std::vector<odometry::MovingBox> moving;
         for (const track::Track& tr : pipe.tracker().tracks())
           if (tr.hits >= 2) moving.push_back({tr.kf.box(), tr.kf.velocity(), tr.kf.time()});
+        // The first frame's motion needs the second frame (odometry::LookAhead).
+        PointCloud next_cloud;
+        odometry::LookAhead next;
+        if (odo->poses().empty() && k + 1 < n) {
+          next_cloud = ds.LoadCloud(k + 1);
+          next = {&next_cloud, ds.frames()[k + 1].t0, ds.frames()[k + 1].t1};
+        }
         const odometry::FrameOdometry fo =
-            odo->RegisterFrame(cloud, f.t0, f.t1, ds.imu().empty() ? nullptr : &ds.imu(), moving);
+            odo->RegisterFrame(cloud, f.t0, f.t1, ds.imu().empty() ? nullptr : &ds.imu(), moving, next.cloud_lidar ? &next : nullptr);
         poses.Append(fo.poses);
         odo_stats["frames"] = odo_stats["frames"].get<int>() + 1;
         odo_stats["frames_with_imu"] = odo_stats["frames_with_imu"].get<int>() + (fo.used_imu ? 1 : 0);

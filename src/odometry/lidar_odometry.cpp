@@ -32,63 +32,63 @@ FrameMotion LidarOdometry::MakeMotion(double t0, double t1, const Iso3& T0, cons
   return gyro ? FrameMotion(t0, t1, T0, T1, *gyro) : FrameMotion(t0, t1, T0, T1);
 }
 
-Iso3 LidarOdometry::Bootstrap(const std::vector<Vec3>& points, const std::vector<double>& dt, double t0, double t1,
-                              const std::vector<Mat3>* gyro, int* iterations) const {
-  // With the motion guess wrong by a twist ε over the frame, a point taken at s = (t − t0)/T is
-  // placed off by about exp(s ε): the frame's early half (mean s_e) and its late half (mean s_l)
-  // disagree by δ = exp((s_l − s_e) ε), which registering the late half on the early half
-  // measures; the guess is corrected by exp(ε) and the frame deskewed again.
-  const double span = t1 - t0, mid = 0.5 * span;
-  double se = 0, sl = 0;
-  int ne = 0, nl = 0;
-  for (double d : dt) (d < mid ? (se += d, ++ne) : (sl += d, ++nl));
+LidarOdometry::Points LidarOdometry::InRange(const PointCloud& cloud) const {
+  Points p;
+  p.xyz.reserve(cloud.size());
+  p.dt.reserve(cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const double range = cloud.xyz[i].norm();
+    if (range < o_.min_range_m || range > o_.max_range_m) continue;
+    p.xyz.push_back(T_B_L_ * cloud.xyz[i]);
+    p.dt.push_back(cloud.t[i]);
+  }
+  return p;
+}
+
+std::optional<std::vector<Mat3>> LidarOdometry::Gyro(const std::vector<ImuSample>* imu, double t0, double t1) const {
+  if (!o_.use_imu || !imu || !ImuCovers(*imu, t0, t1)) return std::nullopt;
+  return GyroIncrements(*imu, t0, t1, std::max(1, o_.samples_per_frame), gyro_bias_);
+}
+
+Iso3 LidarOdometry::Bootstrap(const Points& p0, double t0, double t1, const std::vector<Mat3>* G0, const LookAhead& next,
+                              const std::vector<ImuSample>* imu, int* iterations) const {
+  // No map and no motion history: the first frame's motion Δ is found with the second frame,
+  // both deskewed under one constant velocity (Δ a frame), the second registered on the first,
+  // and Δ taken as the registered two-frame motion's rate; iterated, each pass deskewing again.
+  const Points p1 = InRange(*next.cloud_lidar);
+  const auto G1 = Gyro(imu, next.t0, next.t1);
+  const double span0 = t1 - t0, span1 = next.t1 - next.t0;
   Iso3 delta = Iso3::Identity();
-  if (gyro) delta.linear() = gyro->back();
-  if (ne == 0 || nl == 0) return delta;
-  const double ds = (sl / nl - se / ne) / span;
-  for (int it = 0; it < o_.bootstrap_iterations; ++it) {
-    const FrameMotion motion = MakeMotion(t0, t1, Iso3::Identity(), delta, gyro);
-    const std::vector<Vec3> world = Transform(delta, Deskew(points, dt, motion));
-    std::vector<Vec3> early, late;
-    for (size_t i = 0; i < world.size(); ++i) (dt[i] < mid ? early : late).push_back(world[i]);
-    VoxelHashMap half(o_.map_voxel_m, o_.max_points_per_voxel, o_.planarity, o_.min_plane_points);
-    half.Add(VoxelDownsample(early, o_.frame_voxel_m));
-    // The threshold shrinks as the guess improves: from the initial one (a frame at highway
-    // speed moves the halves apart by ~1 m) down to the floor.
+  if (G0) delta.linear() = G0->back();
+  for (int it = 0; it < std::max(1, o_.bootstrap_iterations); ++it) {
+    const FrameMotion m0 = MakeMotion(t0, t1, Iso3::Identity(), delta, G0);
+    VoxelHashMap first(o_.map_voxel_m, o_.max_points_per_voxel, o_.planarity, o_.min_plane_points);
+    first.Add(VoxelDownsample(Transform(delta, Deskew(p0.xyz, p0.dt, m0)), o_.frame_voxel_m));
+    const Iso3 start1 = delta * ScaleMotion(delta, (next.t0 - t1) / span0);
+    const Iso3 end1 = start1 * ScaleMotion(delta, span1 / span0);
+    const FrameMotion m1 = MakeMotion(next.t0, next.t1, start1, end1, G1 ? &*G1 : nullptr);
+    const std::vector<Vec3> keypoints = VoxelDownsample(VoxelDownsample(Deskew(p1.xyz, p1.dt, m1), o_.frame_voxel_m), o_.registration_voxel_m);
+    // The threshold shrinks as the guess improves: from the initial one (at highway speed the
+    // first guess, standing still, is ~2 frames' travel off) down to the floor.
     const double tau = std::max(o_.min_threshold_m, o_.initial_threshold_m / (1 << it));
-    const RegistrationSummary reg =
-        Register(VoxelDownsample(late, o_.registration_voxel_m), half, Iso3::Identity(), tau, tau * o_.kernel_fraction, o_);
+    const RegistrationSummary reg = Register(keypoints, first, end1, tau, tau * o_.kernel_fraction, o_);
     *iterations += reg.iterations;
-    const Vec3 eps_r = LogSO3(reg.T.linear()) / ds;
-    const Vec3 eps_t = reg.T.translation() / ds;
-    const Mat3 E = ExpSO3(eps_r);
-    delta = MakePose(E * delta.translation() + eps_t, E * delta.linear());
+    delta = ScaleMotion(reg.T, span0 / (next.t1 - t0));
   }
   return delta;
 }
 
 FrameOdometry LidarOdometry::RegisterFrame(const PointCloud& cloud, double t0, double t1, const std::vector<ImuSample>* imu,
-                                           const std::vector<MovingBox>& moving) {
+                                           const std::vector<MovingBox>& moving, const LookAhead* next) {
   FrameOdometry r;
   const double span = t1 - t0;
-  std::vector<Vec3> pts;
-  std::vector<double> dt;
-  pts.reserve(cloud.size());
-  dt.reserve(cloud.size());
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    const double range = cloud.xyz[i].norm();
-    if (range < o_.min_range_m || range > o_.max_range_m) continue;
-    pts.push_back(T_B_L_ * cloud.xyz[i]);
-    dt.push_back(cloud.t[i]);
-  }
+  Points in = InRange(cloud);
+  std::vector<Vec3>& pts = in.xyz;
+  std::vector<double>& dt = in.dt;
   r.points = static_cast<int>(pts.size());
-
-  std::optional<std::vector<Mat3>> gyro;
-  if (o_.use_imu && imu && ImuCovers(*imu, t0, t1)) {
-    gyro = GyroIncrements(*imu, t0, t1, std::max(1, o_.samples_per_frame), gyro_bias_);
-    r.used_imu = true;
-  }
+  const auto gyro = Gyro(imu, t0, t1);
   const std::vector<Mat3>* G = gyro ? &*gyro : nullptr;
+  r.used_imu = G != nullptr;
 
   // The start pose: the previous frame's end, or, after a gap, that carried on at its rate.
   const bool first = poses_.empty();
@@ -102,9 +102,11 @@ FrameOdometry LidarOdometry::RegisterFrame(const PointCloud& cloud, double t0, d
   // rotation replaced by the gyro's when there is one.
   int iterations = 0;
   Iso3 T1_pred;
-  if (first) {
-    T1_pred = Bootstrap(pts, dt, t0, t1, G, &iterations);
+  if (first && next && next->cloud_lidar) {
+    T1_pred = Bootstrap(in, t0, t1, G, *next, imu, &iterations);
     r.bootstrap = true;
+  } else if (first) {
+    T1_pred = G ? MakePose(Vec3::Zero(), G->back()) : Iso3::Identity();   // no second frame: standing still
   } else {
     Iso3 delta = last_delta_ ? ScaleMotion(*last_delta_, span / last_span_s_) : Iso3::Identity();
     if (G) delta.linear() = G->back();
@@ -135,7 +137,13 @@ FrameOdometry LidarOdometry::RegisterFrame(const PointCloud& cloud, double t0, d
     frame = VoxelDownsample(Deskew(pts, dt, MakeMotion(t0, t1, T0, T1, G)), o_.frame_voxel_m);
     if (map_.empty()) break;
     const std::vector<Vec3> keypoints = VoxelDownsample(frame, o_.registration_voxel_m);
-    const RegistrationSummary reg = Register(keypoints, map_, T1, tau, tau * o_.kernel_fraction, o_);
+    RotationPrior prior;
+    if (G) {
+      prior.R = T0.linear() * G->back();
+      const double sr = o_.imu_rotation_sigma_deg * kDegToRad;
+      prior.weight = o_.point_sigma_m * o_.point_sigma_m / (sr * sr);
+    }
+    const RegistrationSummary reg = Register(keypoints, map_, T1, tau, tau * o_.kernel_fraction, o_, G ? &prior : nullptr);
     T1 = reg.T;
     r.keypoints = static_cast<int>(keypoints.size());
     r.correspondences = reg.correspondences;
@@ -158,9 +166,10 @@ FrameOdometry LidarOdometry::RegisterFrame(const PointCloud& cloud, double t0, d
   // The map: the registered frame, less what the map contradicts.
   std::vector<Vec3> world = Transform(T1, frame);
   if (!map_.empty()) {
+    CorrespondenceSearch search(map_);
     size_t k = 0;
     for (const Vec3& p : world) {
-      if (!map_.Nearest(p, tau) && map_.PointsInVoxel(p) >= o_.contradiction_min_points) {
+      if (!search.Find(p, tau) && map_.PointsInVoxel(p) >= o_.contradiction_min_points) {
         ++r.contradicted;
         continue;
       }

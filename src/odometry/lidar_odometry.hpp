@@ -33,7 +33,14 @@ struct FrameOdometry {
   int contradicted = 0;             // not mapped: the map holds something else there
   double threshold_m = 0;
   bool used_imu = false;
-  bool bootstrap = false;           // the first frame's self-registration
+  bool bootstrap = false;           // the first frame's motion from the second frame
+};
+
+// The frame after the first, given with the first frame only: it fixes the first frame's
+// motion (a one-frame latency at the start, never after).
+struct LookAhead {
+  const PointCloud* cloud_lidar = nullptr;
+  double t0 = 0, t1 = 0;
 };
 
 class LidarOdometry {
@@ -42,17 +49,25 @@ class LidarOdometry {
 
   // Frame [t0, t1), points in the lidar frame with t relative to t0. `imu` may be null or empty;
   // when it covers the frame and options.use_imu, the gyro is used.
+  // The first call should bring the second frame as `next` (ignored after): without it the
+  // first frame is taken as standing still.
   FrameOdometry RegisterFrame(const PointCloud& cloud_lidar, double t0, double t1, const std::vector<ImuSample>* imu,
-                              const std::vector<MovingBox>& moving);
+                              const std::vector<MovingBox>& moving, const LookAhead* next = nullptr);
 
   const std::vector<StampedPose>& poses() const { return poses_; }
   const VoxelHashMap& map() const { return map_; }
   const Vec3& gyro_bias() const { return gyro_bias_; }
 
  private:
+  struct Points {
+    std::vector<Vec3> xyz;        // body frame
+    std::vector<double> dt;       // since the frame start
+  };
+  Points InRange(const PointCloud& cloud_lidar) const;
+  std::optional<std::vector<Mat3>> Gyro(const std::vector<ImuSample>* imu, double t0, double t1) const;
   FrameMotion MakeMotion(double t0, double t1, const Iso3& T0, const Iso3& T1, const std::vector<Mat3>* gyro) const;
-  Iso3 Bootstrap(const std::vector<Vec3>& points, const std::vector<double>& dt, double t0, double t1,
-                 const std::vector<Mat3>* gyro, int* iterations) const;
+  Iso3 Bootstrap(const Points& first, double t0, double t1, const std::vector<Mat3>* gyro, const LookAhead& next,
+                 const std::vector<ImuSample>* imu, int* iterations) const;
 
   OdometryOptions o_;
   Iso3 T_B_L_;

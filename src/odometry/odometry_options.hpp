@@ -10,11 +10,12 @@ struct OdometryOptions {
   double max_range_m = 100.0;
   // Local map: a voxel hash map of this size holding at most max_points_per_voxel points each
   // (KISS-ICP's 1 m for a 100 m range, 20 points); each frame enters it downsampled to
-  // frame_voxel_m, and registers with keypoints downsampled to registration_voxel_m.
+  // frame_voxel_m (a quarter voxel: a plane crossing a voxel brings ~16 points, enough to fit
+  // it from one frame), and registers with keypoints downsampled to registration_voxel_m.
   double map_voxel_m = 1.0;
   int max_points_per_voxel = 20;
-  double frame_voxel_m = 0.5;
-  double registration_voxel_m = 1.0;
+  double frame_voxel_m = 0.25;
+  double registration_voxel_m = 0.5;
   // A voxel whose points' smallest covariance eigenvalue is below planarity × the middle one is a
   // plane: its correspondences are point-to-plane, the others point-to-point.
   double planarity = 0.1;
@@ -23,9 +24,11 @@ struct OdometryOptions {
   // (norm of the 6-vector, m and rad).
   int max_iterations = 50;
   double convergence = 1e-5;
-  // Deskew passes: the frame deskewed with the predicted motion, registered, deskewed again
-  // with the registered motion and registered again.
-  int deskew_passes = 2;
+  // Deskew passes: the frame deskewed with the predicted motion and registered; a second pass
+  // deskews again with the registered motion and registers again. Measured on a simulated drive
+  // (docs/odometry.md): one pass 1.7 cm / 0.028° step error, two 2.9 cm / 0.053°, at twice the
+  // time: the re-deskew feeds the registration's own noise back into the frame's shape.
+  int deskew_passes = 1;
   // Adaptive correspondence threshold (KISS-ICP §III-C): 3σ of the prediction's deviation from
   // the registered pose, σ over the frames whose motion exceeds min_motion_m; until then
   // initial_threshold_m. Never below min_threshold_m: the map points lie up to half a voxel
@@ -44,12 +47,17 @@ struct OdometryOptions {
   // already holds at least contradiction_min_points in, contradicts the map: something moved
   // there; it is not mapped.
   int contradiction_min_points = 5;
-  // The lidar's IMU: the gyro-integrated rotation as the prediction and in the deskew.
+  // The lidar's IMU: the gyro-integrated rotation as the prediction, in the deskew, and as a
+  // prior on the registered rotation with σ imu_rotation_sigma_deg over a frame (a BMI088's
+  // 0.14 °/s white noise integrates to 0.003° over 0.1 s; a bias known to 0.05 °/s adds 0.005°),
+  // weighed against point residuals of σ point_sigma_m (2 cm range noise, 0.05° angle noise at
+  // 30 m, the plane fit).
   bool use_imu = true;
+  double imu_rotation_sigma_deg = 0.01;
+  double point_sigma_m = 0.03;
   // The first frame has no map and no motion history: its motion is found by registering the
-  // frame's later half on its earlier half (an oscillating scanner covers its field of view
-  // several times a frame), iterated this many times.
-  int bootstrap_iterations = 6;
+  // second frame on it under one constant velocity, iterated this many times.
+  int bootstrap_iterations = 5;
   // Pose samples a frame contributes to the pose stream (the gyro-shaped rotation inside it).
   int samples_per_frame = 10;
 };

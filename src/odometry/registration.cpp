@@ -12,18 +12,20 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 }  // namespace
 
 RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap& map, const Iso3& initial,
-                             double max_correspondence_m, double kernel_m, const OdometryOptions& o) {
+                             double max_correspondence_m, double kernel_m, const OdometryOptions& o,
+                             const RotationPrior* prior) {
   RegistrationSummary s;
   s.T = initial;
   if (source.empty() || map.empty()) return s;
   const double k2 = kernel_m * kernel_m;
+  CorrespondenceSearch search(map);
   for (s.iterations = 1; s.iterations <= o.max_iterations; ++s.iterations) {
     Mat6 H = Mat6::Zero();
     Vec6 g = Vec6::Zero();
     s.correspondences = s.planar = 0;
     for (const Vec3& p_src : source) {
       const Vec3 p = s.T * p_src;
-      const auto nb = map.Nearest(p, max_correspondence_m);
+      const auto nb = search.Find(p, max_correspondence_m);
       if (!nb) continue;
       ++s.correspondences;
       if (nb->planar) {
@@ -46,6 +48,13 @@ RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap
       }
     }
     if (s.correspondences < 6) break;
+    if (prior && prior->weight > 0) {
+      // r = log(R_pᵀ R); under R ← exp(δθ) R, r ≈ r0 + Rᵀ δθ to first order.
+      const Vec3 r = LogSO3(prior->R.transpose() * s.T.linear());
+      const Mat3 J = s.T.linear().transpose();
+      H.bottomRightCorner<3, 3>().noalias() += prior->weight * J.transpose() * J;
+      g.tail<3>().noalias() += prior->weight * J.transpose() * r;
+    }
     const Vec6 d = -H.ldlt().solve(g);
     if (!d.allFinite()) break;
     const Mat3 dR = ExpSO3(d.tail<3>());

@@ -20,7 +20,17 @@ struct RegistrationSummary {
   bool converged = false;        // the update fell below the tolerance
 };
 
+// A prior on the registered rotation (the gyro's): the residual log(R_priorᵀ R) with the
+// information `weight` per axis, in the units of the point residuals' (m², their kernel weight
+// being 1 near zero): σ_point² / σ_rotation². With a forward-looking 81.7° field of view, far
+// structure ahead hardly tells a yaw from a sideways shift; the gyro does.
+struct RotationPrior {
+  Mat3 R = Mat3::Identity();
+  double weight = 0;
+};
+
 RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap& map, const Iso3& initial,
-                             double max_correspondence_m, double kernel_m, const OdometryOptions& o);
+                             double max_correspondence_m, double kernel_m, const OdometryOptions& o,
+                             const RotationPrior* prior = nullptr);
 
 }  // namespace lidvel::odometry

@@ -19,7 +19,10 @@ uint64_t VoxelHashMap::Key(int64_t ix, int64_t iy, int64_t iz) {
   return (q(ix) << 42) | (q(iy) << 21) | q(iz);
 }
 
-int64_t VoxelHashMap::Cell(double x) const { return static_cast<int64_t>(std::floor(x / voxel_)); }
+// The grid is offset by half a voxel: the world frame is the body frame at the start, whose
+// origin is on the road, so the road would otherwise lie exactly on a voxel boundary and be cut
+// into two half-thickness slabs whose planes sit half a noise σ above and below it.
+int64_t VoxelHashMap::Cell(double x) const { return static_cast<int64_t>(std::floor(x / voxel_ + 0.5)); }
 
 void VoxelHashMap::FitPlane(Voxel& v) const {
   v.planar = false;
@@ -27,12 +30,17 @@ void VoxelHashMap::FitPlane(Voxel& v) const {
   Vec3 mean = Vec3::Zero();
   for (const Vec3& p : v.points) mean += p;
   mean /= static_cast<double>(v.points.size());
+  v.centroid = mean;
   Mat3 C = Mat3::Zero();
   for (const Vec3& p : v.points) C += (p - mean) * (p - mean).transpose();
   const Eigen::SelfAdjointEigenSolver<Mat3> es(C);
-  // Eigenvalues ascending: a plane has one small and two comparable large ones.
-  const Vec3 ev = es.eigenvalues();
-  if (ev(1) <= 0 || ev(0) > planarity_ * ev(1)) return;
+  // Eigenvalues ascending: a plane has one small and two large ones. The points of one scan line
+  // crossing a voxel are a line, whose two small eigenvalues are both noise: its "normal" would
+  // be any direction across it. A plane must spread over a tenth of the voxel in its second
+  // direction too (standard deviation).
+  const Vec3 ev = es.eigenvalues() / static_cast<double>(v.points.size());
+  const double min_spread = 0.1 * voxel_;
+  if (ev(1) < min_spread * min_spread || ev(0) > planarity_ * ev(1)) return;
   v.normal = es.eigenvectors().col(0);
   v.planar = true;
 }
@@ -76,6 +84,60 @@ std::optional<MapNeighbour> VoxelHashMap::Nearest(const Vec3& p, double max_dist
       }
   if (!best_point) return std::nullopt;
   return MapNeighbour{*best_point, best_voxel->normal, best_voxel->planar, std::sqrt(best)};
+}
+
+void VoxelHashMap::Neighbourhood(const Vec3& p, std::vector<const Voxel*>& out) const {
+  out.clear();
+  const int64_t cx = Cell(p.x()), cy = Cell(p.y()), cz = Cell(p.z());
+  for (int64_t dx = -1; dx <= 1; ++dx)
+    for (int64_t dy = -1; dy <= 1; ++dy)
+      for (int64_t dz = -1; dz <= 1; ++dz) {
+        const auto it = voxels_.find(Key(cx + dx, cy + dy, cz + dz));
+        if (it != voxels_.end()) out.push_back(&it->second);
+      }
+}
+
+std::optional<MapNeighbour> VoxelHashMap::BestIn(const Vec3& p, const std::vector<const Voxel*>& voxels, double max_distance) const {
+  const double reach2 = 2.25 * voxel_ * voxel_;
+  std::optional<MapNeighbour> best;
+  double best_d = max_distance;
+  for (const Voxel* v : voxels) {
+    if (!v->planar || (p - v->centroid).squaredNorm() > reach2) continue;
+    const double d = std::abs(v->normal.dot(p - v->centroid));
+    if (d < best_d) {
+      best_d = d;
+      best = MapNeighbour{v->centroid, v->normal, true, d};
+    }
+  }
+  // A plane within reach is the better model of the surface: the points of the non-planar
+  // voxels (edges, poles, clutter) are searched only where no plane is (and they cost 20 point
+  // distances a voxel against one plane distance).
+  if (best) return best;
+  double best2 = max_distance * max_distance;
+  for (const Voxel* v : voxels) {
+    if (v->planar) continue;
+    for (const Vec3& q : v->points) {
+      const double d2 = (q - p).squaredNorm();
+      if (d2 < best2) {
+        best2 = d2;
+        best = MapNeighbour{q, Vec3::Zero(), false, 0.0};
+      }
+    }
+  }
+  if (best) best->distance = std::sqrt(best2);
+  return best;
+}
+
+std::optional<MapNeighbour> VoxelHashMap::Correspondence(const Vec3& p, double max_distance) const {
+  std::vector<const Voxel*> voxels;
+  Neighbourhood(p, voxels);
+  return BestIn(p, voxels, max_distance);
+}
+
+std::optional<MapNeighbour> CorrespondenceSearch::Find(const Vec3& p, double max_distance) {
+  auto [it, inserted] = cells_.try_emplace(map_.CellKey(p));
+  if (inserted) map_.Neighbourhood(p, it->second);
+  return map_.BestIn(p, it->second, max_distance);
 }
 
 int VoxelHashMap::PointsInVoxel(const Vec3& p) const {

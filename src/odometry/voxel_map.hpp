@@ -11,10 +11,10 @@
 namespace lidvel::odometry {
 
 struct MapNeighbour {
-  Vec3 point = Vec3::Zero();
+  Vec3 point = Vec3::Zero();     // planar: the voxel's centroid (a point of its plane); else the nearest map point
   Vec3 normal = Vec3::Zero();    // unit normal of the voxel's plane when planar
   bool planar = false;
-  double distance = 0;           // from the query point to `point`
+  double distance = 0;           // planar: from the query point to the plane; else to `point`
 };
 
 class VoxelHashMap {
@@ -27,6 +27,13 @@ class VoxelHashMap {
   void RemoveFarFrom(const Vec3& origin, double max_distance);
   // The nearest map point within max_distance, searched in the 27 voxels around p.
   std::optional<MapNeighbour> Nearest(const Vec3& p, double max_distance) const;
+  // The correspondence for registration: among the 27 voxels around p, the planar voxel whose
+  // plane is nearest to p (p within 1.5 voxels of its centroid, so the plane's extent is
+  // respected), or where no plane is within max_distance the nearest point of a non-planar
+  // voxel; none within max_distance: null.
+  // A voxel's plane, fitted to up to max_points_per_voxel points over a whole voxel, is a far
+  // better surface estimate than the nearest of a few points half a frame voxel apart.
+  std::optional<MapNeighbour> Correspondence(const Vec3& p, double max_distance) const;
   // Points held in p's voxel.
   int PointsInVoxel(const Vec3& p) const;
   // Removes the points inside `inside` (a predicate over world points); returns how many.
@@ -37,12 +44,19 @@ class VoxelHashMap {
   size_t voxel_count() const { return voxels_.size(); }
   size_t point_count() const;
 
- private:
   struct Voxel {
     std::vector<Vec3> points;
+    Vec3 centroid = Vec3::Zero();
     Vec3 normal = Vec3::Zero();
     bool planar = false;
   };
+  // The occupied voxels among the 27 around the cell holding p, and that cell's key.
+  uint64_t CellKey(const Vec3& p) const { return Key(Cell(p.x()), Cell(p.y()), Cell(p.z())); }
+  void Neighbourhood(const Vec3& p, std::vector<const Voxel*>& out) const;
+  // Correspondence() over a given neighbourhood.
+  std::optional<MapNeighbour> BestIn(const Vec3& p, const std::vector<const Voxel*>& voxels, double max_distance) const;
+
+ private:
   static uint64_t Key(int64_t ix, int64_t iy, int64_t iz);
   int64_t Cell(double x) const;
   void FitPlane(Voxel& v) const;
@@ -71,6 +85,19 @@ int VoxelHashMap::RemoveIf(Pred inside) {
   }
   return removed;
 }
+
+// Correspondence() with each cell's neighbourhood looked up once: a registration queries the
+// same few thousand cells at every iteration, and 27 hash look-ups a query were most of its time.
+// Valid while the map is unchanged.
+class CorrespondenceSearch {
+ public:
+  explicit CorrespondenceSearch(const VoxelHashMap& map) : map_(map) {}
+  std::optional<MapNeighbour> Find(const Vec3& p, double max_distance);
+
+ private:
+  const VoxelHashMap& map_;
+  std::unordered_map<uint64_t, std::vector<const VoxelHashMap::Voxel*>> cells_;
+};
 
 // One point per occupied voxel of size h (the first to arrive: the input order decides, so the
 // result is deterministic).
