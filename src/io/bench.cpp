@@ -41,22 +41,28 @@ std::string RunBench(const fs::path& dataset_in, const fs::path& work, bool prog
     sim::GenerateDataset(EmbeddedScenario("demo"), dataset, {true, progress});
   }
   out += fmt::format("Time per stage on {} (ms per frame; 2-core machine)\n\n", dataset.string());
-  out += fmt::format("| method | detector | ego | detect | associate | camera ego-motion | velocity (+ camera) | track | undistort | frame mean | frame p95 |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
-  for (const auto& [method, det] : std::vector<std::pair<std::string, std::string>>{
-           {"lidar", "oracle"}, {"fusion", "oracle"}, {"lidar", "cluster"}}) {
+  out += fmt::format("| method | detector | ego source | odometry | ego | detect | associate | camera ego-motion | velocity (+ camera) | track | undistort | frame mean | frame p95 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  struct Config {
+    std::string method, detector, ego;
+  };
+  for (const Config& c : std::vector<Config>{{"lidar", "oracle", "ins"}, {"fusion", "oracle", "ins"}, {"lidar", "cluster", "ins"},
+                                             {"fusion", "oracle", "odometry"}}) {
+    const std::string& method = c.method;
+    const std::string& det = c.detector;
     pipeline::PipelineOptions o;
     o.method = method;
     o.detector = det;
+    if (c.ego == "odometry") o.ego.source = ego::EgoOptions::Source::kOdometry;
     RunSettings rs;
     rs.overwrite = true;
     rs.progress = progress;
-    const fs::path run = work / ("run_" + method + "_" + det);
+    const fs::path run = work / ("run_" + method + "_" + det + "_" + c.ego);
     RunDataset(dataset, run, o, rs);
     std::ifstream in(run / "run.json");
     const nlohmann::json j = nlohmann::json::parse(in);
     const auto& t = j["time_per_stage"];
     auto ms = [&](const char* k) { return t.contains(k) ? t[k]["mean_ms"].get<double>() : 0.0; };
-    out += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", method, det, ms("ego"),
+    out += fmt::format("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", method, det, c.ego, ms("odometry"), ms("ego"),
                        ms("detect"), ms("associate"), ms("camera_ego"), ms("velocity"), ms("track"), ms("undistort"), ms("frame"),
                        t["frame"]["p95_ms"].get<double>());
   }
