@@ -53,8 +53,8 @@ void BM_OdometryFrame(benchmark::State& state) {
     for (size_t k = 1; k < d.frames.size(); ++k)
       benchmark::DoNotOptimize(odo.RegisterFrame(d.frames[k].cloud, d.frames[k].t0, d.frames[k].t1, &d.imu, {}));
   }
-  state.counters["ms_per_frame"] = benchmark::Counter(static_cast<double>(d.frames.size() - 1) * 1e-3,
-                                                      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  // Frames a second: its inverse is the time per frame.
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(d.frames.size() - 1));
 }
 
 }  // namespace

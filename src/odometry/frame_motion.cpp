@@ -41,9 +41,10 @@ std::vector<Mat3> GyroIncrements(const std::vector<ImuSample>& imu, double t0, d
 std::vector<Vec3> Deskew(const std::vector<Vec3>& points, const std::vector<double>& dt, const FrameMotion& motion) {
   const Iso3 T1_inv = motion.end().inverse();
   std::vector<Vec3> out(points.size());
-  // Points come in time order and a Horizon frame holds ~24k of them: one pose per distinct
-  // time would be 24k Rodrigues evaluations; a pose every 1/1000 of the frame moves a point at
-  // 100 m and 20 °/s by under 4 mm.
+  // A Horizon frame holds ~24k points, each at its own time: one pose per point would be 24k
+  // Rodrigues evaluations. Poses every 1/1000 of the frame, a point blended between the two
+  // bracketing ones: exact for the translation (linear), and off by the square of the tiny
+  // rotation step (20 °/s: 3.5e-5 rad a step, ~1e-8 m at 100 m) for the rotation.
   constexpr int kPoseSteps = 1000;
   std::vector<Iso3> table(kPoseSteps + 1);
   const double span = motion.t1() - motion.t0();

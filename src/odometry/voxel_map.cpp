@@ -63,29 +63,6 @@ void VoxelHashMap::RemoveFarFrom(const Vec3& origin, double max_distance) {
     it = (it->second.points.front() - origin).squaredNorm() > d2 ? voxels_.erase(it) : std::next(it);
 }
 
-std::optional<MapNeighbour> VoxelHashMap::Nearest(const Vec3& p, double max_distance) const {
-  const int64_t cx = Cell(p.x()), cy = Cell(p.y()), cz = Cell(p.z());
-  double best = max_distance * max_distance;
-  const Voxel* best_voxel = nullptr;
-  const Vec3* best_point = nullptr;
-  for (int64_t dx = -1; dx <= 1; ++dx)
-    for (int64_t dy = -1; dy <= 1; ++dy)
-      for (int64_t dz = -1; dz <= 1; ++dz) {
-        const auto it = voxels_.find(Key(cx + dx, cy + dy, cz + dz));
-        if (it == voxels_.end()) continue;
-        for (const Vec3& q : it->second.points) {
-          const double d2 = (q - p).squaredNorm();
-          if (d2 < best) {
-            best = d2;
-            best_voxel = &it->second;
-            best_point = &q;
-          }
-        }
-      }
-  if (!best_point) return std::nullopt;
-  return MapNeighbour{*best_point, best_voxel->normal, best_voxel->planar, std::sqrt(best)};
-}
-
 void VoxelHashMap::Neighbourhood(const Vec3& p, std::vector<const Voxel*>& out) const {
   out.clear();
   const int64_t cx = Cell(p.x()), cy = Cell(p.y()), cz = Cell(p.z());

@@ -25,8 +25,6 @@ class VoxelHashMap {
   void Add(const std::vector<Vec3>& points_world);
   // Drops every voxel whose first point is farther than max_distance from origin.
   void RemoveFarFrom(const Vec3& origin, double max_distance);
-  // The nearest map point within max_distance, searched in the 27 voxels around p.
-  std::optional<MapNeighbour> Nearest(const Vec3& p, double max_distance) const;
   // The correspondence for registration: among the 27 voxels around p, the planar voxel whose
   // plane is nearest to p (p within 1.5 voxels of its centroid, so the plane's extent is
   // respected), or where no plane is within max_distance the nearest point of a non-planar
@@ -36,10 +34,6 @@ class VoxelHashMap {
   std::optional<MapNeighbour> Correspondence(const Vec3& p, double max_distance) const;
   // Points held in p's voxel.
   int PointsInVoxel(const Vec3& p) const;
-  // Removes the points inside `inside` (a predicate over world points); returns how many.
-  template <typename Pred>
-  int RemoveIf(Pred inside);
-
   bool empty() const { return voxels_.empty(); }
   size_t voxel_count() const { return voxels_.size(); }
   size_t point_count() const;
@@ -67,24 +61,6 @@ class VoxelHashMap {
   int min_plane_points_;
   std::unordered_map<uint64_t, Voxel> voxels_;
 };
-
-template <typename Pred>
-int VoxelHashMap::RemoveIf(Pred inside) {
-  int removed = 0;
-  for (auto it = voxels_.begin(); it != voxels_.end();) {
-    auto& pts = it->second.points;
-    const size_t before = pts.size();
-    pts.erase(std::remove_if(pts.begin(), pts.end(), inside), pts.end());
-    removed += static_cast<int>(before - pts.size());
-    if (pts.empty()) {
-      it = voxels_.erase(it);
-      continue;
-    }
-    if (pts.size() != before) FitPlane(it->second);
-    ++it;
-  }
-  return removed;
-}
 
 // Correspondence() with each cell's neighbourhood looked up once: a registration queries the
 // same few thousand cells at every iteration, and 27 hash look-ups a query were most of its time.
