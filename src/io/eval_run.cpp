@@ -36,10 +36,45 @@ struct EvalInputs {
   const fs::path& run_dir;
   const EvalOptions& o;
   pipeline::PipelineOptions run_options;   // as run.json records them
-  PoseStream poses;                        // the raw cloud as the run saw it: the same pose smoothing
+  PoseStream poses;                        // the raw cloud as the run saw it: the same poses, in the truth's world
   Trajectories truth;
   std::map<int, std::vector<TrackRow>> tracks_by_frame;
+  // An odometry run's world is the body frame at its first pose; the truth's world is the
+  // scenario's. The run is carried into the truth's world by the one transform that makes its
+  // first pose the true one: whatever drifts after that counts as error.
+  bool odometry = false;
+  Iso3 T_gt_run = Iso3::Identity();
+  std::optional<PoseStream> run_poses;     // OUT/ego.csv, when the run wrote one
 };
+
+// The run's poses (ego.csv) and, for an odometry run, the alignment of its world to the truth's;
+// the poses the raw cloud is rebuilt with; the tracks carried into the truth's world.
+void LoadRunEgo(EvalInputs& in, const RunEvaluation& ev) {
+  const fs::path ego_csv = in.run_dir / "ego.csv";
+  in.odometry = ev.ego_source == "odometry";
+  if (in.odometry && !fs::exists(ego_csv)) throw InputError(ego_csv.string(), "", "", "an odometry run must hold its poses (ego.csv)");
+  if (fs::exists(ego_csv)) in.run_poses = PoseStream(ReadPosesCsv(ego_csv.string()));
+  if (in.odometry) {
+    in.T_gt_run = in.ds.gt_ego().At(in.run_poses->begin_time()) * in.run_poses->samples().front().T.inverse();
+    std::vector<StampedPose> aligned = in.run_poses->samples();
+    for (StampedPose& p : aligned) p.T = in.T_gt_run * p.T;
+    in.poses = PoseStream(std::move(aligned));
+  } else {
+    in.poses = ego::SmoothPoses(in.ds.poses(), in.run_options.ego.smoothing_window_s);
+  }
+  const Mat3 R = in.T_gt_run.linear();
+  for (TrackRow r : ReadTracksCsv((in.run_dir / "tracks.csv").string())) {
+    if (in.odometry) {
+      r.box.bottom_center = in.T_gt_run * r.box.bottom_center;
+      r.box.yaw = WrapAngle(r.box.yaw + YawOf(R));
+      r.refit.bottom_center = in.T_gt_run * r.refit.bottom_center;
+      r.refit.yaw = WrapAngle(r.refit.yaw + YawOf(R));
+      r.velocity = R * r.velocity;
+      r.covariance = R * r.covariance * R.transpose();
+    }
+    in.tracks_by_frame[r.frame].push_back(r);
+  }
+}
 
 struct PerObject {
   eval::ObjectSummary summary;
@@ -69,7 +104,7 @@ FrameClouds LoadFrameClouds(const EvalInputs& in, size_t k, const fs::path& clou
   c.point_track.assign(c.raw.size(), -1);
   for (size_t i = 0; i < cc.xyz.size(); ++i) {
     if (cc.index[i] >= c.raw.size()) throw InputError(cloud_path.string(), "point " + std::to_string(i), "index", "out of range");
-    c.corrected[cc.index[i]] = cc.xyz[i];
+    c.corrected[cc.index[i]] = in.odometry ? Vec3(in.T_gt_run * cc.xyz[i]) : cc.xyz[i];
     c.point_track[cc.index[i]] = cc.track[i];
   }
   return c;
@@ -200,17 +235,25 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
   const fs::path run_json = run_dir / "run.json";
   const nlohmann::json run = ReadJson(run_json);
   EvalInputs in{ds, dataset_dir, run_dir, o, OptionsFromRunJson(run, run_json.string()), {}, Trajectories(ds.gt_objects()), {}};
-  in.poses = ego::SmoothPoses(ds.poses(), in.run_options.ego.smoothing_window_s);
-  for (const TrackRow& r : ReadTracksCsv((run_dir / "tracks.csv").string())) in.tracks_by_frame[r.frame].push_back(r);
   RunEvaluation ev;
   ev.scenario = ds.info().name.empty() ? dataset_dir.filename().string() : ds.info().name;
   ev.method = in.run_options.method;
   ev.timing = run.contains("time_per_stage") ? run["time_per_stage"] : nlohmann::json::object();
+  if (run.contains("ego") && run["ego"].contains("source") && run["ego"]["source"].is_string())
+    ev.ego_source = run["ego"]["source"].get<std::string>();
+  LoadRunEgo(in, ev);
   std::map<int, PerObject> objects;
+  std::vector<Iso3> ego_est, ego_gt;
   for (size_t k = 0; k < ds.frames().size(); ++k) {
     ThrowIfInterrupted();
+    const FrameRecord& f = ds.frames()[k];
+    if (in.run_poses && in.run_poses->Covers(f.t0) && fs::exists(run_dir / "clouds" / (FrameName(f.frame) + ".pcd"))) {
+      ego_est.push_back(in.run_poses->At(f.t0));
+      ego_gt.push_back(ds.gt_ego().At(f.t0));
+    }
     EvaluateFrame(in, k, objects, ev);
   }
+  if (ego_est.size() >= 2) ev.ego_rpe = eval::SegmentRelativePoseError(ego_est, ego_gt);
   for (auto& [id, po] : objects) {
     po.summary.crisp_raw = eval::WindowedCrispness(po.raw, o.crispness);
     po.summary.crisp_corrected = eval::WindowedCrispness(po.corrected, o.crispness);
@@ -254,6 +297,12 @@ nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, cons
                         {"false_positives", e->tracking.false_positives}, {"id_switches", e->tracking.id_switches},
                         {"mota", e->tracking.mota()}};
       sj["time_per_stage"] = e->timing;
+      sj["ego"] = {{"source", e->ego_source}};
+      if (e->ego_rpe)
+        sj["ego"]["relative_pose_error_10m"] = {{"segments", e->ego_rpe->segments},
+                                                {"translation_pct", e->ego_rpe->translation_pct},
+                                                {"max_translation_pct", e->ego_rpe->max_translation_pct},
+                                                {"rotation_deg_per_m", e->ego_rpe->rotation_deg_per_m}};
       m["scenarios"][e->scenario] = sj;
       all.insert(all.end(), e->records.begin(), e->records.end());
       objs.insert(objs.end(), e->objects.begin(), e->objects.end());
@@ -294,6 +343,17 @@ std::string MetricsTable(const std::vector<RunEvaluation>& evals, const EvalOpti
                      e.scenario.substr(0, 22), e.method, sm.n, sm.v_rmse, sm.v_median, sm.v_rmse_radial, sm.v_rmse_tangential,
                      100 * sm.mpe, 100 * sm.mpe_raw, 100 * sm.cde, sm.nees, c.raw, c.corrected, c.truth,
                      100 * c.distance_error, sm.iou, e.tracking.id_switches);
+  }
+  return s;
+}
+
+std::string EgoTable(const std::vector<RunEvaluation>& evals) {
+  std::string s = fmt::format("{:<22} {:<9} {:<9} {:>8} {:>8} {:>8} {:>9}\n", "scenario", "method", "ego", "segments",
+                              "RPE_t%", "max_t%", "RPE_deg/m");
+  for (const auto& e : evals) {
+    if (!e.ego_rpe) continue;
+    s += fmt::format("{:<22} {:<9} {:<9} {:>8} {:>8.3f} {:>8.3f} {:>9.4f}\n", e.scenario.substr(0, 22), e.method, e.ego_source,
+                     e.ego_rpe->segments, e.ego_rpe->translation_pct, e.ego_rpe->max_translation_pct, e.ego_rpe->rotation_deg_per_m);
   }
   return s;
 }

@@ -16,6 +16,7 @@
 #include "io/files.hpp"
 #include "io/result_bag.hpp"
 #include "io/run_output.hpp"
+#include "odometry/lidar_odometry.hpp"
 #include "pipeline/pipeline.hpp"
 #include <opencv2/core.hpp>
 
@@ -150,7 +151,7 @@ struct RunRecord {
 
 void WriteRunJson(const fs::path& path, const std::vector<std::string>& inputs, bool bags, const FrameSource& source,
                   const DatasetSource* dataset, const pipeline::PipelineOptions& options, const RunSettings& settings,
-                  RunRecord& rec) {
+                  const nlohmann::ordered_json& ego, RunRecord& rec) {
   nlohmann::ordered_json j;
   j["tool"] = "lidvel";
   j["version"] = LIDVEL_VERSION;
@@ -169,6 +170,7 @@ void WriteRunJson(const fs::path& path, const std::vector<std::string>& inputs, 
     for (const auto& [name, c] : dataset->image_counts) rec.counters[name] = c;
   j["camera"] = rec.counters;
   j["image_errors"] = dataset ? dataset->image_errors : nlohmann::ordered_json::array();
+  j["ego"] = ego;
   nlohmann::ordered_json timing;
   for (const auto& [stage, v] : rec.stage_ms) timing[stage] = Stats(v);
   timing["frame"] = Stats(rec.frame_ms);
@@ -177,6 +179,81 @@ void WriteRunJson(const fs::path& path, const std::vector<std::string>& inputs, 
   // Error texts quote the input's bytes, which need not be UTF-8: replaced, not a failed run.
   WriteTextAtomic(path, j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n");
 }
+
+// The ego-motion of a run: the INS poses, smoothed, or the lidar odometry, whose stream grows by
+// each frame's poses just before the pipeline takes that frame (SPEC §9); without poses in the
+// input the odometry is used. The stream is what the pipeline reads and what OUT/ego.csv holds.
+class EgoStream {
+ public:
+  EgoStream(const FrameSource& source, const DatasetSource* dataset, const pipeline::PipelineOptions& options)
+      : odometry_(options.ego.source == ego::EgoOptions::Source::kOdometry || source.poses().empty()),
+        reason_(options.ego.source == ego::EgoOptions::Source::kOdometry ? "ego.source is odometry" : "the input has no poses"),
+        imu_(dataset && !dataset->dataset().imu().empty() && options.odometry.use_imu ? &dataset->dataset().imu() : nullptr),
+        poses_(odometry_ ? PoseStream() : ego::SmoothPoses(source.poses(), options.ego.smoothing_window_s)) {
+    if (odometry_) odo_.emplace(options.odometry, source.rig().T_B_L);
+  }
+  PoseStream& poses() { return poses_; }
+  bool odometry() const { return odometry_; }
+
+  // Before frame k: its poses from the odometry (the tracker's moving tracks, as it last left them,
+  // kept out of the registration; the first frame's motion needs the second frame). Its time, ms.
+  double BeforeFrame(size_t k, const SourceFrame& f, FrameSource& source, const track::Tracker& tracker, size_t n) {
+    first_t_ = processed_ ? first_t_ : f.t0;
+    last_t_ = f.t1;
+    ++processed_;
+    if (!odo_) return 0;
+    const auto t_start = std::chrono::steady_clock::now();
+    std::vector<odometry::MovingBox> moving;
+    for (const track::Track& tr : tracker.tracks())
+      if (tr.hits >= 2) moving.push_back({tr.kf.box(), tr.kf.velocity(), tr.kf.time()});
+    SourceFrame next_frame;
+    odometry::LookAhead next;
+    if (odo_->poses().empty() && k + 1 < n) {
+      next_frame = source.Load(k + 1, false);
+      next = {&next_frame.cloud, next_frame.t0, next_frame.t1};
+    }
+    const odometry::FrameOdometry fo = odo_->RegisterFrame(f.cloud, f.t0, f.t1, imu_, moving, next.cloud_lidar ? &next : nullptr);
+    poses_.Append(fo.poses);
+    ++stats_.frames;
+    stats_.frames_with_imu += fo.used_imu ? 1 : 0;
+    stats_.excluded += fo.excluded;
+    stats_.contradicted += fo.contradicted;
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+  }
+
+  // The poses the frames were placed with, from the sample at or before the first processed
+  // frame's start to the one at or after the last one's end.
+  std::string Csv() const {
+    const auto& s = poses_.samples();
+    size_t a = 0, b = s.size();
+    while (a + 1 < s.size() && s[a + 1].t <= first_t_) ++a;
+    while (b > a + 1 && s[b - 2].t >= last_t_) --b;
+    return PosesCsv(std::vector<StampedPose>(s.begin() + static_cast<long>(a), s.begin() + static_cast<long>(b)));
+  }
+  nlohmann::ordered_json Json() const {
+    nlohmann::ordered_json j = {{"source", odometry_ ? "odometry" : "ins"}};
+    if (!odometry_) return j;
+    j["reason"] = reason_;
+    j["world_frame"] = "body frame at the first frame's start";
+    j["imu"] = imu_ != nullptr;
+    j["odometry"] = {{"frames", stats_.frames}, {"frames_with_imu", stats_.frames_with_imu},
+                     {"points_excluded", stats_.excluded}, {"points_contradicted", stats_.contradicted}};
+    return j;
+  }
+
+ private:
+  bool odometry_;
+  std::string reason_;
+  const std::vector<odometry::ImuSample>* imu_;
+  PoseStream poses_;
+  std::optional<odometry::LidarOdometry> odo_;
+  struct {
+    int frames = 0, frames_with_imu = 0;
+    long excluded = 0, contradicted = 0;
+  } stats_;
+  double first_t_ = 0, last_t_ = 0;
+  int processed_ = 0;
+};
 
 }  // namespace
 
@@ -200,7 +277,8 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
   StagedDirectory staged(out, settings.overwrite, "run", read);
   fs::create_directories(staged.staging() / "clouds");
   const pipeline::SensorRig rig = source->rig();
-  const PoseStream poses = ego::SmoothPoses(source->poses(), options.ego.smoothing_window_s);
+  EgoStream ego_stream(*source, dataset, options);
+  PoseStream& poses = ego_stream.poses();
   DetectorFiles files;
   const pipeline::DetectorInputs det_inputs = ReadDetectorInputs(dataset, options, 1.0 / source->frame_rate_hz(), poses, rig, files);
   pipeline::Pipeline pipe(options, rig, &poses, pipeline::MakeDetector(options, det_inputs));
@@ -220,16 +298,18 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
       // A detection file that did not parse costs its frame (the boxes it should have given are unknown).
       if (const auto bad = files.bad_frames.find(f.frame); bad != files.bad_frames.end())
         throw InputError(f.where, "frame " + std::to_string(f.frame), "detections", bad->second);
-      if (!source->poses().Covers(f.t0, f.t1))
+      if (!ego_stream.odometry() && !poses.Covers(f.t0, f.t1))
         throw InputError(f.where, "", "t",
                          fmt::format("poses do not cover the frame [{:.6f}, {:.6f}] s (poses span [{:.6f}, {:.6f}] s)", f.t0,
                                      f.t1, source->poses().begin_time(), source->poses().end_time()));
       const auto t_start = std::chrono::steady_clock::now();
+      const double odometry_ms = ego_stream.BeforeFrame(k, f, *source, pipe.tracker(), n);
       pipeline::FrameInput in{f.frame, f.t0, f.t1, &f.cloud, f.image.empty() ? nullptr : &f.image};
       const pipeline::FrameResult r = pipe.Process(in);
       for (const auto& [name, c] : r.counters) rec.counters[name] += c;
       rec.frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
       for (const auto& [stage, ms] : r.stage_ms) rec.stage_ms[stage].push_back(ms);
+      if (ego_stream.odometry()) rec.stage_ms["odometry"].push_back(odometry_ms);
       rec.tracks += TracksCsvRows(r, source->time_origin_ns());
       WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r);
       // The cloud before the object correction: ego-motion undistortion only (SPEC §3 step 1).
@@ -246,8 +326,9 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
   if (rec.summary.frames_processed == 0)
     throw InputError(inputs.front(), "", "", fmt::format("no frame could be processed ({} skipped)", rec.summary.frames_skipped));
   WriteTextAtomic(staged.staging() / "tracks.csv", rec.tracks);
+  WriteTextAtomic(staged.staging() / "ego.csv", ego_stream.Csv());
   if (result_bag) result_bag->Close();
-  WriteRunJson(staged.staging() / "run.json", inputs, bags, *source, dataset, options, settings, rec);
+  WriteRunJson(staged.staging() / "run.json", inputs, bags, *source, dataset, options, settings, ego_stream.Json(), rec);
   staged.Commit();
   return rec.summary;
 }

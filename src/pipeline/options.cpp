@@ -120,7 +120,11 @@ void DeclareEgo(PipelineOptions& o, Declare d) {
   using Model = ego::EgoOptions::Model;
   d.Choice<Model>("ego.model", o.ego.model, {{"per_point", Model::kPerPoint}, {"frame_constant_velocity", Model::kFrameConstantVelocity}});
   d.Num("ego.smoothing_window_s", o.ego.smoothing_window_s, In(0, 10));
+  using Source = ego::EgoOptions::Source;
+  d.Choice<Source>("ego.source", o.ego.source, {{"ins", Source::kIns}, {"odometry", Source::kOdometry}});
 }
+
+void DeclareOdometry(PipelineOptions& o, Declare d) { d.Flag("odometry.use_imu", o.odometry.use_imu); }
 
 void DeclareOracle(PipelineOptions& o, Declare d) {
   d.Num("oracle.center_sigma_m", o.oracle.center_sigma_m, In(0, 10));
@@ -336,6 +340,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
   std::vector<OptionRef> out;
   DeclarePipeline(o, {out, "pipeline/options.hpp"});
   DeclareEgo(o, {out, "ego/ego_motion.hpp"});
+  DeclareOdometry(o, {out, "odometry/odometry_options.hpp"});
   DeclareOracle(o, {out, "detect/oracle.hpp"});
   DeclareCluster(o, {out, "detect/cluster.hpp"});
   DeclareOnnx(o, {out, "detect/onnx_detector.hpp"});

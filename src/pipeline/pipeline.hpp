@@ -63,6 +63,7 @@ class Pipeline {
   ~Pipeline();
   FrameResult Process(const FrameInput& in);   // throws RangeError when the poses miss the frame
   const PipelineOptions& options() const { return options_; }
+  const track::Tracker& tracker() const { return tracker_; }   // read-only: the odometry leaves the moving tracks out
 
  private:
   struct FrameState;   // what one frame's stages hand each other (pipeline.cpp)

@@ -1,0 +1,197 @@
+#include "odometry/lidar_odometry.hpp"
+
+#include <algorithm>
+
+#include "odometry/registration.hpp"
+
+namespace lidvel::odometry {
+
+namespace {
+
+// Times within this of each other are the same instant (the files print 9 decimals).
+constexpr double kSameTime_s = 1e-9;
+
+// A relative motion over one span carried to f times that span at the same rate.
+Iso3 ScaleMotion(const Iso3& delta, double f) {
+  return MakePose(f * delta.translation(), ExpSO3(f * LogSO3(delta.linear())));
+}
+
+std::vector<Vec3> Transform(const Iso3& T, const std::vector<Vec3>& p) {
+  std::vector<Vec3> out(p.size());
+  for (size_t i = 0; i < p.size(); ++i) out[i] = T * p[i];
+  return out;
+}
+
+}  // namespace
+
+LidarOdometry::LidarOdometry(OdometryOptions options, const Iso3& T_B_L)
+    : o_(std::move(options)), T_B_L_(T_B_L),
+      map_(o_.map_voxel_m, o_.max_points_per_voxel, o_.planarity, o_.min_plane_points), threshold_(o_) {}
+
+FrameMotion LidarOdometry::MakeMotion(double t0, double t1, const Iso3& T0, const Iso3& T1, const std::vector<Mat3>* gyro) const {
+  return gyro ? FrameMotion(t0, t1, T0, T1, *gyro) : FrameMotion(t0, t1, T0, T1);
+}
+
+LidarOdometry::Points LidarOdometry::InRange(const PointCloud& cloud) const {
+  Points p;
+  p.xyz.reserve(cloud.size());
+  p.dt.reserve(cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const double range = cloud.xyz[i].norm();
+    if (range < o_.min_range_m || range > o_.max_range_m) continue;
+    p.xyz.push_back(T_B_L_ * cloud.xyz[i]);
+    p.dt.push_back(cloud.t[i]);
+  }
+  return p;
+}
+
+std::optional<std::vector<Mat3>> LidarOdometry::Gyro(const std::vector<ImuSample>* imu, double t0, double t1) const {
+  if (!o_.use_imu || !imu || !ImuCovers(*imu, t0, t1)) return std::nullopt;
+  return GyroIncrements(*imu, t0, t1, std::max(1, o_.samples_per_frame), gyro_bias_);
+}
+
+Iso3 LidarOdometry::Bootstrap(const Points& p0, double t0, double t1, const std::vector<Mat3>* G0, const LookAhead& next,
+                              const std::vector<ImuSample>* imu, int* iterations) const {
+  // No map and no motion history: the first frame's motion Δ is found with the second frame,
+  // both deskewed under one constant velocity (Δ a frame), the second registered on the first,
+  // and Δ taken as the registered two-frame motion's rate; iterated, each pass deskewing again.
+  const Points p1 = InRange(*next.cloud_lidar);
+  const auto G1 = Gyro(imu, next.t0, next.t1);
+  const double span0 = t1 - t0, span1 = next.t1 - next.t0;
+  Iso3 delta = Iso3::Identity();
+  if (G0) delta.linear() = G0->back();
+  for (int it = 0; it < std::max(1, o_.bootstrap_iterations); ++it) {
+    const FrameMotion m0 = MakeMotion(t0, t1, Iso3::Identity(), delta, G0);
+    VoxelHashMap first(o_.map_voxel_m, o_.max_points_per_voxel, o_.planarity, o_.min_plane_points);
+    first.Add(VoxelDownsample(Transform(delta, Deskew(p0.xyz, p0.dt, m0)), o_.frame_voxel_m));
+    const Iso3 start1 = delta * ScaleMotion(delta, (next.t0 - t1) / span0);
+    const Iso3 end1 = start1 * ScaleMotion(delta, span1 / span0);
+    const FrameMotion m1 = MakeMotion(next.t0, next.t1, start1, end1, G1 ? &*G1 : nullptr);
+    const std::vector<Vec3> keypoints = VoxelDownsample(VoxelDownsample(Deskew(p1.xyz, p1.dt, m1), o_.frame_voxel_m), o_.registration_voxel_m);
+    // The threshold shrinks as the guess improves: from the initial one (at highway speed the
+    // first guess, standing still, is ~2 frames' travel off) down to the floor.
+    const double tau = std::max(o_.min_threshold_m, o_.initial_threshold_m / (1 << it));
+    const RegistrationSummary reg = Register(keypoints, first, end1, tau, tau * o_.kernel_fraction, o_);
+    *iterations += reg.iterations;
+    delta = ScaleMotion(reg.T, span0 / (next.t1 - t0));
+  }
+  return delta;
+}
+
+FrameOdometry LidarOdometry::RegisterFrame(const PointCloud& cloud, double t0, double t1, const std::vector<ImuSample>* imu,
+                                           const std::vector<MovingBox>& moving, const LookAhead* next) {
+  FrameOdometry r;
+  const double span = t1 - t0;
+  Points in = InRange(cloud);
+  std::vector<Vec3>& pts = in.xyz;
+  std::vector<double>& dt = in.dt;
+  r.points = static_cast<int>(pts.size());
+  const auto gyro = Gyro(imu, t0, t1);
+  const std::vector<Mat3>* G = gyro ? &*gyro : nullptr;
+  r.used_imu = G != nullptr;
+
+  // The start pose: the previous frame's end, or, after a gap, that carried on at its rate.
+  const bool first = poses_.empty();
+  Iso3 T0 = Iso3::Identity();
+  if (!first) {
+    T0 = poses_.back().T;
+    const double gap = t0 - poses_.back().t;
+    if (gap > kSameTime_s && last_delta_) T0 = T0 * ScaleMotion(*last_delta_, gap / last_span_s_);
+  }
+  // The prediction: the previous frame's motion in the body frame (constant velocity), its
+  // rotation replaced by the gyro's when there is one.
+  int iterations = 0;
+  Iso3 T1_pred;
+  if (first && next && next->cloud_lidar) {
+    T1_pred = Bootstrap(in, t0, t1, G, *next, imu, &iterations);
+    r.bootstrap = true;
+  } else if (first) {
+    T1_pred = G ? MakePose(Vec3::Zero(), G->back()) : Iso3::Identity();   // no second frame: standing still
+  } else {
+    Iso3 delta = last_delta_ ? ScaleMotion(*last_delta_, span / last_span_s_) : Iso3::Identity();
+    if (G) delta.linear() = G->back();
+    T1_pred = T0 * delta;
+  }
+
+  // Moving objects out: tested on the points placed in the world by the predicted motion.
+  if (!moving.empty()) {
+    const FrameMotion pred = MakeMotion(t0, t1, T0, T1_pred, G);
+    const std::vector<Vec3> approx = Transform(T1_pred, Deskew(pts, dt, pred));
+    const std::vector<char> inside = InsideMovingBoxes(approx, dt, t0, moving, o_);
+    size_t k = 0;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      if (inside[i]) continue;
+      pts[k] = pts[i];
+      dt[k++] = dt[i];
+    }
+    r.excluded = static_cast<int>(pts.size() - k);
+    pts.resize(k);
+    dt.resize(k);
+  }
+
+  Iso3 T1 = T1_pred;
+  const double tau = threshold_.Value();
+  r.threshold_m = tau;
+  std::vector<Vec3> frame;
+  for (int pass = 0; pass < std::max(1, o_.deskew_passes); ++pass) {
+    frame = VoxelDownsample(Deskew(pts, dt, MakeMotion(t0, t1, T0, T1, G)), o_.frame_voxel_m);
+    if (map_.empty()) break;
+    const std::vector<Vec3> keypoints = VoxelDownsample(frame, o_.registration_voxel_m);
+    RotationPrior prior;
+    if (G) {
+      prior.R = T0.linear() * G->back();
+      const double sr = o_.imu_rotation_sigma_deg * kDegToRad;
+      prior.weight = o_.point_sigma_m * o_.point_sigma_m / (sr * sr);
+    }
+    const RegistrationSummary reg = Register(keypoints, map_, T1, tau, tau * o_.kernel_fraction, o_, G ? &prior : nullptr);
+    T1 = reg.T;
+    r.keypoints = static_cast<int>(keypoints.size());
+    r.correspondences = reg.correspondences;
+    iterations += reg.iterations;
+  }
+  r.iterations = iterations;
+  if (!first && (T0.inverse() * T1).translation().norm() > o_.min_motion_m) threshold_.Update(T1_pred.inverse() * T1);
+  if (G) {
+    // What the registration turned beyond the gyro over the frame is the bias still in it:
+    // G ≈ exp((ω + b − b̂) T), so the residual log(Gᵀ R0ᵀ R1) ≈ −(b − b̂) T. A running mean over
+    // the frames (capped, so a slow drift is followed) removes it from the next prediction.
+    const Vec3 residual = LogSO3(G->back().transpose() * T0.linear().transpose() * T1.linear());
+    constexpr int kBiasWindow = 50;
+    if (!first) {
+      bias_frames_ = std::min(bias_frames_ + 1, kBiasWindow);
+      gyro_bias_ -= residual / span / bias_frames_;
+    }
+  }
+
+  // The map: the registered frame, less what the map contradicts.
+  std::vector<Vec3> world = Transform(T1, frame);
+  if (!map_.empty()) {
+    CorrespondenceSearch search(map_);
+    size_t k = 0;
+    for (const Vec3& p : world) {
+      if (!search.Find(p, tau) && map_.PointsInVoxel(p) >= o_.contradiction_min_points) {
+        ++r.contradicted;
+        continue;
+      }
+      world[k++] = p;
+    }
+    world.resize(k);
+  }
+  map_.Add(world);
+  map_.RemoveFarFrom(T1.translation(), o_.max_range_m);
+
+  const FrameMotion motion = MakeMotion(t0, t1, T0, T1, G);
+  const int n = std::max(1, o_.samples_per_frame);
+  for (int j = first ? 0 : 1; j <= n; ++j) {
+    const double t = t0 + span * j / n;
+    r.poses.push_back({t, motion.At(t)});
+  }
+  // A frame after a gap starts later than the stream's end: its start pose joins the stream.
+  if (!first && t0 - poses_.back().t > kSameTime_s) r.poses.insert(r.poses.begin(), {t0, T0});
+  poses_.insert(poses_.end(), r.poses.begin(), r.poses.end());
+  last_delta_ = T0.inverse() * T1;
+  last_span_s_ = span;
+  return r;
+}
+
+}  // namespace lidvel::odometry
