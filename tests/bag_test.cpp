@@ -159,6 +159,18 @@ TEST_F(Bags, SplitRecordingGivenInAnyOrderIsOneStream) {
   ExpectSameTracks(ds_run(), out);
 }
 
+TEST_F(Bags, PosesAsPoseStampedOrTf) {
+  // The INS as geometry_msgs/PoseStamped, or as /tf map → base_link (beside /tf_static's extrinsics).
+  for (const char* poses : {"posestamped", "tf"}) {
+    SCOPED_TRACE(poses);
+    const fs::path bag = *tmp_ / (std::string(poses) + ".bag"), out = *tmp_ / (std::string(poses) + "_run");
+    ASSERT_EQ(WriteBag(ds(), bag, std::string("--poses ") + poses, *tmp_ / "log").code, 0);
+    const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log");
+    ASSERT_EQ(r.code, 0) << r.output;
+    ExpectSameTracks(ds_run(), out);
+  }
+}
+
 TEST_F(Bags, PointCloud2LayoutsAndCompressedImages) {
   // Each driver's time field; png is lossless, so the same tolerance holds.
   for (const char* layout : {"pc2_livox2", "pc2_offset", "pc2_ouster", "pc2_velodyne", "pc2_hesai"}) {

@@ -30,7 +30,7 @@ import yaml
 import genpy
 import genpy.dynamic
 import rosbag
-from geometry_msgs.msg import TransformStamped
+from geometry_msgs.msg import PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, PointCloud2, PointField
 from std_msgs.msg import Header
@@ -172,6 +172,8 @@ def main():
     ap.add_argument("--distort", type=float, default=0.0, help="plumb-bob k1 applied to the images")
     ap.add_argument("--no-tf-static", action="store_true", help="leave the extrinsics out (bad input)")
     ap.add_argument("--poses-until", type=float, default=None, help="drop poses after this dataset time (bad input)")
+    ap.add_argument("--poses", default="odometry", choices=["odometry", "posestamped", "tf"],
+                    help="the INS as nav_msgs/Odometry, geometry_msgs/PoseStamped, or /tf map -> base_link")
     ap.add_argument("--compression", default="none", choices=["none", "bz2", "lz4"])
     a = ap.parse_args()
 
@@ -219,6 +221,22 @@ def main():
     def make(kind, i):
         if kind == "pose":
             row = poses[i]
+            if a.poses == "tf":
+                T = np.eye(4)
+                w, x, y, z = row[4:8]
+                T[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                             [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+                T[:3, 3] = row[1:4]
+                return [("/tf", TFMessage(transforms=[transform_msg(ns_time(epoch_ns + to_ns(row[0])), "map", "base_link", T)]))]
+            if a.poses == "posestamped":
+                m = PoseStamped()
+                m.header.stamp = ns_time(epoch_ns + to_ns(row[0]))
+                m.header.frame_id = "map"
+                p = m.pose
+                p.position.x, p.position.y, p.position.z = row[1:4]
+                p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z = row[4:8]
+                return [("/ins/pose", m)]
             m = Odometry()
             m.header.stamp = ns_time(epoch_ns + to_ns(row[0]))
             m.header.frame_id = "map"
