@@ -63,6 +63,8 @@ int main(int argc, char** argv) {
     c->add_option("--calib", b.calib, "YAML with T_B_L, T_B_C, camera, D supplying or overriding the bag's");
     c->add_option("--image-match", b.image_match_fraction, "an image matches the frame whose start is nearest, within this fraction of the period")
         ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+    c->add_option("--livox-tag-mask", b.livox_tag_mask, "Livox CustomMsg: drop points whose tag has any of these bits (0x0f: flagged noise)")
+        ->check(CLI::Range(0u, 255u))->capture_default_str();
   };
   add_bag_options(run, settings.bag);
   bool no_result_bag = false;

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "io/run_output.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -157,6 +158,23 @@ TEST_F(Bags, SplitRecordingGivenInAnyOrderIsOneStream) {
                               out.string() + " " + kRunArgs, *tmp_ / "log");
   ASSERT_EQ(r.code, 0) << r.output;
   ExpectSameTracks(ds_run(), out);
+}
+
+TEST_F(Bags, LivoxTagFilterDropsFlaggedPointsAndIndexStillMapsBack) {
+  // Every 7th point flagged as spatial noise (tag bits 0–1 = 01); --livox-tag-mask 0x03 drops them.
+  const fs::path bag = *tmp_ / "tags.bag", out = *tmp_ / "tags_run", all = *tmp_ / "tags_all_run";
+  ASSERT_EQ(WriteBag(ds(), bag, "--tag-every 7 --poses-until 0.45", *tmp_ / "log").code, 0);
+  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --livox-tag-mask 0x03 --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + all.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+  const auto kept = lidvel::io::ReadCorrectedCloud((out / "clouds" / "000002.pcd").string());
+  const auto every = lidvel::io::ReadCorrectedCloud((all / "clouds" / "000002.pcd").string());
+  const size_t n = every.index.size();
+  EXPECT_EQ(kept.index.size(), n - (n + 6) / 7);
+  for (size_t i = 0; i < kept.index.size(); ++i) {
+    ASSERT_NE(kept.index[i] % 7, 0u) << "a flagged point was kept";
+    if (i > 0) ASSERT_GT(kept.index[i], kept.index[i - 1]);
+  }
+  EXPECT_NE(lidvel::test::ReadText(out / "run.json").find("\"livox_tag_mask\": 3"), std::string::npos);
 }
 
 TEST_F(Bags, PosesAsPoseStampedOrTf) {

@@ -120,12 +120,14 @@ struct LidarScan {
   int64_t t0_ns = 0;
   int64_t last_point_ns = 0;   // the latest point's time since t0
   PointCloud cloud;
+  std::vector<uint32_t> index;   // filled only when points were dropped (tag filter)
+  size_t dropped = 0;
 };
 
 // livox_ros_driver/CustomMsg: Header header, uint64 timebase (ns), uint32 point_num, uint8
 // lidar_id, uint8[3] rsvd, CustomPoint[] points {uint32 offset_time (ns since timebase), float32
 // x y z, uint8 reflectivity, tag, line}: 19 packed bytes a point.
-LidarScan DecodeLivox(const std::vector<uint8_t>& bytes, bool with_points) {
+LidarScan DecodeLivox(const std::vector<uint8_t>& bytes, bool with_points, unsigned tag_mask) {
   Bytes r(bytes);
   LidarScan s;
   s.header = ReadHeader(r);
@@ -148,7 +150,7 @@ LidarScan DecodeLivox(const std::vector<uint8_t>& bytes, bool with_points) {
     float xyz[3];
     for (float& c : xyz) c = r.Get<float>("points.x");
     const uint8_t reflectivity = r.Get<uint8_t>("points.reflectivity");
-    r.Get<uint8_t>("points.tag");
+    const uint8_t tag = r.Get<uint8_t>("points.tag");
     const uint8_t line = r.Get<uint8_t>("points.line");
     if (offset < prev)
       throw MessageError{fmt::format("points[{}].offset_time", i),
@@ -156,8 +158,16 @@ LidarScan DecodeLivox(const std::vector<uint8_t>& bytes, bool with_points) {
     prev = offset;
     s.last_point_ns = std::max<int64_t>(s.last_point_ns, offset);
     if (!with_points) continue;
+    if ((tag & tag_mask) != 0) {
+      // The first dropped point starts the index of the kept ones (clouds/ `index` maps back).
+      if (s.index.empty())
+        for (uint32_t j = 0; j < s.cloud.size(); ++j) s.index.push_back(j);
+      ++s.dropped;
+      continue;
+    }
     if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2]))
       throw MessageError{fmt::format("points[{}].x", i), "non-finite coordinate"};
+    if (s.dropped > 0) s.index.push_back(i);
     s.cloud.push_back(Vec3(xyz[0], xyz[1], xyz[2]), static_cast<float>(reflectivity), static_cast<double>(offset) / 1e9, line);
   }
   return s;
@@ -586,6 +596,8 @@ class BagSource : public FrameSource {
     LidarScan scan = Decode(ref, true);
     if (scan.cloud.empty()) throw InputError(bags_.path(ref), bags_.Where(ref, lidar_topic_), "points", fmt::format("empty frame {}", k));
     s.cloud = std::move(scan.cloud);
+    s.index = std::move(scan.index);
+    points_dropped_ += scan.dropped;
     s.t0 = Rel(fr.t0_ns);
     s.t1 = Rel(fr.t1_ns);
     if (with_image && fr.image >= 0) {
@@ -610,6 +622,8 @@ class BagSource : public FrameSource {
     j["frames_with_image"] = frames_with_image_;
     j["images_without_frame"] = images_without_frame_;
     j["image_distortion"] = undistort_ ? "undistorted (plumb_bob)" : "none";
+    j["livox_tag_mask"] = o_.livox_tag_mask;
+    j["points_dropped_by_tag"] = points_dropped_;
     return j;
   }
 
@@ -628,7 +642,7 @@ class BagSource : public FrameSource {
     try {
       if (lidar_type_ == kPointCloud2)
         return DecodePointCloud2(*bags_.Instantiate<sensor_msgs::PointCloud2>(ref, lidar_topic_), with_points);
-      return DecodeLivox(bags_.Raw(ref, lidar_topic_), with_points);
+      return DecodeLivox(bags_.Raw(ref, lidar_topic_), with_points, o_.livox_tag_mask);
     } catch (const MessageError& e) {
       throw InputError(bags_.path(ref), bags_.Where(ref, lidar_topic_), e.field, e.what);
     }
@@ -872,6 +886,7 @@ class BagSource : public FrameSource {
   bool undistort_ = false;
   cv::Mat map_x_, map_y_;
   int frames_with_image_ = 0, images_without_frame_ = 0;
+  size_t points_dropped_ = 0;
 };
 
 }  // namespace

@@ -24,6 +24,7 @@ struct SourceFrame {
   int frame = 0;                 // k-th lidar scan in time order, from 0
   double t0 = 0, t1 = 0;         // s, relative to the source's time origin
   PointCloud cloud;              // lidar frame, t in s since t0; point i = i-th point of the message/file
+  std::vector<uint32_t> index;   // when points were dropped on reading: each point's position in the message
   cv::Mat image;                 // BGR, undistorted; empty: no image for this frame
   double image_t = 0;            // the image's own stamp (same origin)
   std::string where;             // "FILE: frame k" / "BAG: topic T message i (frame k)" for messages
@@ -56,6 +57,10 @@ struct BagOptions {
   std::string calib;                     // YAML (T_B_L, T_B_C, camera, D) supplying or overriding the bag's
   // An image belongs to the frame whose start is nearest its stamp, within this fraction of the period.
   double image_match_fraction = 0.5;
+  // Livox CustomMsg: drop points whose tag has any of these bits set (0: keep all). Bits 0–1 the
+  // spatial-position noise confidence, 2–3 the intensity noise confidence, 4–5 the return number
+  // (docs/bags.md); 0x0f drops every point the lidar flags as possible noise.
+  unsigned livox_tag_mask = 0;
 };
 
 bool IsBagPath(const std::string& path);

@@ -161,7 +161,7 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
       frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
       for (const auto& [stage, ms] : r.stage_ms) stage_ms[stage].push_back(ms);
       tracks += TracksCsvRows(r, source->time_origin_ns());
-      WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r);
+      WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r, f.index);
       if (result_bag) {
         // The cloud before the object correction: ego-motion undistortion only (SPEC §3 step 1).
         const PointCloud ego_world = ego::ToWorld(f.cloud, f.t0, f.t1, poses, rig.T_B_L, options.ego);

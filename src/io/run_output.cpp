@@ -62,13 +62,13 @@ std::vector<TrackRow> ReadTracksCsv(const std::string& path) {
   return out;
 }
 
-void WriteCorrectedCloud(const std::string& path, const pipeline::FrameResult& r) {
+void WriteCorrectedCloud(const std::string& path, const pipeline::FrameResult& r, const std::vector<uint32_t>& input_index) {
   const PointCloud& c = r.corrected_world;
   std::vector<PcdColumn> cols = PointColumns(c);
   PcdColumn index{"index", PcdType::kUint32, std::vector<double>(c.size())};
   PcdColumn track{"track", PcdType::kInt32, std::vector<double>(c.size())};
   for (size_t i = 0; i < c.size(); ++i) {
-    index.values[i] = static_cast<double>(i);
+    index.values[i] = static_cast<double>(input_index.empty() ? i : input_index[i]);
     track.values[i] = r.point_track[i];
   }
   cols.push_back(std::move(index));

@@ -31,7 +31,9 @@ struct CorrectedCloud {
   std::vector<uint32_t> index;
   std::vector<int32_t> track;
 };
-void WriteCorrectedCloud(const std::string& path, const pipeline::FrameResult& r);
+// index: each point's position in the input message or file when points were dropped on reading
+// (Livox tag filter); empty: point i is input point i.
+void WriteCorrectedCloud(const std::string& path, const pipeline::FrameResult& r, const std::vector<uint32_t>& index = {});
 CorrectedCloud ReadCorrectedCloud(const std::string& path);
 
 }  // namespace lidvel::io

@@ -174,6 +174,8 @@ def main():
     ap.add_argument("--poses-until", type=float, default=None, help="drop poses after this dataset time (bad input)")
     ap.add_argument("--poses", default="odometry", choices=["odometry", "posestamped", "tf"],
                     help="the INS as nav_msgs/Odometry, geometry_msgs/PoseStamped, or /tf map -> base_link")
+    ap.add_argument("--tag-every", type=int, default=0,
+                    help="Livox: flag every N-th point (from the first) as high-confidence spatial noise, tag 0x01")
     ap.add_argument("--compression", default="none", choices=["none", "bz2", "lz4"])
     a = ap.parse_args()
 
@@ -260,7 +262,8 @@ def main():
                 rel_ns = np.round(pts["t"].astype(np.float64) * 1e9).astype(np.int64)
                 refl = np.clip(np.round(pts["intensity"]), 0, 255).astype(int)
                 m.points = [CustomPoint(offset_time=int(rel_ns[j]), x=float(pts["x"][j]), y=float(pts["y"][j]),
-                                        z=float(pts["z"][j]), reflectivity=int(refl[j]), tag=0, line=int(pts["line"][j]))
+                                        z=float(pts["z"][j]), reflectivity=int(refl[j]),
+                                        tag=1 if a.tag_every and j % a.tag_every == 0 else 0, line=int(pts["line"][j]))
                             for j in range(len(pts))]
                 return [("/livox/lidar", m)]
             return [("/livox/lidar", pointcloud2(header, pts, t0_ns, a.lidar[4:]))]
