@@ -85,6 +85,25 @@ void ExpectSameTracks(const fs::path& ds_run, const fs::path& bag_run, double to
   }
 }
 
+// How far a bag run's velocities are from the dataset run's, per axis in units of the dataset
+// run's σ (its covariance): the median and the largest over all rows and axes.
+struct Difference {
+  double median_sigma = 0, max_sigma = 0;
+};
+Difference VelocityDifference(const fs::path& ds_run, const fs::path& bag_run) {
+  const auto a = CsvRows(ds_run / "tracks.csv"), b = CsvRows(bag_run / "tracks.csv");
+  std::vector<double> d;
+  const int var_column[3] = {14, 17, 19};
+  for (size_t i = 1; i < std::min(a.size(), b.size()); ++i) {
+    if (a[i][0] != b[i][0] || a[i][2] != b[i][2]) continue;   // compare the same track in the same frame
+    for (int k = 0; k < 3; ++k)
+      d.push_back(std::abs(std::stod(a[i][11 + k]) - std::stod(b[i][11 + k])) / std::sqrt(std::stod(a[i][var_column[k]])));
+  }
+  if (d.empty()) return {1e9, 1e9};
+  std::sort(d.begin(), d.end());
+  return {d[d.size() / 2], d.back()};
+}
+
 // One short simulated drive (a crossing car and an oncoming one, static clutter, a small camera)
 // and its dataset run, shared by the tests.
 class Bags : public ::testing::Test {
@@ -197,28 +216,20 @@ TEST_F(Bags, PointCloud2LayoutsAndCompressedImages) {
     ASSERT_EQ(WriteBag(ds(), bag, std::string("--lidar ") + layout + " --image png", *tmp_ / "log").code, 0);
     const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log");
     ASSERT_EQ(r.code, 0) << r.output;
-    ExpectSameTracks(ds_run(), out);
+    const std::string name(layout);
+    if (name == "pc2_livox2" || name == "pc2_hesai") {
+      // Absolute float64 times: 256 ns (ns at 1.7e18) or 0.24 µs (s at 1.7e9) steps, 65× the
+      // float32 rounding of the dataset; a discrete choice flipped by them moves an estimate within
+      // its uncertainty, so the statistical bounds of the lossy-image test hold instead.
+      EXPECT_EQ(CsvRows(ds_run() / "tracks.csv").size(), CsvRows(out / "tracks.csv").size());
+      const Difference d = VelocityDifference(ds_run(), out);
+      EXPECT_LT(d.median_sigma, 0.25);
+      EXPECT_LT(d.max_sigma, 2.0);
+    } else {
+      ExpectSameTracks(ds_run(), out);
+    }
     fs::remove(bag);
   }
-}
-
-// How far a bag run's velocities are from the dataset run's, per axis in units of the dataset
-// run's σ (its covariance): the median and the largest over all rows and axes.
-struct Difference {
-  double median_sigma = 0, max_sigma = 0;
-};
-Difference VelocityDifference(const fs::path& ds_run, const fs::path& bag_run) {
-  const auto a = CsvRows(ds_run / "tracks.csv"), b = CsvRows(bag_run / "tracks.csv");
-  std::vector<double> d;
-  const int var_column[3] = {14, 17, 19};
-  for (size_t i = 1; i < std::min(a.size(), b.size()); ++i) {
-    if (a[i][0] != b[i][0] || a[i][2] != b[i][2]) continue;   // compare the same track in the same frame
-    for (int k = 0; k < 3; ++k)
-      d.push_back(std::abs(std::stod(a[i][11 + k]) - std::stod(b[i][11 + k])) / std::sqrt(std::stod(a[i][var_column[k]])));
-  }
-  if (d.empty()) return {1e9, 1e9};
-  std::sort(d.begin(), d.end());
-  return {d[d.size() / 2], d.back()};
 }
 
 TEST_F(Bags, JpegImagesAndPlumbBobDistortion) {

@@ -11,6 +11,7 @@
 #include "common/progress.hpp"
 #include "ego/ego_motion.hpp"
 #include "io/dataset.hpp"
+#include "io/files.hpp"
 #include "io/detections_yaml.hpp"
 #include "io/result_bag.hpp"
 #include "io/run_output.hpp"
@@ -132,6 +133,12 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
       det_inputs.boxes_2d = &boxes_2d.boxes;
     }
     if (boxes_2d.unmatched_files > 0) counters["detections_2d_files_without_frame"] = boxes_2d.unmatched_files;
+  }
+  std::vector<unsigned char> onnx_model;
+  if (options.detector == "onnx" || options.detector_2d == "onnx") {
+    if (options.onnx.model.empty()) throw InputError("", "", "onnx.model", "the onnx detector needs a model: --onnx-model PATH");
+    onnx_model = ReadBinaryFile(options.onnx.model, "onnx.model");
+    det_inputs.onnx_model = &onnx_model;
   }
   pipeline::Pipeline pipe(options, rig, &poses, pipeline::MakeDetector(options, det_inputs));
   const bool needs_image = options.method == "fusion" || options.detector == "onnx" || options.detector_2d == "onnx";

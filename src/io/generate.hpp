@@ -4,7 +4,7 @@
 
 #include "sim/scenario.hpp"
 
-namespace lidvel::sim {
+namespace lidvel::io {
 
 struct GenerateOptions {
   bool overwrite = false;
@@ -12,6 +12,6 @@ struct GenerateOptions {
   bool bag = false;   // also write the drive as a Livox recording, DATASET/drive.bag (docs/bags.md)
 };
 
-void GenerateDataset(const Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options = {});
+void GenerateDataset(const sim::Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options = {});
 
-}  // namespace lidvel::sim
+}  // namespace lidvel::io
