@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "io/run_output.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -82,6 +83,25 @@ void ExpectSameTracks(const fs::path& ds_run, const fs::path& bag_run, double to
       EXPECT_NEAR(std::stod(a[i][11 + k]), std::stod(b[i][11 + k]), tol_mps) << a[0][11 + k];
     }
   }
+}
+
+// How far a bag run's velocities are from the dataset run's, per axis in units of the dataset
+// run's σ (its covariance): the median and the largest over all rows and axes.
+struct Difference {
+  double median_sigma = 0, max_sigma = 0;
+};
+Difference VelocityDifference(const fs::path& ds_run, const fs::path& bag_run) {
+  const auto a = CsvRows(ds_run / "tracks.csv"), b = CsvRows(bag_run / "tracks.csv");
+  std::vector<double> d;
+  const int var_column[3] = {14, 17, 19};
+  for (size_t i = 1; i < std::min(a.size(), b.size()); ++i) {
+    if (a[i][0] != b[i][0] || a[i][2] != b[i][2]) continue;   // compare the same track in the same frame
+    for (int k = 0; k < 3; ++k)
+      d.push_back(std::abs(std::stod(a[i][11 + k]) - std::stod(b[i][11 + k])) / std::sqrt(std::stod(a[i][var_column[k]])));
+  }
+  if (d.empty()) return {1e9, 1e9};
+  std::sort(d.begin(), d.end());
+  return {d[d.size() / 2], d.back()};
 }
 
 // One short simulated drive (a crossing car and an oncoming one, static clutter, a small camera)
@@ -159,6 +179,35 @@ TEST_F(Bags, SplitRecordingGivenInAnyOrderIsOneStream) {
   ExpectSameTracks(ds_run(), out);
 }
 
+TEST_F(Bags, LivoxTagFilterDropsFlaggedPointsAndIndexStillMapsBack) {
+  // Every 7th point flagged as spatial noise (tag bits 0–1 = 01); --livox-tag-mask 0x03 drops them.
+  const fs::path bag = *tmp_ / "tags.bag", out = *tmp_ / "tags_run", all = *tmp_ / "tags_all_run";
+  ASSERT_EQ(WriteBag(ds(), bag, "--tag-every 7 --poses-until 0.45", *tmp_ / "log").code, 0);
+  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --livox-tag-mask 0x03 --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + all.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+  const auto kept = lidvel::io::ReadCorrectedCloud((out / "clouds" / "000002.pcd").string());
+  const auto every = lidvel::io::ReadCorrectedCloud((all / "clouds" / "000002.pcd").string());
+  const size_t n = every.index.size();
+  EXPECT_EQ(kept.index.size(), n - (n + 6) / 7);
+  for (size_t i = 0; i < kept.index.size(); ++i) {
+    ASSERT_NE(kept.index[i] % 7, 0u) << "a flagged point was kept";
+    if (i > 0) ASSERT_GT(kept.index[i], kept.index[i - 1]);
+  }
+  EXPECT_NE(lidvel::test::ReadText(out / "run.json").find("\"livox_tag_mask\": 3"), std::string::npos);
+}
+
+TEST_F(Bags, PosesAsPoseStampedOrTf) {
+  // The INS as geometry_msgs/PoseStamped, or as /tf map → base_link (beside /tf_static's extrinsics).
+  for (const char* poses : {"posestamped", "tf"}) {
+    SCOPED_TRACE(poses);
+    const fs::path bag = *tmp_ / (std::string(poses) + ".bag"), out = *tmp_ / (std::string(poses) + "_run");
+    ASSERT_EQ(WriteBag(ds(), bag, std::string("--poses ") + poses, *tmp_ / "log").code, 0);
+    const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log");
+    ASSERT_EQ(r.code, 0) << r.output;
+    ExpectSameTracks(ds_run(), out);
+  }
+}
+
 TEST_F(Bags, PointCloud2LayoutsAndCompressedImages) {
   // Each driver's time field; png is lossless, so the same tolerance holds.
   for (const char* layout : {"pc2_livox2", "pc2_offset", "pc2_ouster", "pc2_velodyne", "pc2_hesai"}) {
@@ -167,28 +216,20 @@ TEST_F(Bags, PointCloud2LayoutsAndCompressedImages) {
     ASSERT_EQ(WriteBag(ds(), bag, std::string("--lidar ") + layout + " --image png", *tmp_ / "log").code, 0);
     const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log");
     ASSERT_EQ(r.code, 0) << r.output;
-    ExpectSameTracks(ds_run(), out);
+    const std::string name(layout);
+    if (name == "pc2_livox2" || name == "pc2_hesai") {
+      // Absolute float64 times: 256 ns (ns at 1.7e18) or 0.24 µs (s at 1.7e9) steps, 65× the
+      // float32 rounding of the dataset; a discrete choice flipped by them moves an estimate within
+      // its uncertainty, so the statistical bounds of the lossy-image test hold instead.
+      EXPECT_EQ(CsvRows(ds_run() / "tracks.csv").size(), CsvRows(out / "tracks.csv").size());
+      const Difference d = VelocityDifference(ds_run(), out);
+      EXPECT_LT(d.median_sigma, 0.25);
+      EXPECT_LT(d.max_sigma, 2.0);
+    } else {
+      ExpectSameTracks(ds_run(), out);
+    }
     fs::remove(bag);
   }
-}
-
-// How far a bag run's velocities are from the dataset run's, per axis in units of the dataset
-// run's σ (its covariance): the median and the largest over all rows and axes.
-struct Difference {
-  double median_sigma = 0, max_sigma = 0;
-};
-Difference VelocityDifference(const fs::path& ds_run, const fs::path& bag_run) {
-  const auto a = CsvRows(ds_run / "tracks.csv"), b = CsvRows(bag_run / "tracks.csv");
-  std::vector<double> d;
-  const int var_column[3] = {14, 17, 19};
-  for (size_t i = 1; i < std::min(a.size(), b.size()); ++i) {
-    if (a[i][0] != b[i][0] || a[i][2] != b[i][2]) continue;   // compare the same track in the same frame
-    for (int k = 0; k < 3; ++k)
-      d.push_back(std::abs(std::stod(a[i][11 + k]) - std::stod(b[i][11 + k])) / std::sqrt(std::stod(a[i][var_column[k]])));
-  }
-  if (d.empty()) return {1e9, 1e9};
-  std::sort(d.begin(), d.end());
-  return {d[d.size() / 2], d.back()};
 }
 
 TEST_F(Bags, JpegImagesAndPlumbBobDistortion) {

@@ -311,7 +311,7 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
       for (const auto& [stage, ms] : r.stage_ms) rec.stage_ms[stage].push_back(ms);
       if (ego_stream.odometry()) rec.stage_ms["odometry"].push_back(odometry_ms);
       rec.tracks += TracksCsvRows(r, source->time_origin_ns());
-      WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r);
+      WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r, f.index);
       // The cloud before the object correction: ego-motion undistortion only (SPEC §3 step 1).
       if (result_bag) result_bag->Write(r, ego::ToWorld(f.cloud, f.t0, f.t1, poses, rig.T_B_L, options.ego), poses.At(r.t_ref));
       ++rec.summary.frames_processed;
