@@ -234,15 +234,27 @@ void DeclareHeld(PipelineOptions& o, Declare d) {
   d.Num("held.velocity_sigma_mps", o.held.velocity_sigma_mps, Positive(100));
 }
 
+// The Shi–Tomasi and KLT options the two camera stages share (a PnP needs 4 points, an object's
+// mean one: `min_corners`).
+void DeclareCorners(Declare& d, const std::string& stage, int& max_corners, double& quality, double& min_distance_px,
+                    int min_corners) {
+  d.Int(stage + ".max_corners", max_corners, In(min_corners, 10000));
+  d.Num(stage + ".corner_quality", quality, Positive(1));
+  d.Num(stage + ".corner_min_distance_px", min_distance_px, In(0, 1000));
+}
+
+void DeclareTracking(Declare& d, const std::string& stage, int& window_px, int& levels, double& forward_backward_px,
+                     double& ransac_px) {
+  d.Int(stage + ".lk_window_px", window_px, In(3, 101));
+  d.Int(stage + ".lk_levels", levels, In(0, 8));
+  d.Num(stage + ".forward_backward_px", forward_backward_px, Positive(100));
+  d.Num(stage + ".ransac_px", ransac_px, Positive(100));
+}
+
 void DeclareCamera(PipelineOptions& o, Declare d) {
   auto& c = o.camera;
-  d.Int("camera.max_corners", c.max_corners, In(1, 10000));
-  d.Num("camera.corner_quality", c.corner_quality, Positive(1));
-  d.Num("camera.corner_min_distance_px", c.corner_min_distance_px, In(0, 1000));
-  d.Int("camera.lk_window_px", c.lk_window_px, In(3, 101));
-  d.Int("camera.lk_levels", c.lk_levels, In(0, 8));
-  d.Num("camera.forward_backward_px", c.forward_backward_px, Positive(100));
-  d.Num("camera.ransac_px", c.ransac_px, Positive(100));
+  DeclareCorners(d, "camera", c.max_corners, c.corner_quality, c.corner_min_distance_px, 1);
+  DeclareTracking(d, "camera", c.lk_window_px, c.lk_levels, c.forward_backward_px, c.ransac_px);
   d.Int("camera.min_features", c.min_features, In(3, 10000));
   d.Num("camera.mask_radius_px", c.mask_radius_px, In(0, 100));
   d.Num("camera.depth_sigma_rel", c.depth_sigma_rel, Positive(1));
@@ -255,17 +267,12 @@ void DeclareCamera(PipelineOptions& o, Declare d) {
 void DeclareCameraEgo(PipelineOptions& o, Declare d) {
   auto& c = o.camera_ego;
   d.Flag("camera_ego.enabled", c.enabled);
-  d.Int("camera_ego.max_corners", c.max_corners, In(4, 10000));
-  d.Num("camera_ego.corner_quality", c.corner_quality, Positive(1));
-  d.Num("camera_ego.corner_min_distance_px", c.corner_min_distance_px, In(0, 1000));
+  DeclareCorners(d, "camera_ego", c.max_corners, c.corner_quality, c.corner_min_distance_px, 4);
   d.Num("camera_ego.depth_radius_px", c.depth_radius_px, Positive(100));
   d.Num("camera_ego.depth_consistency", c.depth_consistency, Positive(1));
   d.Num("camera_ego.min_depth_m", c.min_depth_m, Positive(1000));
   d.Num("camera_ego.max_depth_m", c.max_depth_m, Positive(10000));
-  d.Int("camera_ego.lk_window_px", c.lk_window_px, In(3, 101));
-  d.Int("camera_ego.lk_levels", c.lk_levels, In(0, 8));
-  d.Num("camera_ego.forward_backward_px", c.forward_backward_px, Positive(100));
-  d.Num("camera_ego.ransac_px", c.ransac_px, Positive(100));
+  DeclareTracking(d, "camera_ego", c.lk_window_px, c.lk_levels, c.forward_backward_px, c.ransac_px);
   d.Int("camera_ego.min_inliers", c.min_inliers, In(4, 10000));
   d.Num("camera_ego.max_correction_deg", c.max_correction_deg, Positive(180));
   d.Num("camera_ego.max_correction_m", c.max_correction_m, Positive(100));
