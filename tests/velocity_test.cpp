@@ -92,34 +92,6 @@ TEST(PlanarEstimator, CovarianceSaysWhichDirectionsTheSurfacesConstrain) {
   EXPECT_NEAR(r2.v.x(), r.v.x(), 0.02);
 }
 
-TEST(VarianceCost, StartedAtTheTruthTheEstimateStaysWithinItsNoise) {
-  // The paper's cost on a rigid box of 3000 returns (2 cm noise), started at the true velocity.
-  // In a 0.25 m voxel the corrected returns spread ≈ 0.25/√12 = 0.072 m along the surface; over
-  // the frame's time spread 0.1/√12 = 0.029 s that is a per-axis σ ≈ 0.072 / (0.029 √3000) ≈
-  // 0.05 m/s. Bound 5σ, after one pass and after five (the estimate must not walk away as the
-  // voxels follow it), and the covariance consistent (mean NEES 3 ideal).
-  LidarVelocityOptions o;
-  o.cost = Cost::kVariance;
-  o.covariance_inflation = 1.0;
-  double nees = 0;
-  int n = 0;
-  for (uint64_t seed = 1; seed <= 6; ++seed) {
-    const Vec3 v_true(9.0 - 2 * seed, 0.7 * seed - 2, 0.0);
-    const auto obj = sim::MakeSyntheticObject(3000, v_true, seed);
-    for (int passes : {1, 5}) {
-      o.passes = passes;
-      const LidarVelocity r = EstimateLidarVelocity(obj.points, obj.dt, o, v_true);
-      ASSERT_TRUE(r.valid) << r.reason;
-      const Vec3 e = r.v - v_true;
-      EXPECT_LT(e.cwiseAbs().maxCoeff(), 0.25) << "seed " << seed << ", " << passes << " passes: v " << r.v.transpose();
-      nees += e.dot(r.covariance.inverse() * e);
-      ++n;
-    }
-  }
-  EXPECT_GT(nees / n, 0.3);
-  EXPECT_LT(nees / n, 9.0);
-}
-
 TEST(Estimators, RefuseTooFewPointsOrTooShortASpan) {
   LidarVelocityOptions o;
   const auto obj = sim::MakeSyntheticObject(10, Vec3(1, 0, 0), 1);

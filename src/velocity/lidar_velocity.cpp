@@ -84,21 +84,6 @@ PointSets VoxelSets(const std::vector<Vec3>& points, double h, double global_wei
   return s;
 }
 
-void WeightSetsBySpread(PointSets& s, const std::vector<Vec3>& q, const std::vector<double>& w, double floor_m) {
-  for (size_t k = 0; k < s.sets.size(); ++k) {
-    double W = 0, sq = 0;
-    Vec3 mean = Vec3::Zero();
-    for (int i : s.sets[k]) {
-      W += w[i];
-      mean += w[i] * q[i];
-    }
-    if (W <= 0) continue;
-    mean /= W;
-    for (int i : s.sets[k]) sq += w[i] * (q[i] - mean).squaredNorm();
-    s.set_weight[k] /= std::max(sq / (3 * W), floor_m * floor_m);
-  }
-}
-
 Vec3 SolveVarianceClosedForm(const std::vector<Vec3>& P, const std::vector<double>& dt, const PointSets& S,
                              const std::vector<double>& w) {
   // ∂E/∂v = 0  ⇔  [Σ_S ω_S Σ_i w_i δt_i²] v = Σ_S ω_S Σ_i w_i δt_i δP_i, δ relative to the set's weighted means.
@@ -420,27 +405,26 @@ bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const
 
 // One pass of the paper's cost, on a grid coarse to fine without a guess: voxels larger than the
 // smear of a wrong start, halving down to the fine size.
-// With a guess (a track's prediction, good to a fraction of the voxel size over 0.1 s) the fine
-// voxels from the first pass: a coarse voxel holds metres of surface, whose spread over the frame's
-// time spread is the estimate's noise. The voxels are drawn again only when their size changes
-// (coarse to fine, without a guess): drawn on the cloud corrected with the current estimate, they
-// group returns by where that estimate puts them, so redrawing them at every pass walks the
-// estimate away by its own noise (started at the truth, 0.03 → 0.27 m/s over five passes on the
-// tests' box). The passes at one size re-weight (IRLS) within fixed sets.
+// The paper's schedule: voxels larger than the smear of a wrong start, halving down to the fine
+// size. They are drawn again only when their size changes: drawn on the cloud corrected with the
+// current estimate, they group returns by where that estimate puts them, so redrawing them at
+// every pass of one size walks the estimate away by its own noise; the passes at one size
+// re-weight (IRLS) within fixed sets. Every set keeps the paper's weight: weighting the voxels by
+// their spread under the current estimate feeds back (the voxels that estimate makes crisp gain
+// weight), and down-weighting the whole-object set lets the scan pattern's drift inside each
+// voxel read as motion along the surfaces (measured in docs/experiments.md).
 struct VarianceSets {
   double h = 0;        // the voxel size the sets were drawn at (0: none yet)
   PointSets sets;
 };
 
 void VarianceCostPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,
-                      std::vector<double>& w, const LidarVelocityOptions& o, int pass, bool guessed, VarianceSets& drawn,
-                      Vec3& v, LidarVelocity& out) {
+                      std::vector<double>& w, const LidarVelocityOptions& o, int pass, VarianceSets& drawn, Vec3& v,
+                      LidarVelocity& out) {
   const bool last = pass + 1 == o.passes;
-  const int level = guessed ? 10 : std::min(pass, 10);
-  const double h = std::max(o.voxel_size_m, o.coarse_voxel_size_m / static_cast<double>(1 << level));
+  const double h = std::max(o.voxel_size_m, o.coarse_voxel_size_m / static_cast<double>(1 << std::min(pass, 10)));
   if (h != drawn.h) drawn = {h, VoxelSets(q, h, o.global_weight, o.min_voxel_points)};
-  PointSets sets = drawn.sets;
-  WeightSetsBySpread(sets, q, w, o.range_noise_m);
+  const PointSets& sets = drawn.sets;
   out.voxels = static_cast<int>(sets.sets.size()) - (o.global_weight > 0 ? 1 : 0);
   VariancePass vp = SolveVariancePass(P, dt, sets, w);
   v = vp.v;
@@ -476,7 +460,7 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
     for (size_t i = 0; i < n; ++i) q[i] = P[i] - dt[i] * v;
     out.passes = pass + 1;
     if (o.cost == Cost::kVariance) {
-      VarianceCostPass(P, dt, q, w, o, pass, guess.has_value(), variance_sets, v, out);
+      VarianceCostPass(P, dt, q, w, o, pass, variance_sets, v, out);
     } else if (!PlanarPass(P, dt, q, w, o, prior, pass, v, out) && pass + 1 == o.passes) {
       // Coarse voxels may straddle several faces; finer passes may still find planes.
       out.reason = "no planar surface on the object";

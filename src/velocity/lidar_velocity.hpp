@@ -5,11 +5,8 @@
 // The paper's cost is the variance of the corrected points in every voxel plus that of the whole
 // object, E(v) = Σ_S ω_S Σ_{i∈S} w_i ‖(P_i − Δt_i v) − c_S(v)‖². It is quadratic in v, so each
 // pass is a linear solve with the sets fixed; the corrected cloud is re-voxelised and the robust
-// weights w_i updated (IRLS) between passes. Two departures make it converge (see the .cpp):
-// ω_S is the paper's weight over the set's spread (a likelihood: the whole object, metres across,
-// would otherwise outweigh the voxels and pull the estimate by metres of surface over a 0.1 s
-// time spread), and with a guess the voxels are fine from the first pass (coarse voxels are for
-// finding the basin). Its covariance is the sandwich (JᵀJ)⁻¹(Σ g_i g_iᵀ)(JᵀJ)⁻¹ — JᵀJ of an
+// weights w_i updated (IRLS) between passes; the sets are redrawn only when their size changes (see
+// the .cpp), and a point's IRLS residual is its distance within its voxel. Its covariance is the sandwich (JᵀJ)⁻¹(Σ g_i g_iᵀ)(JᵀJ)⁻¹ — JᵀJ of an
 // isotropic cost is a multiple of I, the residuals are not: along a surface they hold where the
 // scan happened to hit, across it only range noise.
 //
@@ -102,10 +99,7 @@ struct PointSets {
   std::vector<double> set_weight;
   int global_set = -1;   // the index of the whole-object set, −1 without one
 };
-// Each set's weight divided by the spread of its points (mean squared distance to their mean, per
-// axis), floored by `floor_m`²: the sum of variances weighted as a likelihood, so that the
-// whole-object set, metres across, does not outweigh the voxels, centimetres across.
-void WeightSetsBySpread(PointSets& sets, const std::vector<Vec3>& points, const std::vector<double>& w, double floor_m);
+
 PointSets VoxelSets(const std::vector<Vec3>& points, double voxel_size_m, double global_weight, int min_points);
 Vec3 SolveVarianceClosedForm(const std::vector<Vec3>& P, const std::vector<double>& dt, const PointSets& sets,
                              const std::vector<double>& w);
