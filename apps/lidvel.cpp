@@ -11,6 +11,7 @@
 #include "io/bench.hpp"
 #include "io/eval_run.hpp"
 #include "io/files.hpp"
+#include "io/options_file.hpp"
 #include "io/run_dataset.hpp"
 #include "io/scenario_yaml.hpp"
 #include "io/suite.hpp"
@@ -97,7 +98,7 @@ int main(int argc, char** argv) {
       if (!config.empty()) {
         // The config first, then the explicit command-line choices on top.
         const pipeline::PipelineOptions given = options;
-        pipeline::LoadOptionsYaml(options, config);
+        io::LoadOptionsFile(options, config);
         if (run->count("--method") > 0) options.method = given.method;
         if (run->count("--detector") > 0) options.detector = given.detector;
         if (run->count("--detector-2d") > 0) options.detector_2d = given.detector_2d;
@@ -132,7 +133,7 @@ int main(int argc, char** argv) {
       std::vector<sim::Scenario> scenarios;
       std::string out;
       if (*suite) {
-        if (!suite_config.empty()) pipeline::LoadOptionsYaml(ss.base, suite_config);
+        if (!suite_config.empty()) io::LoadOptionsFile(ss.base, suite_config);
         for (auto& r : ss.runs) r.second = suite_detector;
         ss.overwrite = suite_overwrite;
         ss.inputs = {suite_config};

@@ -27,7 +27,7 @@ add_library(fuzz_core STATIC
   ${ROOT}/src/io/detections_yaml.cpp ${ROOT}/src/io/run_output.cpp
   ${ROOT}/src/geometry/so3.cpp ${ROOT}/src/geometry/pose_stream.cpp ${ROOT}/src/geometry/box.cpp
   ${ROOT}/src/sim/scan_pattern.cpp ${ROOT}/src/detect/detection2d.cpp ${ROOT}/src/track/hungarian.cpp
-  ${ROOT}/src/pipeline/options.cpp ${ROOT}/src/common/interrupt.cpp)
+  ${ROOT}/src/pipeline/options.cpp ${ROOT}/src/io/options_file.cpp ${ROOT}/src/common/interrupt.cpp)
 target_include_directories(fuzz_core PUBLIC ${ROOT}/src ${OpenCV_INCLUDE_DIRS})
 target_include_directories(fuzz_core PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_options(fuzz_core PUBLIC ${SAN} -g -O1)

@@ -1,19 +1,15 @@
-// libFuzzer target: the options file of `run --config` on arbitrary text. Option values are
-// checked by ValidateOptions (std::invalid_argument naming the option), run here too.
-#include <stdexcept>
-
+// libFuzzer target: the options file of `run --config` on arbitrary text, through the reader the
+// CLI uses (io::LoadOptionsFile); every failure must be an InputError naming the file.
 #include "common/error.hpp"
 #include "fuzz_util.hpp"
-#include "pipeline/options.hpp"
+#include "io/options_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = lidvel::fuzz::WriteScratch("config.yaml", data, size);
   lidvel::pipeline::PipelineOptions o;
   try {
-    lidvel::pipeline::LoadOptionsYaml(o, path);
-    lidvel::pipeline::ValidateOptions(o);
+    lidvel::io::LoadOptionsFile(o, path);
   } catch (const lidvel::InputError&) {
-  } catch (const std::invalid_argument&) {
   }
   return 0;
 }

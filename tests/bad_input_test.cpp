@@ -630,3 +630,15 @@ TEST_P(Interrupt, StopsCleanlyAndRemovesPartial) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Signals, Interrupt, ::testing::Values("INT", "TERM"));
+
+// ---- --config: found by fuzz/fuzz_config.cpp ----
+
+TEST_F(BadInput, ConfigWithAMappingAsKey) {
+  WriteText(dir_ / "c.yaml", "{}: 1\n");
+  ExpectError(RunDs("--config " + (dir_ / "c.yaml").string()), {"c.yaml", "plain option name"});
+}
+
+TEST_F(BadInput, ConfigIsAFifo) {
+  ASSERT_EQ(::mkfifo((dir_ / "c.yaml").c_str(), 0600), 0);
+  ExpectError(RunDs("--config " + (dir_ / "c.yaml").string()), {"c.yaml", "not a regular file"});
+}

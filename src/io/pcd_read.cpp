@@ -55,7 +55,7 @@ std::vector<std::string> Tokens(const std::string& line) {
 
 uint64_t ParseCount(const std::string& name, const std::string& key, const std::string& s) {
   if (s.empty() || s.size() > 19 || s.find_first_not_of("0123456789") != std::string::npos)
-    Fail(name, key, "'" + Printable(s) + "' is not a non-negative integer");
+    Fail(name, key, fmt::format("'{}' is not a non-negative integer", Printable(s)));
   return std::stoull(s);
 }
 
@@ -158,7 +158,7 @@ std::vector<PcdColumn> ParsePcd(const std::string& bytes, const std::string& nam
     } else if (key == "DATA" && rest.size() == 1) {
       data = rest[0];
       if (data != "ascii" && data != "binary" && data != "binary_compressed")
-        Fail(name, "DATA", "'" + Printable(data) + "' is not ascii, binary or binary_compressed");
+        Fail(name, "DATA", fmt::format("'{}' is not ascii, binary or binary_compressed", Printable(data)));
     } else {
       Fail(name, "", fmt::format("header line {} '{}': unknown keyword or wrong number of values: not a PCD file", line_no, Printable(line)));
     }
@@ -175,7 +175,7 @@ std::vector<PcdColumn> ParsePcd(const std::string& bytes, const std::string& nam
     Field& f = fields[i];
     const uint64_t size = ParseCount(name, "SIZE", sizes[i]);
     if (types[i].size() != 1 || std::string("FIU").find(types[i][0]) == std::string::npos)
-      Fail(name, "TYPE", "'" + Printable(types[i]) + "' for field '" + Printable(f.name) + "' is not F, I or U");
+      Fail(name, "TYPE", fmt::format("'{}' for field '{}' is not F, I or U", Printable(types[i]), Printable(f.name)));
     f.type = types[i][0];
     if (!(size == 1 || size == 2 || size == 4 || size == 8) || (f.type == 'F' && size < 4))
       Fail(name, "SIZE", fmt::format("{} bytes is not a valid size for a {} field '{}'", size, f.type, Printable(f.name)));
@@ -240,7 +240,7 @@ std::vector<PcdColumn> ParsePcd(const std::string& bytes, const std::string& nam
   for (size_t i = 0; i < fields.size(); ++i) {
     if (fields[i].count != 1 || fields[i].name == "_") continue;
     for (const PcdColumn& c : out)
-      if (c.name == fields[i].name) Fail(name, "FIELDS", "field '" + Printable(fields[i].name) + "' appears twice");
+      if (c.name == fields[i].name) Fail(name, "FIELDS", fmt::format("field '{}' appears twice", Printable(fields[i].name)));
     PcdColumn c;
     c.name = fields[i].name;
     c.type = ColumnType(fields[i]);
