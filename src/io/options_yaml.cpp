@@ -19,6 +19,7 @@ void LoadOptionsYaml(pipeline::PipelineOptions& o, const std::string& path) {
   std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& n, const std::string& prefix) {
     if (!n.IsMap()) throw InputError(path, "", prefix.empty() ? "<root>" : prefix, "expected a mapping");
     for (const auto& kv : n) {
+      if (!kv.first.IsScalar()) throw InputError(path, "", prefix.empty() ? "<root>" : prefix, "a key that is not a plain option name");
       const std::string key = Join(prefix, kv.first.as<std::string>());
       if (kv.second.IsMap()) {
         walk(kv.second, key);
