@@ -304,7 +304,7 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
                                      f.t1, source->poses().begin_time(), source->poses().end_time()));
       const auto t_start = std::chrono::steady_clock::now();
       const double odometry_ms = ego_stream.BeforeFrame(k, f, *source, pipe.tracker(), n);
-      pipeline::FrameInput in{f.frame, f.t0, f.t1, &f.cloud, f.image.empty() ? nullptr : &f.image};
+      pipeline::FrameInput in{f.frame, f.t0, f.t1, &f.cloud, f.image.empty() ? nullptr : &f.image, f.image.empty() ? -1.0 : f.image_t};
       const pipeline::FrameResult r = pipe.Process(in);
       for (const auto& [name, c] : r.counters) rec.counters[name] += c;
       rec.frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());

@@ -45,9 +45,10 @@ struct Pipeline::FrameState {
   explicit FrameState(const FrameInput& input) : in(input) {}
   const FrameInput& in;
   double t_meas = 0;                 // the measurements' time: mid-frame
+  double t_image = 0;                // the image's own time (t0 without one of its own)
   PointCloud world;                  // the ego-undistorted frame, as every stage sees it
   detect::FrameContext ctx;
-  Iso3 T_W_C = Iso3::Identity();     // camera pose at the image time (t0)
+  Iso3 T_W_C = Iso3::Identity();     // camera pose at the image time
   cv::Mat gray;                      // the image, fusion only
   std::optional<fusion::CameraEgoMotion> ego_motion;
   std::vector<Detection> dets;
@@ -90,6 +91,13 @@ FrameResult Pipeline::Process(const FrameInput& in) {
   r.t_ref = undistort::ReferenceTime(options_.undistort, in.t0, in.t1);
   FrameState s(in);
   s.t_meas = 0.5 * (in.t0 + in.t1);
+  // The camera pose, the tracks' returns and the image pairs all at the image's own time (a bag's
+  // image stamp); the poses must cover it, else the frame start stands in (counted).
+  s.t_image = in.image_t >= 0 ? in.image_t : in.t0;
+  if (s.t_image != in.t0 && !poses_->Covers(s.t_image)) {
+    ++r.counters["camera_image_time_outside_poses"];
+    s.t_image = in.t0;
+  }
   StageTimer timer(r.stage_ms);
   UndistortEgo(s, r);          // 1. ego-motion undistortion
   timer.Lap("ego");
@@ -122,7 +130,7 @@ void Pipeline::Detect(FrameState& s) {
   ctx.t1 = s.in.t1;
   ctx.points_world = &s.world;
   const Iso3 T_W_B0 = poses_->At(s.in.t0);
-  s.T_W_C = T_W_B0 * rig_.T_B_C;
+  s.T_W_C = (s.t_image == s.in.t0 ? T_W_B0 : poses_->At(s.t_image)) * rig_.T_B_C;
   ctx.sensor_world = (T_W_B0 * rig_.T_B_L).translation();
   ctx.image = s.in.image;
   if (rig_.camera) {
@@ -172,7 +180,7 @@ void Pipeline::MeasureCameraEgo(FrameState& s, FrameResult& r) const {
   else s.gray = *s.in.image;
   // Measured on the static scene; the INS poses when that fails or is switched off.
   const double period = s.in.t1 - s.in.t0;
-  if (!options_.camera_ego.enabled || !frame_memory_ || !(s.in.t0 - frame_memory_->t < 1.5 * period)) return;
+  if (!options_.camera_ego.enabled || !frame_memory_ || !(s.t_image - frame_memory_->t < 1.5 * period)) return;
   s.ego_motion = fusion::EstimateCameraEgoMotion(frame_memory_->gray, s.gray, frame_memory_->static_world, frame_memory_->T_W_C,
                                                  s.T_W_C, *rig_.camera, options_.camera_ego);
   ++r.counters[s.ego_motion->valid ? "camera_ego_measured" : "camera_ego_ins_" + s.ego_motion->reason];
@@ -294,10 +302,14 @@ void Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0,
   const Vec3 v_seed = fusion::CameraSeedVelocity(v_lidar, radial, established ? q.velocity : std::nullopt);
   // The measured camera motion applies when it was measured between exactly these two images.
   const bool same_pair = s.ego_motion && s.ego_motion->valid && mem.camera->t == frame_memory_->t;
-  s.camera_requests.push_back(fusion::MakeCameraRequest(*mem.camera, s.gray, s.T_W_C, s.in.t0, std::move(points_t0),
+  // The returns, corrected to t0, carried on to the image time with the lidar velocity.
+  const double to_image = s.t_image - s.in.t0;
+  if (to_image != 0)
+    for (Vec3& p : points_t0) p += to_image * v_lidar;
+  s.camera_requests.push_back(fusion::MakeCameraRequest(*mem.camera, s.gray, s.T_W_C, s.t_image, std::move(points_t0),
                                                         fusion::RoiRect(s.dets[d].roi), v_seed,
                                                         same_pair ? &*s.ego_motion : nullptr, options_.camera_ego));
-  s.camera_pending.push_back({d, radial, static_cast<size_t>(s.assoc[d]), 0.5 * (s.in.t0 + mem.camera->t)});
+  s.camera_pending.push_back({d, radial, static_cast<size_t>(s.assoc[d]), 0.5 * (s.t_image + mem.camera->t)});
 }
 
 void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
@@ -380,10 +392,12 @@ void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
   mem.last_centroid = s.centroids[d];
   mem.last_centroid_t = s.centroid_t[d];
   if (camera_ && !s.gray.empty()) {
-    fusion::CameraMemory cam{s.gray, s.T_W_C, s.in.t0, {}, {}, fusion::RoiRect(s.dets[d].roi)};
+    // Each return's time since the image (the next frame carries them to this image's time).
+    fusion::CameraMemory cam{s.gray, s.T_W_C, s.t_image, {}, {}, fusion::RoiRect(s.dets[d].roi)};
+    const double since_image = s.t_image - s.in.t0;
     for (int i : idx) {
       cam.points_world.push_back(s.world.xyz[i]);
-      cam.points_dt.push_back(s.world.t[i]);
+      cam.points_dt.push_back(since_image != 0 ? s.world.t[i] - since_image : s.world.t[i]);
     }
     mem.camera = std::move(cam);
   }
@@ -419,7 +433,7 @@ void Pipeline::RememberFrame(const FrameState& s) {
   std::vector<bool> on_object(s.world.size(), false);
   for (const auto& idx : s.corrected_points)
     for (int i : idx) on_object[static_cast<size_t>(i)] = true;
-  fusion::FrameMemory m{s.gray, s.T_W_C, s.in.t0, {}};
+  fusion::FrameMemory m{s.gray, s.T_W_C, s.t_image, {}};
   m.static_world.reserve(s.world.size());
   for (size_t i = 0; i < s.world.size(); ++i)
     if (!on_object[i]) m.static_world.push_back(s.world.xyz[i]);

@@ -45,6 +45,7 @@ struct FrameInput {
   double t0 = 0, t1 = 0;
   const PointCloud* cloud_lidar = nullptr;
   const cv::Mat* image = nullptr;
+  double image_t = -1;   // the image's own time (the clock of t0); < 0: taken at t0 (the simulator's camera)
 };
 
 struct SensorRig {
