@@ -187,7 +187,9 @@ class EgoStream {
  public:
   EgoStream(const FrameSource& source, const DatasetSource* dataset, const pipeline::PipelineOptions& options)
       : odometry_(options.ego.source == ego::EgoOptions::Source::kOdometry || source.poses().empty()),
-        reason_(options.ego.source == ego::EgoOptions::Source::kOdometry ? "ego.source is odometry" : "the input has no poses"),
+        reason_(options.ego.source == ego::EgoOptions::Source::kOdometry ? "ego.source is odometry"
+                : dataset                                                  ? "the dataset has no poses.csv"
+                                                                           : "the input has no poses"),
         imu_(dataset && !dataset->dataset().imu().empty() && options.odometry.use_imu ? &dataset->dataset().imu() : nullptr),
         poses_(odometry_ ? PoseStream() : ego::SmoothPoses(source.poses(), options.ego.smoothing_window_s)) {
     if (odometry_) odo_.emplace(options.odometry, source.rig().T_B_L);
