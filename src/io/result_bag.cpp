@@ -293,15 +293,12 @@ ResultBagWriter::~ResultBagWriter() {
   }
 }
 
-void ResultBagWriter::Write(const pipeline::FrameResult& r, const PointCloud& ego_world, const Iso3& T_W_B) {
-  const int64_t stamp_ns = impl_->origin_ns + std::llround(r.t_ref * 1e9);
-  const ros::Time stamp = RosTime(stamp_ns);
-  std_msgs::Header header;
-  header.seq = static_cast<uint32_t>(r.frame);
-  header.stamp = stamp;
-  header.frame_id = impl_->world;
-  using PF = sensor_msgs::PointField;
+namespace {
 
+using PF = sensor_msgs::PointField;
+
+// The corrected cloud: x y z intensity t track.
+CloudBuilder CorrectedCloudMsg(const std_msgs::Header& header, const pipeline::FrameResult& r) {
   const PointCloud& c = r.corrected_world;
   CloudBuilder corrected(header, c.size(), {{"x", PF::FLOAT32}, {"y", PF::FLOAT32}, {"z", PF::FLOAT32}, {"intensity", PF::FLOAT32},
                                             {"t", PF::FLOAT32}, {"track", PF::INT32}});
@@ -311,6 +308,11 @@ void ResultBagWriter::Write(const pipeline::FrameResult& r, const PointCloud& eg
     corrected.Set(4, i, static_cast<float>(c.t[i]));
     corrected.Set(5, i, static_cast<int32_t>(r.point_track[i]));
   }
+  return corrected;
+}
+
+// The ego-undistorted cloud: x y z intensity t.
+CloudBuilder EgoCloudMsg(const std_msgs::Header& header, const PointCloud& ego_world) {
   CloudBuilder ego(header, ego_world.size(),
                    {{"x", PF::FLOAT32}, {"y", PF::FLOAT32}, {"z", PF::FLOAT32}, {"intensity", PF::FLOAT32}, {"t", PF::FLOAT32}});
   for (size_t i = 0; i < ego_world.size(); ++i) {
@@ -318,87 +320,114 @@ void ResultBagWriter::Write(const pipeline::FrameResult& r, const PointCloud& eg
     ego.Set(3, i, ego_world.intensity[i]);
     ego.Set(4, i, static_cast<float>(ego_world.t[i]));
   }
+  return ego;
+}
 
-  std::vector<std::pair<std::string, uint8_t>> track_fields;
-  for (const std::string& n : TrackFieldNames()) track_fields.emplace_back(n, PF::FLOAT64);
-  CloudBuilder tracks(header, r.tracks.size(), track_fields);
+// The tracks as a table: one row a track, the fields of TrackFieldNames().
+CloudBuilder TracksMsg(const std_msgs::Header& header, const std::vector<pipeline::TrackReport>& tracks) {
+  std::vector<std::pair<std::string, uint8_t>> fields;
+  for (const std::string& n : TrackFieldNames()) fields.emplace_back(n, PF::FLOAT64);
+  CloudBuilder table(header, tracks.size(), fields);
+  for (size_t k = 0; k < tracks.size(); ++k) {
+    const pipeline::TrackReport& t = tracks[k];
+    const Vec3& p = t.box.bottom_center;
+    const Mat3& C = t.velocity_covariance;
+    const double values[] = {static_cast<double>(t.track_id), static_cast<double>(ClassId(t.cls)), p.x(), p.y(), p.z(), t.box.yaw,
+                             t.box.l, t.box.w, t.box.h, t.velocity.x(), t.velocity.y(), t.velocity.z(), C(0, 0), C(0, 1), C(0, 2),
+                             C(1, 1), C(1, 2), C(2, 2), t.corrected ? 1.0 : 0.0};
+    for (size_t f = 0; f < fields.size(); ++f) table.Set(f, k, values[f]);
+  }
+  return table;
+}
+
+// A track's three markers: its box, its velocity arrow and its text (id, class, speed).
+void AddTrackMarkers(const std_msgs::Header& header, const pipeline::TrackReport& t, visualization_msgs::MarkerArray& markers) {
+  visualization_msgs::Marker box;
+  box.header = header;
+  box.ns = "lidvel";
+  box.id = 3 * t.track_id;
+  box.type = visualization_msgs::Marker::CUBE;
+  box.action = visualization_msgs::Marker::ADD;
+  const Vec3 centre = t.box.center();
+  box.pose.position.x = centre.x();
+  box.pose.position.y = centre.y();
+  box.pose.position.z = centre.z();
+  box.pose.orientation = Quat(Eigen::Quaterniond(Eigen::AngleAxisd(t.box.yaw, Vec3::UnitZ())));
+  box.scale.x = std::max(t.box.l, 0.01);
+  box.scale.y = std::max(t.box.w, 0.01);
+  box.scale.z = std::max(t.box.h, 0.01);
+  box.color.r = t.corrected ? 1.0f : 0.3f;
+  box.color.g = t.corrected ? 0.4f : 0.8f;
+  box.color.b = 0.2f;
+  box.color.a = 0.4f;
+  markers.markers.push_back(box);
+
+  visualization_msgs::Marker arrow = box;
+  arrow.id = 3 * t.track_id + 1;
+  arrow.type = visualization_msgs::Marker::ARROW;
+  arrow.pose = geometry_msgs::Pose();
+  arrow.pose.orientation.w = 1;
+  geometry_msgs::Point a, b;
+  a.x = centre.x(), a.y = centre.y(), a.z = centre.z();
+  b.x = a.x + kArrowSeconds * t.velocity.x(), b.y = a.y + kArrowSeconds * t.velocity.y(), b.z = a.z + kArrowSeconds * t.velocity.z();
+  arrow.points = {a, b};
+  arrow.scale.x = 0.15;   // shaft diameter
+  arrow.scale.y = 0.3;    // head diameter
+  arrow.scale.z = 0.3;    // head length
+  arrow.color.a = 1.0f;
+  markers.markers.push_back(arrow);
+
+  visualization_msgs::Marker text = box;
+  text.id = 3 * t.track_id + 2;
+  text.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
+  text.pose.position.z = t.box.bottom_center.z() + t.box.h + 0.5;
+  text.scale.x = text.scale.y = 0;
+  text.scale.z = 0.8;   // text height, m
+  text.color.r = text.color.g = text.color.b = text.color.a = 1.0f;
+  text.text = fmt::format("{} {} {:.1f} m/s", t.track_id, t.cls, t.velocity.norm());
+  markers.markers.push_back(text);
+}
+
+// DELETEALL first, so that the markers of tracks gone since the last frame vanish.
+visualization_msgs::MarkerArray MarkersMsg(const std_msgs::Header& header, const std::vector<pipeline::TrackReport>& tracks) {
   visualization_msgs::MarkerArray markers;
   visualization_msgs::Marker clear;
   clear.header = header;
   clear.ns = "lidvel";
   clear.action = visualization_msgs::Marker::DELETEALL;
   markers.markers.push_back(clear);
-  for (size_t k = 0; k < r.tracks.size(); ++k) {
-    const pipeline::TrackReport& t = r.tracks[k];
-    const Vec3& p = t.box.bottom_center;
-    const Mat3& C = t.velocity_covariance;
-    const double values[] = {static_cast<double>(t.track_id), static_cast<double>(ClassId(t.cls)), p.x(), p.y(), p.z(), t.box.yaw,
-                             t.box.l, t.box.w, t.box.h, t.velocity.x(), t.velocity.y(), t.velocity.z(), C(0, 0), C(0, 1), C(0, 2),
-                             C(1, 1), C(1, 2), C(2, 2), t.corrected ? 1.0 : 0.0};
-    for (size_t f = 0; f < track_fields.size(); ++f) tracks.Set(f, k, values[f]);
+  for (const pipeline::TrackReport& t : tracks) AddTrackMarkers(header, t, markers);
+  return markers;
+}
 
-    visualization_msgs::Marker box;
-    box.header = header;
-    box.ns = "lidvel";
-    box.id = 3 * t.track_id;
-    box.type = visualization_msgs::Marker::CUBE;
-    box.action = visualization_msgs::Marker::ADD;
-    const Vec3 centre = t.box.center();
-    box.pose.position.x = centre.x();
-    box.pose.position.y = centre.y();
-    box.pose.position.z = centre.z();
-    box.pose.orientation = Quat(Eigen::Quaterniond(Eigen::AngleAxisd(t.box.yaw, Vec3::UnitZ())));
-    box.scale.x = std::max(t.box.l, 0.01);
-    box.scale.y = std::max(t.box.w, 0.01);
-    box.scale.z = std::max(t.box.h, 0.01);
-    box.color.r = t.corrected ? 1.0f : 0.3f;
-    box.color.g = t.corrected ? 0.4f : 0.8f;
-    box.color.b = 0.2f;
-    box.color.a = 0.4f;
-    markers.markers.push_back(box);
-
-    visualization_msgs::Marker arrow = box;
-    arrow.id = 3 * t.track_id + 1;
-    arrow.type = visualization_msgs::Marker::ARROW;
-    arrow.pose = geometry_msgs::Pose();
-    arrow.pose.orientation.w = 1;
-    geometry_msgs::Point a, b;
-    a.x = centre.x(), a.y = centre.y(), a.z = centre.z();
-    b.x = a.x + kArrowSeconds * t.velocity.x(), b.y = a.y + kArrowSeconds * t.velocity.y(), b.z = a.z + kArrowSeconds * t.velocity.z();
-    arrow.points = {a, b};
-    arrow.scale.x = 0.15;   // shaft diameter
-    arrow.scale.y = 0.3;    // head diameter
-    arrow.scale.z = 0.3;    // head length
-    arrow.color.a = 1.0f;
-    markers.markers.push_back(arrow);
-
-    visualization_msgs::Marker text = box;
-    text.id = 3 * t.track_id + 2;
-    text.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
-    text.pose.position.z = p.z() + t.box.h + 0.5;
-    text.scale.x = text.scale.y = 0;
-    text.scale.z = 0.8;   // text height, m
-    text.color.r = text.color.g = text.color.b = text.color.a = 1.0f;
-    text.text = fmt::format("{} {} {:.1f} m/s", t.track_id, t.cls, t.velocity.norm());
-    markers.markers.push_back(text);
-  }
-
+tf2_msgs::TFMessage TfMsg(const std_msgs::Header& header, const std::string& base, const Iso3& T_W_B) {
   tf2_msgs::TFMessage tf;
   geometry_msgs::TransformStamped T;
   T.header = header;
-  T.child_frame_id = impl_->base;
+  T.child_frame_id = base;
   T.transform.translation.x = T_W_B.translation().x();
   T.transform.translation.y = T_W_B.translation().y();
   T.transform.translation.z = T_W_B.translation().z();
   T.transform.rotation = Quat(Eigen::Quaterniond(T_W_B.linear()).normalized());
   tf.transforms.push_back(T);
+  return tf;
+}
 
+}  // namespace
+
+void ResultBagWriter::Write(const pipeline::FrameResult& r, const PointCloud& ego_world, const Iso3& T_W_B) {
+  const int64_t stamp_ns = impl_->origin_ns + std::llround(r.t_ref * 1e9);
+  const ros::Time stamp = RosTime(stamp_ns);
+  std_msgs::Header header;
+  header.seq = static_cast<uint32_t>(r.frame);
+  header.stamp = stamp;
+  header.frame_id = impl_->world;
   try {
-    impl_->bag.write("/tf", stamp, tf);
-    impl_->bag.write("/lidvel/corrected", stamp, corrected.msg());
-    impl_->bag.write("/lidvel/ego_undistorted", stamp, ego.msg());
-    impl_->bag.write("/lidvel/markers", stamp, markers);
-    impl_->bag.write("/lidvel/tracks", stamp, tracks.msg());
+    impl_->bag.write("/tf", stamp, TfMsg(header, impl_->base, T_W_B));
+    impl_->bag.write("/lidvel/corrected", stamp, CorrectedCloudMsg(header, r).msg());
+    impl_->bag.write("/lidvel/ego_undistorted", stamp, EgoCloudMsg(header, ego_world).msg());
+    impl_->bag.write("/lidvel/markers", stamp, MarkersMsg(header, r.tracks));
+    impl_->bag.write("/lidvel/tracks", stamp, TracksMsg(header, r.tracks).msg());
   } catch (const std::exception& e) {
     throw std::runtime_error(fmt::format("{}: frame {}: cannot write the bag: {}", impl_->path.string(), r.frame, e.what()));
   }

@@ -78,65 +78,59 @@ Iso3 LidarOdometry::Bootstrap(const Points& p0, double t0, double t1, const std:
   return delta;
 }
 
-FrameOdometry LidarOdometry::RegisterFrame(const PointCloud& cloud, double t0, double t1, const std::vector<ImuSample>* imu,
-                                           const std::vector<MovingBox>& moving, const LookAhead* next) {
-  FrameOdometry r;
-  const double span = t1 - t0;
-  Points in = InRange(cloud);
+// The start pose: the previous frame's end, or, after a gap, that carried on at its rate.
+Iso3 LidarOdometry::StartPose(double t0) const {
+  if (poses_.empty()) return Iso3::Identity();
+  Iso3 T0 = poses_.back().T;
+  const double gap = t0 - poses_.back().t;
+  if (gap > kSameTime_s && last_delta_) T0 = T0 * ScaleMotion(*last_delta_, gap / last_span_s_);
+  return T0;
+}
+
+// The prediction: the previous frame's motion in the body frame (constant velocity), its rotation
+// replaced by the gyro's when there is one; the first frame's from the second (Bootstrap).
+Iso3 LidarOdometry::PredictEnd(const Points& in, double t0, double t1, const Iso3& T0, const std::vector<Mat3>* G, const LookAhead* next,
+                               const std::vector<ImuSample>* imu, int* iterations, bool* bootstrap) const {
+  const bool first = poses_.empty();
+  if (first && next && next->cloud_lidar) {
+    *bootstrap = true;
+    return Bootstrap(in, t0, t1, G, *next, imu, iterations);
+  }
+  if (first) return G ? MakePose(Vec3::Zero(), G->back()) : Iso3::Identity();   // no second frame: standing still
+  Iso3 delta = last_delta_ ? ScaleMotion(*last_delta_, (t1 - t0) / last_span_s_) : Iso3::Identity();
+  if (G) delta.linear() = G->back();
+  return T0 * delta;
+}
+
+// Moving objects out: tested on the points placed in the world by the predicted motion.
+int LidarOdometry::RemoveMoving(Points& in, double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* G,
+                                const std::vector<MovingBox>& moving) const {
+  if (moving.empty()) return 0;
   std::vector<Vec3>& pts = in.xyz;
   std::vector<double>& dt = in.dt;
-  r.points = static_cast<int>(pts.size());
-  const auto gyro = Gyro(imu, t0, t1);
-  const std::vector<Mat3>* G = gyro ? &*gyro : nullptr;
-  r.used_imu = G != nullptr;
-
-  // The start pose: the previous frame's end, or, after a gap, that carried on at its rate.
-  const bool first = poses_.empty();
-  Iso3 T0 = Iso3::Identity();
-  if (!first) {
-    T0 = poses_.back().T;
-    const double gap = t0 - poses_.back().t;
-    if (gap > kSameTime_s && last_delta_) T0 = T0 * ScaleMotion(*last_delta_, gap / last_span_s_);
+  const FrameMotion pred = MakeMotion(t0, t1, T0, T1_pred, G);
+  const std::vector<Vec3> approx = Transform(T1_pred, Deskew(pts, dt, pred));
+  const std::vector<char> inside = InsideMovingBoxes(approx, dt, t0, moving, o_);
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    if (inside[i]) continue;
+    pts[k] = pts[i];
+    dt[k++] = dt[i];
   }
-  // The prediction: the previous frame's motion in the body frame (constant velocity), its
-  // rotation replaced by the gyro's when there is one.
-  int iterations = 0;
-  Iso3 T1_pred;
-  if (first && next && next->cloud_lidar) {
-    T1_pred = Bootstrap(in, t0, t1, G, *next, imu, &iterations);
-    r.bootstrap = true;
-  } else if (first) {
-    T1_pred = G ? MakePose(Vec3::Zero(), G->back()) : Iso3::Identity();   // no second frame: standing still
-  } else {
-    Iso3 delta = last_delta_ ? ScaleMotion(*last_delta_, span / last_span_s_) : Iso3::Identity();
-    if (G) delta.linear() = G->back();
-    T1_pred = T0 * delta;
-  }
+  const int excluded = static_cast<int>(pts.size() - k);
+  pts.resize(k);
+  dt.resize(k);
+  return excluded;
+}
 
-  // Moving objects out: tested on the points placed in the world by the predicted motion.
-  if (!moving.empty()) {
-    const FrameMotion pred = MakeMotion(t0, t1, T0, T1_pred, G);
-    const std::vector<Vec3> approx = Transform(T1_pred, Deskew(pts, dt, pred));
-    const std::vector<char> inside = InsideMovingBoxes(approx, dt, t0, moving, o_);
-    size_t k = 0;
-    for (size_t i = 0; i < pts.size(); ++i) {
-      if (inside[i]) continue;
-      pts[k] = pts[i];
-      dt[k++] = dt[i];
-    }
-    r.excluded = static_cast<int>(pts.size() - k);
-    pts.resize(k);
-    dt.resize(k);
-  }
-
-  Iso3 T1 = T1_pred;
-  const double tau = threshold_.Value();
-  r.threshold_m = tau;
-  std::vector<Vec3> frame;
+// Deskew under the current motion and register on the map, `deskew_passes` times; the frame as
+// last deskewed to *frame.
+Iso3 LidarOdometry::RegisterDeskewed(const Points& in, double t0, double t1, const Iso3& T0, Iso3 T1, const std::vector<Mat3>* G,
+                                     double tau, FrameOdometry& r, std::vector<Vec3>* frame) const {
   for (int pass = 0; pass < std::max(1, o_.deskew_passes); ++pass) {
-    frame = VoxelDownsample(Deskew(pts, dt, MakeMotion(t0, t1, T0, T1, G)), o_.frame_voxel_m);
+    *frame = VoxelDownsample(Deskew(in.xyz, in.dt, MakeMotion(t0, t1, T0, T1, G)), o_.frame_voxel_m);
     if (map_.empty()) break;
-    const std::vector<Vec3> keypoints = VoxelDownsample(frame, o_.registration_voxel_m);
+    const std::vector<Vec3> keypoints = VoxelDownsample(*frame, o_.registration_voxel_m);
     RotationPrior prior;
     if (G) {
       prior.R = T0.linear() * G->back();
@@ -147,30 +141,30 @@ FrameOdometry LidarOdometry::RegisterFrame(const PointCloud& cloud, double t0, d
     T1 = reg.T;
     r.keypoints = static_cast<int>(keypoints.size());
     r.correspondences = reg.correspondences;
-    iterations += reg.iterations;
+    r.iterations += reg.iterations;
   }
-  r.iterations = iterations;
-  if (!first && (T0.inverse() * T1).translation().norm() > o_.min_motion_m) threshold_.Update(T1_pred.inverse() * T1);
-  if (G) {
-    // What the registration turned beyond the gyro over the frame is the bias still in it:
-    // G ≈ exp((ω + b − b̂) T), so the residual log(Gᵀ R0ᵀ R1) ≈ −(b − b̂) T. A running mean over
-    // the frames (capped, so a slow drift is followed) removes it from the next prediction.
-    const Vec3 residual = LogSO3(G->back().transpose() * T0.linear().transpose() * T1.linear());
-    constexpr int kBiasWindow = 50;
-    if (!first) {
-      bias_frames_ = std::min(bias_frames_ + 1, kBiasWindow);
-      gyro_bias_ -= residual / span / bias_frames_;
-    }
-  }
+  return T1;
+}
 
-  // The map: the registered frame, less what the map contradicts.
-  std::vector<Vec3> world = Transform(T1, frame);
+// What the registration turned beyond the gyro over the frame is the bias still in it:
+// G ≈ exp((ω + b − b̂) T), so the residual log(Gᵀ R0ᵀ R1) ≈ −(b − b̂) T. A running mean over the
+// frames (capped, so a slow drift is followed) removes it from the next prediction.
+void LidarOdometry::UpdateGyroBias(const std::vector<Mat3>& G, const Iso3& T0, const Iso3& T1, double span) {
+  const Vec3 residual = LogSO3(G.back().transpose() * T0.linear().transpose() * T1.linear());
+  constexpr int kBiasWindow = 50;
+  bias_frames_ = std::min(bias_frames_ + 1, kBiasWindow);
+  gyro_bias_ -= residual / span / bias_frames_;
+}
+
+// The map: the registered frame, less what the map contradicts. Returns the points left out.
+int LidarOdometry::AddToMap(std::vector<Vec3> world, double tau) {
+  int contradicted = 0;
   if (!map_.empty()) {
     CorrespondenceSearch search(map_);
     size_t k = 0;
     for (const Vec3& p : world) {
       if (!search.Find(p, tau) && map_.PointsInVoxel(p) >= o_.contradiction_min_points) {
-        ++r.contradicted;
+        ++contradicted;
         continue;
       }
       world[k++] = p;
@@ -178,6 +172,31 @@ FrameOdometry LidarOdometry::RegisterFrame(const PointCloud& cloud, double t0, d
     world.resize(k);
   }
   map_.Add(world);
+  return contradicted;
+}
+
+FrameOdometry LidarOdometry::RegisterFrame(const PointCloud& cloud, double t0, double t1, const std::vector<ImuSample>* imu,
+                                           const std::vector<MovingBox>& moving, const LookAhead* next) {
+  FrameOdometry r;
+  const double span = t1 - t0;
+  Points in = InRange(cloud);
+  r.points = static_cast<int>(in.xyz.size());
+  const auto gyro = Gyro(imu, t0, t1);
+  const std::vector<Mat3>* G = gyro ? &*gyro : nullptr;
+  r.used_imu = G != nullptr;
+  const bool first = poses_.empty();
+  const Iso3 T0 = StartPose(t0);
+  int iterations = 0;
+  const Iso3 T1_pred = PredictEnd(in, t0, t1, T0, G, next, imu, &iterations, &r.bootstrap);
+  r.excluded = RemoveMoving(in, t0, t1, T0, T1_pred, G, moving);
+  const double tau = threshold_.Value();
+  r.threshold_m = tau;
+  std::vector<Vec3> frame;
+  r.iterations = iterations;
+  const Iso3 T1 = RegisterDeskewed(in, t0, t1, T0, T1_pred, G, tau, r, &frame);
+  if (!first && (T0.inverse() * T1).translation().norm() > o_.min_motion_m) threshold_.Update(T1_pred.inverse() * T1);
+  if (G && !first) UpdateGyroBias(*G, T0, T1, span);
+  r.contradicted = AddToMap(Transform(T1, frame), tau);
   map_.RemoveFarFrom(T1.translation(), o_.max_range_m);
 
   const FrameMotion motion = MakeMotion(t0, t1, T0, T1, G);

@@ -68,6 +68,16 @@ class LidarOdometry {
   FrameMotion MakeMotion(double t0, double t1, const Iso3& T0, const Iso3& T1, const std::vector<Mat3>* gyro) const;
   Iso3 Bootstrap(const Points& first, double t0, double t1, const std::vector<Mat3>* gyro, const LookAhead& next,
                  const std::vector<ImuSample>* imu, int* iterations) const;
+  // The steps of RegisterFrame.
+  Iso3 StartPose(double t0) const;
+  Iso3 PredictEnd(const Points& in, double t0, double t1, const Iso3& T0, const std::vector<Mat3>* gyro, const LookAhead* next,
+                  const std::vector<ImuSample>* imu, int* iterations, bool* bootstrap) const;
+  int RemoveMoving(Points& in, double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* gyro,
+                   const std::vector<MovingBox>& moving) const;
+  Iso3 RegisterDeskewed(const Points& in, double t0, double t1, const Iso3& T0, Iso3 T1, const std::vector<Mat3>* gyro, double tau,
+                        FrameOdometry& r, std::vector<Vec3>* frame) const;
+  void UpdateGyroBias(const std::vector<Mat3>& gyro, const Iso3& T0, const Iso3& T1, double span);
+  int AddToMap(std::vector<Vec3> world, double tau);
 
   OdometryOptions o_;
   Iso3 T_B_L_;
