@@ -1,6 +1,7 @@
 // The lidvel command line: simulate, run, info, eval, suite, demo, bench, options (SPEC §7).
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <optional>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -21,6 +22,76 @@
 #include "io/generate.hpp"
 
 using namespace lidvel;
+
+namespace {
+
+// `eval`: the runs scored against the dataset's truth; metrics.json, records.csv, the tables.
+void EvalCommand(const std::string& eval_dataset, const std::vector<std::string>& eval_runs, const std::string& eval_json) {
+  std::vector<io::RunEvaluation> evals;
+  for (const std::string& r : eval_runs) {
+    evals.push_back(io::EvaluateRun(eval_dataset, r));
+    // No (object, frame) matched: a run of another dataset, or of nothing; an RMSE over n = 0 would read as perfect.
+    if (evals.back().records.empty())
+      throw InputError(r, "", "tracks", "no track of this run matches a ground-truth object of " + eval_dataset +
+                                            " (n = 0): is it a run of this dataset?");
+  }
+  const std::string path = eval_json.empty() ? (std::filesystem::path(eval_runs.front()) / "metrics.json").string() : eval_json;
+  // metrics.json and records.csv replace only files inside a lidvel output, never a user's own files.
+  for (const std::filesystem::path& p : {std::filesystem::path(path), std::filesystem::path(path).parent_path() / "records.csv"})
+    if (std::filesystem::exists(p) && io::OutputKind(std::filesystem::absolute(p).parent_path()).empty())
+      throw InputError(p.string(), "", "output", "exists outside a lidvel output directory: refusing to replace it");
+  io::WriteTextAtomic(path, io::MetricsJson(evals).dump(2) + "\n");
+  io::WriteTextAtomic(std::filesystem::path(path).parent_path() / "records.csv", io::RecordsCsv(evals));
+  std::printf("%s", io::MetricsTable(evals).c_str());
+  std::printf("\nego-motion, relative pose error over 10 m segments (KITTI metric):\n%s", io::EgoTable(evals).c_str());
+  std::printf("metrics written to %s\n", path.c_str());
+}
+
+struct SuiteArgs {
+  std::string name, out, config, detector;
+  bool overwrite = false;
+};
+
+// `suite` (args given) or `demo`: simulate, run every method, evaluate, print the headline table.
+void SuiteCommand(const std::optional<SuiteArgs>& args, const std::string& demo_out, bool demo_overwrite, bool quiet) {
+  io::SuiteSettings ss;
+  ss.progress = !quiet;
+  std::vector<sim::Scenario> scenarios;
+  std::string out;
+  if (args) {
+    if (!args->config.empty()) io::LoadOptionsFile(ss.base, args->config);
+    for (auto& r : ss.runs) r.second = args->detector;
+    ss.overwrite = args->overwrite;
+    ss.inputs = {args->config};
+    if (std::filesystem::is_directory(args->name)) ss.inputs.push_back(args->name);
+    scenarios = io::ResolveSuite(args->name);
+    out = args->out;
+  } else {
+    ss.runs.push_back({"lidar", "cluster"});
+    ss.overwrite = demo_overwrite;
+    ss.kind = "demo";
+    scenarios = {io::EmbeddedScenario("demo")};
+    out = demo_out;
+  }
+  const std::string report = io::RunSuite(scenarios, out, ss);
+  // The headline table: the first section of the report.
+  const size_t a = report.find("## "), b = report.find("## ", a + 3);
+  std::printf("%s", report.substr(a, b - a).c_str());
+  std::printf("report: %s/report.md\nmetrics: %s/metrics.json\nper-record errors: %s/records.csv\n", out.c_str(),
+              out.c_str(), out.c_str());
+}
+
+// The config first, then the explicit command-line choices on top.
+void ApplyConfig(const std::string& config, const CLI::App& run, pipeline::PipelineOptions& options) {
+  const pipeline::PipelineOptions given = options;
+  io::LoadOptionsFile(options, config);
+  if (run.count("--method") > 0) options.method = given.method;
+  if (run.count("--detector") > 0) options.detector = given.detector;
+  if (run.count("--detector-2d") > 0) options.detector_2d = given.detector_2d;
+  if (run.count("--onnx-model") > 0) options.onnx.model = given.onnx.model;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   lidvel::KeepLargeAllocations();
@@ -129,15 +200,7 @@ int main(int argc, char** argv) {
       std::printf("dataset written to %s\n", sim_out.c_str());
       if (sim_bag) std::printf("bag written to %s/drive.bag\n", sim_out.c_str());
     } else if (*run) {
-      if (!config.empty()) {
-        // The config first, then the explicit command-line choices on top.
-        const pipeline::PipelineOptions given = options;
-        io::LoadOptionsFile(options, config);
-        if (run->count("--method") > 0) options.method = given.method;
-        if (run->count("--detector") > 0) options.detector = given.detector;
-        if (run->count("--detector-2d") > 0) options.detector_2d = given.detector_2d;
-        if (run->count("--onnx-model") > 0) options.onnx.model = given.onnx.model;
-      }
+      if (!config.empty()) ApplyConfig(config, *run, options);
       if (!ego_source.empty())
         options.ego.source = ego_source == "odometry" ? ego::EgoOptions::Source::kOdometry : ego::EgoOptions::Source::kIns;
       settings.progress = !quiet;
@@ -149,50 +212,11 @@ int main(int argc, char** argv) {
     } else if (*info) {
       std::printf("%s", io::BagInfo(info_bags, info_options).c_str());
     } else if (*evalc) {
-      std::vector<io::RunEvaluation> evals;
-      for (const std::string& r : eval_runs) {
-        evals.push_back(io::EvaluateRun(eval_dataset, r));
-        // No (object, frame) matched: a run of another dataset, or of nothing; an RMSE over n = 0 would read as perfect.
-        if (evals.back().records.empty())
-          throw InputError(r, "", "tracks", "no track of this run matches a ground-truth object of " + eval_dataset +
-                                                " (n = 0): is it a run of this dataset?");
-      }
-      const std::string path = eval_json.empty() ? (std::filesystem::path(eval_runs.front()) / "metrics.json").string() : eval_json;
-      // metrics.json and records.csv replace only files inside a lidvel output, never a user's own files.
-      for (const std::filesystem::path& p : {std::filesystem::path(path), std::filesystem::path(path).parent_path() / "records.csv"})
-        if (std::filesystem::exists(p) && io::OutputKind(std::filesystem::absolute(p).parent_path()).empty())
-          throw InputError(p.string(), "", "output", "exists outside a lidvel output directory: refusing to replace it");
-      io::WriteTextAtomic(path, io::MetricsJson(evals).dump(2) + "\n");
-      io::WriteTextAtomic(std::filesystem::path(path).parent_path() / "records.csv", io::RecordsCsv(evals));
-      std::printf("%s", io::MetricsTable(evals).c_str());
-      std::printf("\nego-motion, relative pose error over 10 m segments (KITTI metric):\n%s", io::EgoTable(evals).c_str());
-      std::printf("metrics written to %s\n", path.c_str());
+      EvalCommand(eval_dataset, eval_runs, eval_json);
     } else if (*suite || *demo) {
-      io::SuiteSettings ss;
-      ss.progress = !quiet;
-      std::vector<sim::Scenario> scenarios;
-      std::string out;
-      if (*suite) {
-        if (!suite_config.empty()) io::LoadOptionsFile(ss.base, suite_config);
-        for (auto& r : ss.runs) r.second = suite_detector;
-        ss.overwrite = suite_overwrite;
-        ss.inputs = {suite_config};
-        if (std::filesystem::is_directory(suite_name)) ss.inputs.push_back(suite_name);
-        scenarios = io::ResolveSuite(suite_name);
-        out = suite_out;
-      } else {
-        ss.runs.push_back({"lidar", "cluster"});
-        ss.overwrite = demo_overwrite;
-        ss.kind = "demo";
-        scenarios = {io::EmbeddedScenario("demo")};
-        out = demo_out;
-      }
-      const std::string report = io::RunSuite(scenarios, out, ss);
-      // The headline table: the first section of the report.
-      const size_t a = report.find("## "), b = report.find("## ", a + 3);
-      std::printf("%s", report.substr(a, b - a).c_str());
-      std::printf("report: %s/report.md\nmetrics: %s/metrics.json\nper-record errors: %s/records.csv\n", out.c_str(),
-                  out.c_str(), out.c_str());
+      SuiteCommand(*suite ? std::optional<SuiteArgs>(SuiteArgs{suite_name, suite_out, suite_config, suite_detector, suite_overwrite})
+                          : std::nullopt,
+                   demo_out, demo_overwrite, quiet);
     } else if (*options_cmd) {
       std::printf("%s", pipeline::OptionsMarkdown().c_str());
     } else if (*bench) {
