@@ -91,6 +91,51 @@ void ApplyConfig(const std::string& config, const CLI::App& run, pipeline::Pipel
   if (run.count("--onnx-model") > 0) options.onnx.model = given.onnx.model;
 }
 
+// Bag inputs (docs/bags.md): the options `run` and `info` share.
+void AddBagOptions(CLI::App* c, io::BagOptions& b) {
+  c->add_option("--lidar-topic", b.lidar_topic, "lidar topic (default: the one CustomMsg / PointCloud2 topic)");
+  c->add_option("--image-topic", b.image_topic, "image topic (default: the one Image / CompressedImage topic)");
+  c->add_option("--camera-info-topic", b.camera_info_topic, "camera info topic (default: beside the image topic)");
+  c->add_option("--pose-topic", b.pose_topic, "pose topic: Odometry, PoseStamped, or /tf (default: the one such topic)");
+  c->add_option("--world-frame", b.world_frame, "world frame of /tf poses")->capture_default_str();
+  c->add_option("--base-frame", b.base_frame, "vehicle frame: poses' child, extrinsics' parent")->capture_default_str();
+  c->add_option("--calib", b.calib, "YAML with T_B_L, T_B_C, camera, D supplying or overriding the bag's");
+  c->add_option("--image-match", b.image_match_fraction, "an image matches the frame whose start is nearest, within this fraction of the period")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  c->add_option("--livox-tag-mask", b.livox_tag_mask, "Livox CustomMsg: drop points whose tag has any of these bits (0x0f: flagged noise)")
+      ->check(CLI::Range(0u, 255u))->capture_default_str();
+}
+
+struct RunArgs {
+  std::vector<std::string> inputs;
+  std::string out, config, ego_source;
+  pipeline::PipelineOptions options;
+  io::RunSettings settings;
+  bool no_result_bag = false;
+};
+
+CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
+  auto* run = app.add_subcommand("run", "run the pipeline on a dataset directory or ROS 1 bags");
+  run->add_option("input", a.inputs, "dataset directory (SPEC §6), or one or more .bag files of one recording (any order)")->required();
+  run->add_option("-o,--output", a.out, "run output directory to write")->required();
+  run->add_option("--config", a.config, "YAML file of options (see README; printed into run.json)");
+  run->add_option("--method", a.options.method, "velocity method")->check(CLI::IsMember({"none", "centroid", "held", "lidar", "fusion"}));
+  run->add_option("--detector", a.options.detector,
+                  "3D detector (file: DATASET/detections/ and/or detections_2d/; onnx: 2D boxes from --onnx-model, 3D from their frustum)")
+      ->check(CLI::IsMember({"oracle", "cluster", "file", "onnx"}));
+  run->add_option("--detector-2d", a.options.detector_2d, "2D boxes joined to the 3D ones as camera ROIs")
+      ->check(CLI::IsMember({"none", "file", "onnx"}));
+  run->add_option("--onnx-model", a.options.onnx.model, "YOLO-style ONNX model (onnx.model)");
+  run->add_option("--max-frames", a.settings.max_frames, "process only the first N frames")->check(CLI::NonNegativeNumber);
+  run->add_option("--ego", a.ego_source, "ego-motion source (ego.source): the INS poses or the lidar odometry")
+      ->check(CLI::IsMember({"ins", "odometry"}));
+  run->add_flag("--strict", a.settings.strict, "stop at the first bad frame instead of skipping it");
+  run->add_flag("--overwrite", a.settings.overwrite, "replace an existing output directory");
+  AddBagOptions(run, a.settings.bag);
+  run->add_flag("--no-result-bag", a.no_result_bag, "bag input: do not write OUT/result.bag");
+  return run;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -111,50 +156,14 @@ int main(int argc, char** argv) {
   bool sim_bag = false;
   simulate->add_flag("--bag", sim_bag, "also write the drive as a Livox ROS 1 bag, DATASET/drive.bag");
 
-  std::vector<std::string> inputs;
-  std::string run_out, config;
-  pipeline::PipelineOptions options;
-  io::RunSettings settings;
-  auto* run = app.add_subcommand("run", "run the pipeline on a dataset directory or ROS 1 bags");
-  run->add_option("input", inputs, "dataset directory (SPEC §6), or one or more .bag files of one recording (any order)")->required();
-  run->add_option("-o,--output", run_out, "run output directory to write")->required();
-  run->add_option("--config", config, "YAML file of options (see README; printed into run.json)");
-  run->add_option("--method", options.method, "velocity method")->check(CLI::IsMember({"none", "centroid", "held", "lidar", "fusion"}));
-  run->add_option("--detector", options.detector,
-                  "3D detector (file: DATASET/detections/ and/or detections_2d/; onnx: 2D boxes from --onnx-model, 3D from their frustum)")
-      ->check(CLI::IsMember({"oracle", "cluster", "file", "onnx"}));
-  run->add_option("--detector-2d", options.detector_2d, "2D boxes joined to the 3D ones as camera ROIs")
-      ->check(CLI::IsMember({"none", "file", "onnx"}));
-  run->add_option("--onnx-model", options.onnx.model, "YOLO-style ONNX model (onnx.model)");
-  run->add_option("--max-frames", settings.max_frames, "process only the first N frames")->check(CLI::NonNegativeNumber);
-  std::string ego_source;
-  run->add_option("--ego", ego_source, "ego-motion source (ego.source): the INS poses or the lidar odometry")
-      ->check(CLI::IsMember({"ins", "odometry"}));
-  run->add_flag("--strict", settings.strict, "stop at the first bad frame instead of skipping it");
-  run->add_flag("--overwrite", settings.overwrite, "replace an existing output directory");
-  // Bag inputs (docs/bags.md).
-  auto add_bag_options = [](CLI::App* c, io::BagOptions& b) {
-    c->add_option("--lidar-topic", b.lidar_topic, "lidar topic (default: the one CustomMsg / PointCloud2 topic)");
-    c->add_option("--image-topic", b.image_topic, "image topic (default: the one Image / CompressedImage topic)");
-    c->add_option("--camera-info-topic", b.camera_info_topic, "camera info topic (default: beside the image topic)");
-    c->add_option("--pose-topic", b.pose_topic, "pose topic: Odometry, PoseStamped, or /tf (default: the one such topic)");
-    c->add_option("--world-frame", b.world_frame, "world frame of /tf poses")->capture_default_str();
-    c->add_option("--base-frame", b.base_frame, "vehicle frame: poses' child, extrinsics' parent")->capture_default_str();
-    c->add_option("--calib", b.calib, "YAML with T_B_L, T_B_C, camera, D supplying or overriding the bag's");
-    c->add_option("--image-match", b.image_match_fraction, "an image matches the frame whose start is nearest, within this fraction of the period")
-        ->check(CLI::Range(0.0, 1.0))->capture_default_str();
-    c->add_option("--livox-tag-mask", b.livox_tag_mask, "Livox CustomMsg: drop points whose tag has any of these bits (0x0f: flagged noise)")
-        ->check(CLI::Range(0u, 255u))->capture_default_str();
-  };
-  add_bag_options(run, settings.bag);
-  bool no_result_bag = false;
-  run->add_flag("--no-result-bag", no_result_bag, "bag input: do not write OUT/result.bag");
+  RunArgs ra;
+  CLI::App* run = AddRunCommand(app, ra);
 
   std::vector<std::string> info_bags;
   io::BagOptions info_options;
   auto* info = app.add_subcommand("info", "what ROS 1 bags hold and which topics `run` would take");
   info->add_option("bags", info_bags, ".bag files of one recording")->required();
-  add_bag_options(info, info_options);
+  AddBagOptions(info, info_options);
 
   std::string eval_dataset, eval_json;
   std::vector<std::string> eval_runs;
@@ -200,15 +209,15 @@ int main(int argc, char** argv) {
       std::printf("dataset written to %s\n", sim_out.c_str());
       if (sim_bag) std::printf("bag written to %s/drive.bag\n", sim_out.c_str());
     } else if (*run) {
-      if (!config.empty()) ApplyConfig(config, *run, options);
-      if (!ego_source.empty())
-        options.ego.source = ego_source == "odometry" ? ego::EgoOptions::Source::kOdometry : ego::EgoOptions::Source::kIns;
-      settings.progress = !quiet;
-      settings.result_bag = !no_result_bag;
-      const io::RunSummary s = io::RunInput(inputs, run_out, options, settings);
-      std::printf("run written to %s: %d frames processed, %d skipped, %.1f ms per frame\n", run_out.c_str(),
+      if (!ra.config.empty()) ApplyConfig(ra.config, *run, ra.options);
+      if (!ra.ego_source.empty())
+        ra.options.ego.source = ra.ego_source == "odometry" ? ego::EgoOptions::Source::kOdometry : ego::EgoOptions::Source::kIns;
+      ra.settings.progress = !quiet;
+      ra.settings.result_bag = !ra.no_result_bag;
+      const io::RunSummary s = io::RunInput(ra.inputs, ra.out, ra.options, ra.settings);
+      std::printf("run written to %s: %d frames processed, %d skipped, %.1f ms per frame\n", ra.out.c_str(),
                   s.frames_processed, s.frames_skipped, s.mean_frame_ms);
-      if (s.frames_skipped > 0) std::printf("skipped frames and their errors are listed in %s/run.json\n", run_out.c_str());
+      if (s.frames_skipped > 0) std::printf("skipped frames and their errors are listed in %s/run.json\n", ra.out.c_str());
     } else if (*info) {
       std::printf("%s", io::BagInfo(info_bags, info_options).c_str());
     } else if (*evalc) {
