@@ -541,19 +541,9 @@ Calib LoadCalib(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   const YamlContext y(path);
   y.CheckKeys(root, "", {"T_B_L", "T_B_C", "camera", "D"});
-  if (root["T_B_L"]) c.T_B_L = PoseFromRowMajor(y.Numbers(root, "T_B_L", "", 16, true).data());
-  if (root["T_B_C"]) c.T_B_C = PoseFromRowMajor(y.Numbers(root, "T_B_C", "", 16, true).data());
-  if (const YAML::Node k = y.Map(root, "camera", "", false); k.IsMap()) {
-    y.CheckKeys(k, "camera", {"width", "height", "fx", "fy", "cx", "cy"});
-    CameraIntrinsics K;
-    K.width = static_cast<int>(y.Integer(k, "width", "camera", 0, true, 1, 100000));
-    K.height = static_cast<int>(y.Integer(k, "height", "camera", 0, true, 1, 100000));
-    K.fx = y.Number(k, "fx", "camera", 0, true, 1e-6);
-    K.fy = y.Number(k, "fy", "camera", 0, true, 1e-6);
-    K.cx = y.Number(k, "cx", "camera", 0, true);
-    K.cy = y.Number(k, "cy", "camera", 0, true);
-    c.camera = K;
-  }
+  if (root["T_B_L"]) c.T_B_L = RigidPose(y, y.Numbers(root, "T_B_L", "", 16, true), "T_B_L");
+  if (root["T_B_C"]) c.T_B_C = RigidPose(y, y.Numbers(root, "T_B_C", "", 16, true), "T_B_C");
+  if (const YAML::Node k = y.Map(root, "camera", "", false); k.IsMap()) c.camera = ReadCameraIntrinsics(y, k);
   if (root["D"]) {
     if (!root["D"].IsSequence()) y.Fail("D", "expected a list of distortion coefficients (plumb-bob k1 k2 p1 p2 k3)");
     std::vector<double> d;

@@ -126,4 +126,36 @@ Vec3 YamlContext::Vector3(const YAML::Node& map, const std::string& key, const s
   return v.empty() ? fallback : Vec3(v[0], v[1], v[2]);
 }
 
+// dataset.yaml prints its 4×4s with 9 significant digits (~1e-9); a rotation block further than
+// this from orthonormal was not written as one (a scale, a shear, a typo), and is refused rather
+// than re-orthonormalised into some other rotation.
+constexpr double kRigidTolerance = 1e-6;
+
+Iso3 RigidPose(const YamlContext& y, const std::vector<double>& m, const std::string& key) {
+  Mat4 M;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) M(r, c) = m[4 * r + c];
+  const Mat3 R = M.block<3, 3>(0, 0);
+  const double det = R.determinant();
+  if ((M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > kRigidTolerance)
+    y.Fail(key, "last row must be 0 0 0 1");
+  const double ortho = (R.transpose() * R - Mat3::Identity()).cwiseAbs().maxCoeff();
+  if (det < 0) y.Fail(key, fmt::format("rotation block is a mirror (determinant {:.6g}): not a rigid motion", det));
+  if (ortho > kRigidTolerance)
+    y.Fail(key, fmt::format("rotation block is not orthonormal (|RᵀR − I| = {:.3g}, determinant {:.6g}): not a rigid motion", ortho, det));
+  return PoseFromRowMajor(m.data());
+}
+
+CameraIntrinsics ReadCameraIntrinsics(const YamlContext& y, const YAML::Node& c) {
+  y.CheckKeys(c, "camera", {"width", "height", "fx", "fy", "cx", "cy"});
+  CameraIntrinsics K;
+  K.width = static_cast<int>(y.Integer(c, "width", "camera", 0, true, 1, 100000));
+  K.height = static_cast<int>(y.Integer(c, "height", "camera", 0, true, 1, 100000));
+  K.fx = y.Number(c, "fx", "camera", 0, true, 1e-6);
+  K.fy = y.Number(c, "fy", "camera", 0, true, 1e-6);
+  K.cx = y.Number(c, "cx", "camera", 0, true);
+  K.cy = y.Number(c, "cy", "camera", 0, true);
+  return K;
+}
+
 }  // namespace lidvel::io

@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/error.hpp"
+#include "geometry/point_cloud.hpp"
 #include "geometry/so3.hpp"
 
 namespace lidvel::io {
@@ -42,5 +43,12 @@ class YamlContext {
 
 std::string Join(const std::string& path, const std::string& key);
 YAML::Node LoadYamlFile(const std::string& path);   // InputError on missing file or syntax error
+
+// A sensor mount from 16 row-major numbers: an InputError naming `key` unless it is a rigid
+// motion (orthonormal rotation block with determinant +1, last row 0 0 0 1). Shared by
+// dataset.yaml and a bag's --calib file.
+Iso3 RigidPose(const YamlContext& y, const std::vector<double>& m, const std::string& key);
+// A `camera:` mapping {width, height, fx, fy, cx, cy}, strictly checked.
+CameraIntrinsics ReadCameraIntrinsics(const YamlContext& y, const YAML::Node& camera);
 
 }  // namespace lidvel::io
