@@ -115,8 +115,10 @@ struct RunArgs {
 };
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
-  auto* run = app.add_subcommand("run", "run the pipeline on a dataset directory or ROS 1 bags");
-  run->add_option("input", a.inputs, "dataset directory (SPEC §6), or one or more .bag files of one recording (any order)")->required();
+  auto* run = app.add_subcommand("run", "run the pipeline on a dataset directory, ROS 1 bags or a KITTI raw drive");
+  run->add_option("input", a.inputs,
+                  "dataset directory (SPEC §6), one or more .bag files of one recording (any order), or a KITTI raw *_sync drive")
+      ->required();
   run->add_option("-o,--output", a.out, "run output directory to write")->required();
   run->add_option("--config", a.config, "YAML file of options (see README; printed into run.json)");
   run->add_option("--method", a.options.method, "velocity method")->check(CLI::IsMember({"none", "centroid", "held", "lidar", "fusion"}));
@@ -133,6 +135,7 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   run->add_flag("--overwrite", a.settings.overwrite, "replace an existing output directory");
   AddBagOptions(run, a.settings.bag);
   run->add_flag("--no-result-bag", a.no_result_bag, "bag input: do not write OUT/result.bag");
+  run->add_option("--kitti-labels", a.settings.kitti.labels, "KITTI drive: tracking labels (label_02/NNNN.txt) for --detector file");
   return run;
 }
 

@@ -227,13 +227,14 @@ PointCloud Dataset::LoadCloud(size_t i) const {
 cv::Mat Dataset::LoadImage(size_t i) const {
   const FrameRecord& f = frames_.at(i);
   if (f.image.empty()) return {};
-  const std::string path = (dir_ / f.image).string();
-  const std::string where = "frame " + std::to_string(f.frame);
+  return ReadImageFile((dir_ / f.image).string(), "frame " + std::to_string(f.frame), info_.camera ? &*info_.camera : nullptr);
+}
+
+cv::Mat ReadImageFile(const std::string& path, const std::string& where, const CameraIntrinsics* camera) {
   CheckRegularFile(path, where, "image");
   const auto size_error = [&](int w, int h) {
-    const CameraIntrinsics& K = *info_.camera;
     return InputError(path, where, "image_size",
-                      fmt::format("image is {}×{} pixels, dataset.yaml's camera is {}×{}", w, h, K.width, K.height));
+                      fmt::format("image is {}×{} pixels, the camera's calibration is {}×{}", w, h, camera->width, camera->height));
   };
   // A PNG's size is in its IHDR chunk (bytes 16–23, big-endian): checked before decoding, so a
   // header claiming 60000² pixels is refused instead of allocated.
@@ -247,8 +248,9 @@ cv::Mat Dataset::LoadImage(size_t i) const {
         return (uint32_t{head[at]} << 24) | (uint32_t{head[at + 1]} << 16) | (uint32_t{head[at + 2]} << 8) | head[at + 3];
       };
       const uint32_t w = be32(16), h = be32(20);
-      if (info_.camera && (w != static_cast<uint32_t>(info_.camera->width) || h != static_cast<uint32_t>(info_.camera->height)))
+      if (camera && (w != static_cast<uint32_t>(camera->width) || h != static_cast<uint32_t>(camera->height)))
         throw size_error(static_cast<int>(std::min<uint32_t>(w, INT32_MAX)), static_cast<int>(std::min<uint32_t>(h, INT32_MAX)));
+      if (!camera && (w > 20000 || h > 20000)) throw InputError(path, where, "image_size", fmt::format("PNG header claims {}×{} pixels", w, h));
     }
   }
   cv::Mat img;
@@ -258,7 +260,7 @@ cv::Mat Dataset::LoadImage(size_t i) const {
     throw InputError(path, where, "image", std::string("not a readable image: ") + e.what());
   }
   if (img.empty()) throw InputError(path, where, "image", "not a readable image (corrupt?)");
-  if (info_.camera && (img.cols != info_.camera->width || img.rows != info_.camera->height)) throw size_error(img.cols, img.rows);
+  if (camera && (img.cols != camera->width || img.rows != camera->height)) throw size_error(img.cols, img.rows);
   return img;
 }
 

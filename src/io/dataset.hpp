@@ -90,6 +90,10 @@ class CsvReader;
 // The box columns x y z yaw l w h of the current row (gt/objects.csv, tracks.csv).
 Box3 ReadBoxColumns(const CsvReader& csv);
 std::string FrameName(int frame);   // 000042
+
+// An image file, its size checked against `camera` (when given) from the PNG header before it is
+// decoded; InputError naming the path, `where` and the field (image, image_size) otherwise.
+cv::Mat ReadImageFile(const std::string& path, const std::string& where, const CameraIntrinsics* camera);
 // dataset.yaml's content (SPEC §6), every value checked; InputError naming `path` and the key.
 DatasetInfo ReadDatasetInfo(const YAML::Node& root, const std::string& path);
 // The largest frame number frames.csv may hold: frame numbers are ints throughout.

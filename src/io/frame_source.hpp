@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "detect/file_detector.hpp"
+#include "geometry/detection.hpp"
 #include "geometry/point_cloud.hpp"
 #include "geometry/pose_stream.hpp"
 #include "pipeline/pipeline.hpp"
@@ -28,6 +30,14 @@ struct SourceFrame {
   cv::Mat image;                 // BGR, undistorted; empty: no image for this frame
   double image_t = 0;            // the image's own stamp (same origin)
   std::string where;             // "FILE: frame k" / "BAG: topic T message i (frame k)" for messages
+};
+
+// Boxes an input carries for the `file` detector (KITTI tracking labels, the published layout's
+// detection_3d/ and detection_2d/), by frame; a frame whose boxes did not parse is in bad_frames.
+struct InputBoxes {
+  std::map<int, std::vector<detect::CornerBox>> boxes;      // lidar frame
+  std::map<int, std::vector<detect::Box2D>> boxes_2d;
+  std::map<int, std::string> bad_frames;
 };
 
 class FrameSource {
@@ -47,6 +57,8 @@ class FrameSource {
   virtual std::pair<double, double> Span(size_t k) const = 0;
   // What run.json records about the input (paths, topics, counters).
   virtual nlohmann::ordered_json Describe() const = 0;
+  // The input's own boxes for the file detector; nullptr when it has none.
+  virtual const InputBoxes* boxes() const { return nullptr; }
 };
 
 // Bag inputs (io/bag_reader.cpp): which topics and frames to take.

@@ -14,6 +14,7 @@
 #include "io/dataset.hpp"
 #include "io/detections_yaml.hpp"
 #include "io/files.hpp"
+#include "io/kitti_raw.hpp"
 #include "io/result_bag.hpp"
 #include "io/run_output.hpp"
 #include "odometry/lidar_odometry.hpp"
@@ -86,8 +87,8 @@ struct DetectorFiles {
   std::vector<unsigned char> onnx_model;
 };
 
-pipeline::DetectorInputs ReadDetectorInputs(const DatasetSource* dataset, const pipeline::PipelineOptions& options, double period,
-                                            const PoseStream& poses, const pipeline::SensorRig& rig, DetectorFiles& files) {
+pipeline::DetectorInputs ReadDetectorInputs(const FrameSource& source, const DatasetSource* dataset, const pipeline::PipelineOptions& options,
+                                            double period, const PoseStream& poses, const pipeline::SensorRig& rig, DetectorFiles& files) {
   pipeline::DetectorInputs in;
   in.poses = &poses;
   in.T_B_L = rig.T_B_L;
@@ -109,6 +110,13 @@ pipeline::DetectorInputs ReadDetectorInputs(const DatasetSource* dataset, const 
       in.boxes_2d = &files.boxes_2d.boxes;
       files.bad_frames.insert(files.boxes_2d.bad_frames.begin(), files.boxes_2d.bad_frames.end());
     }
+  } else if (const InputBoxes* b = source.boxes(); b && (options.detector == "file" || options.detector_2d == "file")) {
+    // The input's own labels (KITTI tracking labels, the published layout's detection files).
+    files.boxes = b->boxes;
+    files.boxes_2d.boxes = b->boxes_2d;
+    files.bad_frames = b->bad_frames;
+    if (options.detector == "file") in.boxes = &files.boxes;
+    in.boxes_2d = &files.boxes_2d.boxes;
   }
   if (options.detector == "onnx" || options.detector_2d == "onnx") {
     if (options.onnx.model.empty()) throw InputError("", "", "onnx.model", "the onnx detector needs a model: --onnx-model PATH");
@@ -125,14 +133,20 @@ std::unique_ptr<FrameSource> OpenSource(const std::vector<std::string>& inputs, 
   const bool bags = std::all_of(inputs.begin(), inputs.end(), [](const std::string& p) { return IsBagPath(p); });
   if (!bags && (inputs.size() > 1 || !fs::is_directory(inputs.front())))
     throw InputError(inputs.front(), "", "",
-                     fs::exists(inputs.front()) ? "not a dataset directory or a .bag file (several inputs must all be .bag files)"
+                     fs::exists(inputs.front()) ? "not a dataset directory, a KITTI raw drive or a .bag file (several inputs must all be .bag files)"
                                                 : "does not exist");
   *dataset = nullptr;
-  if (bags) {
-    if (options.detector == "oracle" || options.detector == "file" || options.detector_2d == "file")
+  std::unique_ptr<FrameSource> source;
+  if (bags) source = OpenBags(inputs, settings.bag);
+  else if (IsKittiDrive(inputs.front())) source = OpenKittiRaw(inputs.front(), settings.kitti);
+  if (source) {
+    // Ground truth exists only in a simulated dataset; boxes on disk only where the input has them.
+    const bool file = options.detector == "file" || options.detector_2d == "file";
+    if (options.detector == "oracle" || (file && !source->boxes()))
       throw std::invalid_argument("detector '" + options.detector + (options.detector_2d == "file" ? "' / detector_2d 'file'" : "'") +
-                                  " needs a dataset directory (ground truth or detections/); on a bag use --detector cluster or onnx");
-    return OpenBags(inputs, settings.bag);
+                                  " needs " + (options.detector == "oracle" ? "a simulated dataset's ground truth" : "boxes on disk (detections/, KITTI labels)") +
+                                  "; use --detector cluster or onnx" + (bags ? "" : ", or --kitti-labels FILE"));
+    return source;
   }
   auto d = std::make_unique<DatasetSource>(inputs.front());
   *dataset = d.get();
@@ -145,6 +159,7 @@ struct RunRecord {
   std::map<std::string, std::vector<double>> stage_ms;
   std::vector<double> frame_ms;
   std::map<std::string, int> counters;
+  int lidar_window_frames = 0;
   nlohmann::ordered_json skipped = nlohmann::ordered_json::array();
   RunSummary summary;
 };
@@ -171,6 +186,7 @@ void WriteRunJson(const fs::path& path, const std::vector<std::string>& inputs, 
   j["camera"] = rec.counters;
   j["image_errors"] = dataset ? dataset->image_errors : nlohmann::ordered_json::array();
   j["ego"] = ego;
+  j["lidar_window_frames"] = rec.lidar_window_frames;
   nlohmann::ordered_json timing;
   for (const auto& [stage, v] : rec.stage_ms) timing[stage] = Stats(v);
   timing["frame"] = Stats(rec.frame_ms);
@@ -272,7 +288,7 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
     throw InputError("", "", "max_frames", fmt::format("{} is negative (−1 or omitted: all frames)", settings.max_frames));
   DatasetSource* dataset = nullptr;
   const std::unique_ptr<FrameSource> source = OpenSource(inputs, options, settings, &dataset);
-  const bool bags = dataset == nullptr;
+  const bool bags = dataset == nullptr && IsBagPath(inputs.front());
   // The output must never replace what it reads: the inputs, the ONNX model.
   std::vector<fs::path> read(inputs.begin(), inputs.end());
   read.push_back(options.onnx.model);
@@ -282,7 +298,7 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
   EgoStream ego_stream(*source, dataset, options);
   PoseStream& poses = ego_stream.poses();
   DetectorFiles files;
-  const pipeline::DetectorInputs det_inputs = ReadDetectorInputs(dataset, options, 1.0 / source->frame_rate_hz(), poses, rig, files);
+  const pipeline::DetectorInputs det_inputs = ReadDetectorInputs(*source, dataset, options, 1.0 / source->frame_rate_hz(), poses, rig, files);
   pipeline::Pipeline pipe(options, rig, &poses, pipeline::MakeDetector(options, det_inputs));
   RunRecord rec;
   if (files.boxes_2d.unmatched_files > 0) rec.counters["detections_2d_files_without_frame"] = files.boxes_2d.unmatched_files;
@@ -308,6 +324,7 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
       const double odometry_ms = ego_stream.BeforeFrame(k, f, *source, pipe.tracker(), n);
       pipeline::FrameInput in{f.frame, f.t0, f.t1, &f.cloud, f.image.empty() ? nullptr : &f.image, f.image.empty() ? -1.0 : f.image_t};
       const pipeline::FrameResult r = pipe.Process(in);
+      rec.lidar_window_frames = pipe.lidar_window_frames();
       for (const auto& [name, c] : r.counters) rec.counters[name] += c;
       rec.frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
       for (const auto& [stage, ms] : r.stage_ms) rec.stage_ms[stage].push_back(ms);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "io/frame_source.hpp"
+#include "io/kitti_raw.hpp"
 #include "pipeline/options.hpp"
 
 namespace lidvel::io {
@@ -20,6 +21,7 @@ struct RunSettings {
   int max_frames = -1;             // −1: all
   std::string recorded_dataset;    // non-empty: the dataset path run.json records (a staged suite's final path)
   BagOptions bag;                  // bag inputs only
+  KittiOptions kitti;              // KITTI raw drives only
   bool result_bag = true;          // bag inputs: also write OUT/result.bag
 };
 

@@ -114,6 +114,7 @@ void DeclarePipeline(PipelineOptions& o, Declare d) {
   d.Flag("recovery_search", o.recovery_search);
   d.Int("recovery_window_updates", o.recovery_window_updates, In(1, 1000));
   d.Flag("lidar_with_centroid", o.lidar_with_centroid);
+  d.Int("lidar_window_frames", o.lidar_window_frames, In(0, 10));
 }
 
 void DeclareEgo(PipelineOptions& o, Declare d) {

@@ -31,6 +31,10 @@ struct PipelineOptions {
   int recovery_window_updates = 5;      // ... the two searches at most this many track updates apart
   double centroid_velocity_sigma_mps = 1.5;  // measurement noise of the centroid-difference velocity
   bool lidar_with_centroid = false;          // lidar: fuse the inter-frame centroid displacement too
+  // lidar/fusion: the object points of this many frames (the current and the previous ones) enter
+  // the lidar velocity together (velocity/scan_window.hpp). 0: decided from the first frame — 3 for
+  // a rotating lidar, which sees a car once per turn, 1 for an oscillating one.
+  int lidar_window_frames = 0;
   ego::EgoOptions ego;
   odometry::OdometryOptions odometry;   // with ego.source odometry; only use_imu is listed (the rest: defaults)
   detect::OracleOptions oracle;

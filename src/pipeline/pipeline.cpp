@@ -77,7 +77,7 @@ Method ParseMethod(const std::string& name) {
 
 Pipeline::Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector)
     : options_(std::move(options)), method_(ParseMethod(options_.method)), lidar_velocity_(method_ == Method::kLidar || method_ == Method::kFusion),
-      camera_(method_ == Method::kFusion), rig_(std::move(rig)), poses_(poses), detector_(std::move(detector)), tracker_(options_.tracker) {
+      camera_(method_ == Method::kFusion), window_frames_(options_.lidar_window_frames), rig_(std::move(rig)), poses_(poses), detector_(std::move(detector)), tracker_(options_.tracker) {
   ValidateOptions(options_);
 }
 
@@ -98,6 +98,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     ++r.counters["camera_image_time_outside_poses"];
     s.t_image = in.t0;
   }
+  if (window_frames_ == 0) window_frames_ = velocity::LooksRotating(*in.cloud_lidar, in.t1 - in.t0) ? 3 : 1;
   StageTimer timer(r.stage_ms);
   UndistortEgo(s, r);          // 1. ego-motion undistortion
   timer.Lap("ego");
@@ -227,18 +228,36 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
     P.push_back(s.world.xyz[i]);
     dt.push_back(s.world.t[i]);
   }
-  velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(P, dt, options_.lidar, q.velocity);
+  // With a window, the previous frames' points join this frame's in the estimate (their times
+  // relative to this t0); only this frame's points are corrected below.
+  std::vector<Vec3> P_est;
+  std::vector<double> dt_est;
+  int window_used = 0;
+  if (window_frames_ > 1) {
+    P_est = P;
+    dt_est = dt;
+    window_used = mem.window.AppendTo(s.in.t0, (window_frames_ - 0.5) * (s.in.t1 - s.in.t0), P_est, dt_est);
+  }
+  const std::vector<Vec3>& Pe = window_used > 0 ? P_est : P;
+  const std::vector<double>& dte = window_used > 0 ? dt_est : dt;
+  velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(Pe, dte, options_.lidar, q.velocity);
   if (q.velocity_rough && options_.second_sighting_search) {
     const double span = std::max(1e-3, s.t_meas - tr.last_update_t);
     const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(s.meas[d], options_.tracker.kalman.box_center_sigma_m) / (span * span);
-    lv = velocity::SecondSightingSearch(P, dt, options_.lidar, lv, *q.velocity, S);
+    lv = velocity::SecondSightingSearch(Pe, dte, options_.lidar, lv, *q.velocity, S);
   } else if (options_.recovery_search) {
     bool recovered = false;
-    lv = velocity::RecoverySearch(P, dt, options_.lidar, lv, tr.kf.velocity(), tr.kf.velocity_covariance(), tr.hits,
+    lv = velocity::RecoverySearch(Pe, dte, options_.lidar, lv, tr.kf.velocity(), tr.kf.velocity_covariance(), tr.hits,
                                   options_.recovery_window_updates, mem.search, &recovered);
     if (recovered) ++r.counters["lidar_recovery_search"];
   }
   if (!lv.valid) return;
+  if (window_used > 0) {
+    // Consecutive windows share their frames: each point enters up to N measurements, which the
+    // filter takes as independent. The covariance is scaled by the frames used to account for it.
+    lv.covariance *= static_cast<double>(window_used + 1);
+    ++r.counters["lidar_window_estimates"];
+  }
   s.meas[d].velocity = lv.v;
   s.meas[d].velocity_covariance = lv.covariance;
   // This frame's points corrected to t0 with the lidar velocity, and their centroid.
@@ -391,6 +410,14 @@ void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
   }
   mem.last_centroid = s.centroids[d];
   mem.last_centroid_t = s.centroid_t[d];
+  if (lidar_velocity_ && window_frames_ > 1) {
+    velocity::WindowFrame w{s.in.t0, {}, {}};
+    for (int i : idx) {
+      w.points.push_back(s.world.xyz[i]);
+      w.dt.push_back(s.world.t[i]);
+    }
+    mem.window.Push(std::move(w), window_frames_, s.in.t1 - s.in.t0);
+  }
   if (camera_ && !s.gray.empty()) {
     // Each return's time since the image (the next frame carries them to this image's time).
     fusion::CameraMemory cam{s.gray, s.T_W_C, s.t_image, {}, {}, fusion::RoiRect(s.dets[d].roi)};

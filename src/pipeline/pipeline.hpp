@@ -65,6 +65,8 @@ class Pipeline {
   FrameResult Process(const FrameInput& in);   // throws RangeError when the poses miss the frame
   const PipelineOptions& options() const { return options_; }
   const track::Tracker& tracker() const { return tracker_; }   // read-only: the odometry leaves the moving tracks out
+  // The lidar window in frames: the option, or once the first frame is seen what it decided (0 before).
+  int lidar_window_frames() const { return window_frames_; }
 
  private:
   struct FrameState;   // what one frame's stages hand each other (pipeline.cpp)
@@ -94,6 +96,7 @@ class Pipeline {
   Method method_;
   bool lidar_velocity_;   // lidar or fusion: the intra-frame lidar estimate
   bool camera_;           // fusion: the camera branch too
+  int window_frames_;     // lidar_window_frames, decided on the first frame when 0
   SensorRig rig_;
   const PoseStream* poses_;
   std::unique_ptr<detect::Detector> detector_;

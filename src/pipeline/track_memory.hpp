@@ -6,6 +6,7 @@
 
 #include "detect/box_refine.hpp"
 #include "fusion/camera_stage.hpp"
+#include "velocity/scan_window.hpp"
 #include "velocity/searches.hpp"
 
 namespace lidvel::pipeline {
@@ -21,6 +22,7 @@ struct TrackMemory {
   std::optional<fusion::CameraMemory> camera;       // its last image and returns (fusion)
   detect::CentreOffsetMemory refine;                // the refined centre's running offset
   std::optional<velocity::SearchMemory> search;     // its last guess-free search (recovery)
+  velocity::ScanWindow window;                      // its last frames' points (lidar_window_frames > 1)
 };
 
 }  // namespace lidvel::pipeline

@@ -1,0 +1,18 @@
+# KITTI-like junction: a Velodyne HDL-64 at 10 Hz, the ego turning left at 12°/s, a car turning
+# across at 15°/s and one accelerating away from the junction.
+name: turning_junction
+seed: 23
+duration_s: 4.0
+frame_rate_hz: 10
+lidar: {model: velodyne_hdl64, range_noise_m: 0.02, angle_noise_deg: 0.05, dropout: 0.0,
+        max_range_m: 120, mount: {xyz: [0, 0, 1.73], rpy_deg: [0, 0, 0]}}
+camera: {width: 1242, height: 375, fx: 721.5, fy: 721.5, cx: 609.6, cy: 172.9, noise_std: 2.0,
+         mount: {xyz: [0.27, 0, 1.65], rpy_deg: [-90, 0, -90]}}
+ins: {rate_hz: 100, position_noise_m: 0.01, rotation_noise_deg: 0.02}
+ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 5, accel_mps2: 0, yaw_rate_dps: 12}
+objects:
+  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [28, -12, 0], yaw_deg: 90},
+     speed_mps: 7, accel_mps2: 0, yaw_rate_dps: 15}
+  - {id: 2, class: car, size: [4.6, 1.85, 1.45], start: {xyz: [20, 12, 0], yaw_deg: 60},
+     speed_mps: 3, accel_mps2: 2.0, yaw_rate_dps: 0}
+static: {random_boxes: 20, area: [-20, 60, -40, 40]}
