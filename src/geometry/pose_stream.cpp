@@ -48,4 +48,28 @@ Iso3 PoseStream::At(double t) const {
   return Interpolate(a.T, b.T, (t - a.t) / (b.t - a.t));
 }
 
+namespace {
+
+// T_b moved on by `ahead` seconds at the velocity that took T_a to T_b in dt.
+Iso3 Continue(const Iso3& T_a, const Iso3& T_b, double dt, double ahead) {
+  const double s = ahead / dt;
+  Iso3 T = Iso3::Identity();
+  T.linear() = T_b.linear() * ExpSO3(s * LogSO3(T_a.linear().transpose() * T_b.linear()));
+  T.translation() = T_b.translation() + s * (T_b.translation() - T_a.translation());
+  return T;
+}
+
+}  // namespace
+
+std::vector<StampedPose> ExtrapolateEnds(std::vector<StampedPose> samples, double before_s, double after_s) {
+  const size_t n = samples.size();
+  if (n < 2) return samples;
+  const StampedPose first{samples[0].t - before_s, Continue(samples[1].T, samples[0].T, samples[1].t - samples[0].t, before_s)};
+  const StampedPose last{samples[n - 1].t + after_s,
+                         Continue(samples[n - 2].T, samples[n - 1].T, samples[n - 1].t - samples[n - 2].t, after_s)};
+  samples.insert(samples.begin(), first);
+  samples.push_back(last);
+  return samples;
+}
+
 }  // namespace lidvel

@@ -34,4 +34,10 @@ class PoseStream {
   std::vector<StampedPose> samples_;
 };
 
+// The samples with one more at each end, `before_s` before the first and `after_s` after the last,
+// continuing the motion between the two end samples at constant velocity (a pose stream sampled
+// once per frame, whose frames start before the first sample or end after the last). Fewer than
+// two samples: returned unchanged.
+std::vector<StampedPose> ExtrapolateEnds(std::vector<StampedPose> samples, double before_s, double after_s);
+
 }  // namespace lidvel

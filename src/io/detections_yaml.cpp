@@ -12,9 +12,11 @@ namespace lidvel::io {
 namespace {
 
 // The published layout's objects: ob_num, then ob1 … obN, each a mapping with exactly `keys`;
-// read(y, node, "obK") makes one object of each.
+// read(y, node, "obK") makes one object of each. With `last_may_be_missing`, ob_num may count one
+// more than the file holds: the published detection_2d files do (the authors' reader takes
+// ob_num − 1 objects).
 template <typename T, typename Read>
-std::vector<T> ReadObjects(const std::string& path, const std::vector<std::string>& keys, Read read) {
+std::vector<T> ReadObjects(const std::string& path, const std::vector<std::string>& keys, Read read, bool last_may_be_missing = false) {
   const YAML::Node root = LoadYamlFile(path);
   const YamlContext y(path);
   if (!root.IsMap()) y.Fail("<root>", "expected a mapping with ob_num and ob1, ob2, ...");
@@ -22,6 +24,7 @@ std::vector<T> ReadObjects(const std::string& path, const std::vector<std::strin
   std::vector<T> out;
   for (long k = 1; k <= n; ++k) {
     const std::string key = "ob" + std::to_string(k);
+    if (last_may_be_missing && k == n && !root[key]) break;
     const YAML::Node ob = y.Map(root, key, "", true);
     y.CheckKeys(ob, key, keys);
     out.push_back(read(y, ob, key));
@@ -89,7 +92,8 @@ std::vector<detect::Box2D> ReadDetection2dYaml(const std::string& path) {
         if (!(b.x2 > b.x1)) y.Fail(key + ".bbox_x2", fmt::format("bbox_x2 {} is not right of bbox_x1 {}", b.x2, b.x1));
         if (!(b.y2 > b.y1)) y.Fail(key + ".bbox_y2", fmt::format("bbox_y2 {} is not below bbox_y1 {}", b.y2, b.y1));
         return b;
-      });
+      },
+      true);
 }
 
 std::string Detection2dYaml(const std::vector<detect::Box2D>& boxes) {

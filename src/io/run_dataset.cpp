@@ -15,6 +15,7 @@
 #include "io/detections_yaml.hpp"
 #include "io/files.hpp"
 #include "io/kitti_raw.hpp"
+#include "io/published_layout.hpp"
 #include "io/result_bag.hpp"
 #include "io/run_output.hpp"
 #include "odometry/lidar_odometry.hpp"
@@ -133,12 +134,13 @@ std::unique_ptr<FrameSource> OpenSource(const std::vector<std::string>& inputs, 
   const bool bags = std::all_of(inputs.begin(), inputs.end(), [](const std::string& p) { return IsBagPath(p); });
   if (!bags && (inputs.size() > 1 || !fs::is_directory(inputs.front())))
     throw InputError(inputs.front(), "", "",
-                     fs::exists(inputs.front()) ? "not a dataset directory, a KITTI raw drive or a .bag file (several inputs must all be .bag files)"
+                     fs::exists(inputs.front()) ? "not a dataset directory, a KITTI raw drive, the published layout or a .bag file (several inputs must all be .bag files)"
                                                 : "does not exist");
   *dataset = nullptr;
   std::unique_ptr<FrameSource> source;
   if (bags) source = OpenBags(inputs, settings.bag);
   else if (IsKittiDrive(inputs.front())) source = OpenKittiRaw(inputs.front(), settings.kitti);
+  else if (IsPublishedLayout(inputs.front())) source = OpenPublishedLayout(inputs.front());
   if (source) {
     // Ground truth exists only in a simulated dataset; boxes on disk only where the input has them.
     const bool file = options.detector == "file" || options.detector_2d == "file";
