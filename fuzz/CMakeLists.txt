@@ -17,6 +17,7 @@ find_package(PCL REQUIRED COMPONENTS common io)
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(spdlog REQUIRED)
 
 set(SAN -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 # The readers and what they call; pcd.cpp (the writer) and run_output.cpp come along because the
@@ -27,14 +28,15 @@ add_library(fuzz_core STATIC
   ${ROOT}/src/io/detections_yaml.cpp ${ROOT}/src/io/run_output.cpp
   ${ROOT}/src/geometry/so3.cpp ${ROOT}/src/geometry/pose_stream.cpp ${ROOT}/src/geometry/box.cpp
   ${ROOT}/src/sim/scan_pattern.cpp ${ROOT}/src/detect/detection2d.cpp ${ROOT}/src/geometry/assignment.cpp
-  ${ROOT}/src/pipeline/options.cpp ${ROOT}/src/io/options_yaml.cpp ${ROOT}/src/io/options_file.cpp ${ROOT}/src/common/interrupt.cpp)
+  ${ROOT}/src/pipeline/options.cpp ${ROOT}/src/io/options_yaml.cpp ${ROOT}/src/io/options_file.cpp ${ROOT}/src/common/interrupt.cpp
+  ${ROOT}/src/io/kitti_raw.cpp ${ROOT}/src/io/published_layout.cpp ${ROOT}/src/detect/file_detector.cpp)
 target_include_directories(fuzz_core PUBLIC ${ROOT}/src ${OpenCV_INCLUDE_DIRS})
 target_include_directories(fuzz_core PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_options(fuzz_core PUBLIC ${SAN} -g -O1)
 target_compile_options(fuzz_core PRIVATE -fsanitize=fuzzer-no-link)
-target_link_libraries(fuzz_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} yaml-cpp fmt::fmt nlohmann_json::nlohmann_json ${PCL_LIBRARIES})
+target_link_libraries(fuzz_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} yaml-cpp fmt::fmt nlohmann_json::nlohmann_json spdlog::spdlog ${PCL_LIBRARIES})
 
-foreach(t pcd csv scenario dataset config detections)
+foreach(t pcd csv scenario dataset config detections kitti)
   add_executable(fuzz_${t} fuzz_${t}.cpp)
   target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   target_link_libraries(fuzz_${t} PRIVATE fuzz_core -fsanitize=fuzzer ${SAN})

@@ -1,5 +1,5 @@
 # KITTI-like city drive: a Velodyne HDL-64 at 10 Hz, the ego following a lead car, oncoming
-# traffic, a car overtaking on the left, a cyclist and a pedestrian crossing.
+# traffic in the far lane, a car overtaking on the left, a cyclist and a pedestrian crossing.
 name: city_traffic
 seed: 22
 duration_s: 4.0
@@ -13,7 +13,7 @@ ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 7, accel_mps2: 0, yaw_rate
 objects:
   - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [15, 0, 0], yaw_deg: 0},
      speed_mps: 7.5, accel_mps2: 0, yaw_rate_dps: 0}
-  - {id: 2, class: car, size: [4.6, 1.85, 1.45], start: {xyz: [45, 3.5, 0], yaw_deg: 180},
+  - {id: 2, class: car, size: [4.6, 1.85, 1.45], start: {xyz: [45, 7.0, 0], yaw_deg: 180},
      speed_mps: 9, accel_mps2: 0, yaw_rate_dps: 0}
   - {id: 3, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [-10, 3.5, 0], yaw_deg: 0},
      speed_mps: 11, accel_mps2: 0, yaw_rate_dps: 0}
