@@ -96,7 +96,8 @@ void AddBagOptions(CLI::App* c, io::BagOptions& b) {
   c->add_option("--lidar-topic", b.lidar_topic, "lidar topic (default: the one CustomMsg / PointCloud2 topic)");
   c->add_option("--image-topic", b.image_topic, "image topic (default: the one Image / CompressedImage topic)");
   c->add_option("--camera-info-topic", b.camera_info_topic, "camera info topic (default: beside the image topic)");
-  c->add_option("--pose-topic", b.pose_topic, "pose topic: Odometry, PoseStamped, or /tf (default: the one such topic)");
+  c->add_option("--pose-topic", b.pose_topic, "pose topic: Odometry, PoseStamped, or /tf (default: the one such topic; none: lidar odometry)");
+  c->add_option("--imu-topic", b.imu_topic, "sensor_msgs/Imu topic for the odometry (default: the one such topic)");
   c->add_option("--world-frame", b.world_frame, "world frame of /tf poses")->capture_default_str();
   c->add_option("--base-frame", b.base_frame, "vehicle frame: poses' child, extrinsics' parent")->capture_default_str();
   c->add_option("--calib", b.calib, "YAML with T_B_L, T_B_C, camera, D supplying or overriding the bag's");

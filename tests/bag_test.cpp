@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "io/run_output.hpp"
@@ -281,6 +282,34 @@ TEST_F(Bags, SimulateBagIsALivoxRecordingOtherToolsRead) {
   const Result r = Lidvel("run " + (ds2 / "drive.bag").string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log");
   ASSERT_EQ(r.code, 0) << r.output;
   ExpectSameTracks(ds_run(), out);
+}
+
+TEST_F(Bags, WithoutPosesTheOdometryRunsWithTheLivoxImuInG) {
+  // A car without an INS: no pose topic, Livox's IMU on /livox/imu in the lidar frame, its
+  // acceleration in g. `run` uses the lidar odometry with the IMU's rotation; the dataset run with
+  // --ego odometry and imu.csv is the reference: the same samples (rotated to the body frame and
+  // back to m/s²) must give the same ego poses within the bag's time representation (≤ 1 mm).
+  const fs::path bag = *tmp_ / "noins.bag", run = *tmp_ / "noins_run", ref = *tmp_ / "noins_ref";
+  ASSERT_EQ(WriteBag(ds(), bag, "--poses none --imu g", *tmp_ / "log").code, 0);
+  const Result info = Lidvel("info " + bag.string(), *tmp_ / "log");
+  ASSERT_EQ(info.code, 0) << info.output;
+  EXPECT_NE(info.output.find("/livox/imu (sensor_msgs/Imu)"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("lidar odometry"), std::string::npos) << info.output;
+  Result r = Lidvel("run " + bag.string() + " -o " + run.string() + " --method lidar --detector cluster --no-result-bag", *tmp_ / "log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = Lidvel("run " + ds().string() + " -o " + ref.string() + " --method lidar --detector cluster --ego odometry", *tmp_ / "log");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(lidvel::test::ReadText(run / "run.json"));
+  EXPECT_EQ(j["ego"]["source"], "odometry");
+  EXPECT_EQ(j["ego"]["reason"], "the input has no poses");
+  EXPECT_TRUE(j["ego"]["imu"].get<bool>());
+  EXPECT_GT(j["ego"]["odometry"]["frames_with_imu"].get<int>(), 0);
+  EXPECT_EQ(j["input"]["imu"]["accel_units"], "g (converted to m/s²)");
+  const auto a = CsvRows(ref / "ego.csv"), b = CsvRows(run / "ego.csv");
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GT(a.size(), 10u);
+  for (size_t i = 1; i < a.size(); ++i)
+    for (int c : {1, 2, 3}) EXPECT_NEAR(std::stod(a[i][c]), std::stod(b[i][c]), 1e-3) << "row " << i;
 }
 
 TEST_F(Bags, BadBagsNameTopicMessageAndFieldAndWriteNothing) {

@@ -11,6 +11,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
+#include <sensor_msgs/Imu.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_msgs/TFMessage.h>
 
@@ -45,6 +46,7 @@ const std::string kCompressedImage = "sensor_msgs/CompressedImage";
 const std::string kCameraInfo = "sensor_msgs/CameraInfo";
 const std::string kOdometry = "nav_msgs/Odometry";
 const std::string kPoseStamped = "geometry_msgs/PoseStamped";
+const std::string kImu = "sensor_msgs/Imu";
 const std::string kTf = "tf2_msgs/TFMessage";
 constexpr int64_t kNsPerS = 1000000000;
 // Without two lidar frames to measure the period, the Livox default of 10 Hz.
@@ -456,7 +458,7 @@ Choice Choose(const BagSet& bags, const std::string& role, const std::string& op
 }
 
 struct Choices {
-  Choice lidar, image, camera_info, poses;
+  Choice lidar, image, camera_info, poses, imu;
 };
 
 Choices ChooseTopics(const BagSet& bags, const BagOptions& o) {
@@ -485,13 +487,16 @@ Choices ChooseTopics(const BagSet& bags, const BagOptions& o) {
       c.poses.topic = "/tf";
       c.poses.notes.push_back(fmt::format("/tf: no Odometry or PoseStamped topic, so {} → {} from /tf", o.world_frame, o.base_frame));
     } else {
-      c.poses.error = "no pose topic (nav_msgs/Odometry, geometry_msgs/PoseStamped, or /tf with map → base_link) in the bags";
+      // Without poses the run uses the lidar odometry (SPEC §9).
+      c.poses.notes.push_back("no pose topic (nav_msgs/Odometry, geometry_msgs/PoseStamped, or /tf with map → base_link): run uses the lidar odometry");
     }
   }
   if (!o.pose_topic.empty() && o.pose_topic == "/tf" && bags.stats().count("/tf")) {
     c.poses.topic = "/tf";
     c.poses.error.clear();
   }
+  c.imu = Choose(bags, "imu", "--imu-topic", o.imu_topic, [](const std::string&, const TopicStat& s) { return s.type == kImu; },
+                 "sensor_msgs/Imu");
   return c;
 }
 
@@ -557,7 +562,9 @@ class BagSource : public FrameSource {
  public:
   BagSource(const std::vector<std::string>& paths, const BagOptions& o) : bags_(paths), o_(o) {
     const Choices c = ChooseTopics(bags_, o_);
-    for (const Choice* ch : {&c.lidar, &c.poses})
+    // Without a pose topic the run uses the lidar odometry (SPEC §9); an ambiguous one is an error.
+    const bool no_poses = c.poses.topic.empty();
+    for (const Choice* ch : {&c.lidar, &c.poses, &c.imu})
       if (!ch->error.empty()) throw InputError(bags_.paths().front(), "", "", ch->error + " (see `lidvel info`)");
     if (!c.image.error.empty()) throw InputError(bags_.paths().front(), "", "", c.image.error + " (see `lidvel info`)");
     lidar_topic_ = c.lidar.topic;
@@ -565,10 +572,12 @@ class BagSource : public FrameSource {
     lidar_type_ = bags_.stats().at(lidar_topic_).type;
     const Calib calib = LoadCalib(o_.calib);
     IndexLidar();
-    ReadPoses(c.poses.topic);
+    if (!no_poses) ReadPoses(c.poses.topic);
     ReadExtrinsics(calib, c);
+    if (!c.imu.topic.empty()) ReadImu(c.imu.topic);
     if (!image_topic_.empty()) IndexImages();
   }
+  const std::vector<odometry::ImuSample>* imu() const override { return imu_.empty() ? nullptr : &imu_; }
 
   size_t size() const override { return frames_.size(); }
   const pipeline::SensorRig& rig() const override { return rig_; }
@@ -606,6 +615,8 @@ class BagSource : public FrameSource {
     j["lidar_type"] = lidar_type_;
     j["image_topic"] = image_topic_;
     j["pose_topic"] = pose_topic_;
+    if (!imu_topic_.empty())
+      j["imu"] = {{"topic", imu_topic_}, {"frame", imu_frame_}, {"samples", imu_.size()}, {"accel_units", imu_units_}};
     j["frame_period_s"] = static_cast<double>(period_ns_) * 1e-9;
     j["lidar_frame"] = lidar_frame_;
     j["camera_frame"] = camera_frame_;
@@ -727,8 +738,54 @@ class BagSource : public FrameSource {
     poses_ = PoseStream(std::move(poses));
   }
 
+  // sensor_msgs/Imu into the body frame: rotated by the IMU frame's mount (from /tf, or the
+  // lidar's when it shares the lidar's frame id — Livox's built-in IMU). Livox reports the
+  // acceleration in g, other drivers in m/s²: the median magnitude (≈ 1 or ≈ 9.8, gravity
+  // dominating) decides, and run.json says which was found.
+  void ReadImu(const std::string& topic) {
+    imu_topic_ = topic;
+    std::vector<std::pair<int64_t, odometry::ImuSample>> raw;
+    std::optional<Mat3> R_B_I;
+    for (const MessageRef& ref : bags_.Index(topic, [](const rosbag::MessageInstance&) { return int64_t{0}; })) {
+      const auto m = bags_.Instantiate<sensor_msgs::Imu>(ref, topic);
+      if (!R_B_I) {
+        imu_frame_ = TfTree::Strip(m->header.frame_id);
+        if (imu_frame_ == lidar_frame_) R_B_I = rig_.T_B_L.linear();
+        else if (const auto T = tf_.Lookup(o_.base_frame, imu_frame_)) R_B_I = T->linear();
+        else
+          throw InputError(bags_.path(ref), bags_.Where(ref, topic), "header.frame_id",
+                           fmt::format("no transform {} → {} for the IMU in /tf_static or /tf", o_.base_frame, imu_frame_));
+      }
+      odometry::ImuSample sm;
+      sm.gyro = *R_B_I * Vec3(m->angular_velocity.x, m->angular_velocity.y, m->angular_velocity.z);
+      sm.accel = *R_B_I * Vec3(m->linear_acceleration.x, m->linear_acceleration.y, m->linear_acceleration.z);
+      if (!sm.gyro.allFinite() || !sm.accel.allFinite())
+        throw InputError(bags_.path(ref), bags_.Where(ref, topic), "angular_velocity", "non-finite value");
+      raw.emplace_back(StampNs(m->header.stamp), sm);
+    }
+    std::stable_sort(raw.begin(), raw.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::vector<double> mag;
+    for (const auto& [t, sm] : raw) mag.push_back(sm.accel.norm());
+    double scale = 1.0;
+    imu_units_ = "m/s²";
+    if (!mag.empty()) {
+      std::nth_element(mag.begin(), mag.begin() + static_cast<long>(mag.size() / 2), mag.end());
+      const double med = mag[mag.size() / 2];
+      if (med > 0.5 && med < 2.0) scale = 9.80665, imu_units_ = "g (converted to m/s²)";
+      else if (!(med > 5 && med < 20)) imu_units_ = fmt::format("m/s² (assumed: median |a| {:.3g} is neither ≈ 1 g nor ≈ 9.8 m/s²)", med);
+    }
+    int64_t last = INT64_MIN;
+    for (auto& [t, sm] : raw) {
+      if (t == last) continue;   // a sample repeated across split files counts once
+      sm.t = Rel(t);
+      sm.accel *= scale;
+      imu_.push_back(sm);
+      last = t;
+    }
+  }
+
   void ReadExtrinsics(const Calib& calib, const Choices& c) {
-    TfTree tree;
+    TfTree& tree = tf_;
     for (const char* topic : {"/tf_static", "/tf"}) {
       const auto it = bags_.stats().find(topic);
       if (it == bags_.stats().end() || it->second.type != kTf) continue;
@@ -868,6 +925,9 @@ class BagSource : public FrameSource {
   BagSet bags_;
   BagOptions o_;
   std::string lidar_topic_, image_topic_, pose_topic_, lidar_type_, lidar_frame_, camera_frame_;
+  TfTree tf_;   // /tf_static and the first /tf edges
+  std::string imu_topic_, imu_frame_, imu_units_;
+  std::vector<odometry::ImuSample> imu_;
   std::vector<MessageRef> lidar_, images_;
   std::vector<Frame> frames_;
   int64_t period_ns_ = kDefaultPeriod_ns, origin_ns_ = 0;
@@ -915,12 +975,13 @@ std::string BagInfo(const std::vector<std::string>& paths, const BagOptions& o) 
   line("lidar", c.lidar, "none");
   line("image", c.image, "none (lidar only)");
   line("camera info", c.camera_info, c.image.topic.empty() ? "none (no images)" : "none: intrinsics needed from --calib");
-  line("poses", c.poses, "none");
+  line("poses", c.poses, "none: run uses the lidar odometry");
+  line("imu", c.imu, "none");
   const bool has_static = bags.stats().count("/tf_static") > 0;
   s += fmt::format("  {:<12} {}\n", "extrinsics",
                    has_static ? fmt::format("/tf_static ({} → the sensors' header frame ids)", o.base_frame)
                               : "no /tf_static: from /tf, or T_B_L / T_B_C in --calib");
-  std::set<std::string> taken = {c.lidar.topic, c.image.topic, c.camera_info.topic, c.poses.topic, "/tf_static", "/tf"};
+  std::set<std::string> taken = {c.lidar.topic, c.image.topic, c.camera_info.topic, c.poses.topic, c.imu.topic, "/tf_static", "/tf"};
   for (const auto& [topic, st] : bags.stats())
     if (!taken.count(topic) && !LidarType(st) && st.type != kImage && st.type != kCompressedImage && st.type != kCameraInfo &&
         st.type != kOdometry && st.type != kPoseStamped)

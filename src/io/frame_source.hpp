@@ -18,6 +18,7 @@
 #include "geometry/detection.hpp"
 #include "geometry/point_cloud.hpp"
 #include "geometry/pose_stream.hpp"
+#include "odometry/imu.hpp"
 #include "pipeline/pipeline.hpp"
 
 namespace lidvel::io {
@@ -59,11 +60,13 @@ class FrameSource {
   virtual nlohmann::ordered_json Describe() const = 0;
   // The input's own boxes for the file detector; nullptr when it has none.
   virtual const InputBoxes* boxes() const { return nullptr; }
+  // The IMU's samples in the body frame, in time order (gyro rad/s, accel m/s²); nullptr: none.
+  virtual const std::vector<odometry::ImuSample>* imu() const { return nullptr; }
 };
 
 // Bag inputs (io/bag_reader.cpp): which topics and frames to take.
 struct BagOptions {
-  std::string lidar_topic, image_topic, camera_info_topic, pose_topic;   // empty: by type
+  std::string lidar_topic, image_topic, camera_info_topic, pose_topic, imu_topic;   // empty: by type
   std::string world_frame = "map";       // /tf poses: world_frame → base_frame
   std::string base_frame = "base_link";  // extrinsics: base_frame → the sensors' header frame ids
   std::string calib;                     // YAML (T_B_L, T_B_C, camera, D) supplying or overriding the bag's

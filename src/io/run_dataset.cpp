@@ -61,6 +61,7 @@ class DatasetSource : public FrameSource {
     return s;
   }
   nlohmann::ordered_json Describe() const override { return {{"kind", "dataset"}}; }
+  const std::vector<odometry::ImuSample>* imu() const override { return ds_.imu().empty() ? nullptr : &ds_.imu(); }
   std::map<std::string, int> image_counts;
   nlohmann::ordered_json image_errors = nlohmann::ordered_json::array();
 
@@ -208,7 +209,7 @@ class EgoStream {
         reason_(options.ego.source == ego::EgoOptions::Source::kOdometry ? "ego.source is odometry"
                 : dataset                                                  ? "the dataset has no poses.csv"
                                                                            : "the input has no poses"),
-        imu_(dataset && !dataset->dataset().imu().empty() && options.odometry.use_imu ? &dataset->dataset().imu() : nullptr),
+        imu_(options.odometry.use_imu ? source.imu() : nullptr),
         poses_(odometry_ ? PoseStream() : ego::SmoothPoses(source.poses(), options.ego.smoothing_window_s)) {
     if (odometry_) odo_.emplace(options.odometry, source.rig().T_B_L);
   }

@@ -15,7 +15,11 @@ What a recording looks like and what this script therefore does:
   livox_ros_driver2/CustomMsg or a sensor_msgs/PointCloud2 layout (see POINTCLOUD2_LAYOUTS);
 - --image raw|jpeg|png chooses sensor_msgs/Image bgr8 or sensor_msgs/CompressedImage (yuv422: an
   Image in an encoding lidvel does not read);
-- --distort K1 warps the images with a radial (plumb-bob k1) distortion and writes it in D.
+- --distort K1 warps the images with a radial (plumb-bob k1) distortion and writes it in D;
+- --poses none leaves the poses out (a car without an INS);
+- --imu g|ms2 writes DATASET/imu.csv as sensor_msgs/Imu on /livox/imu in the lidar's frame, as
+  Livox's built-in IMU does: the body-frame rates and specific force rotated into the lidar frame
+  (no lever-arm terms), the acceleration in g (Livox) or m/s².
 
 Prints the MD5 of the generated CustomMsg class (genmsg's definition hash) on the first line so
 that the C++ test can compare it with the constant the reader checks.
@@ -32,7 +36,7 @@ import genpy.dynamic
 import rosbag
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import CameraInfo, CompressedImage, Image, PointCloud2, PointField
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, Imu, PointCloud2, PointField
 from std_msgs.msg import Header
 from tf2_msgs.msg import TFMessage
 
@@ -172,7 +176,8 @@ def main():
     ap.add_argument("--distort", type=float, default=0.0, help="plumb-bob k1 applied to the images")
     ap.add_argument("--no-tf-static", action="store_true", help="leave the extrinsics out (bad input)")
     ap.add_argument("--poses-until", type=float, default=None, help="drop poses after this dataset time (bad input)")
-    ap.add_argument("--poses", default="odometry", choices=["odometry", "posestamped", "tf"],
+    ap.add_argument("--imu", default="none", choices=["none", "g", "ms2"])
+    ap.add_argument("--poses", default="odometry", choices=["odometry", "posestamped", "tf", "none"],
                     help="the INS as nav_msgs/Odometry, geometry_msgs/PoseStamped, or /tf map -> base_link")
     ap.add_argument("--tag-every", type=int, default=0,
                     help="Livox: flag every N-th point (from the first) as high-confidence spatial noise, tag 0x01")
@@ -208,10 +213,15 @@ def main():
         events.append((epoch_ns + to_ns(t1 + LIDAR_DELAY_S), 2, "lidar", k))
         if image:
             events.append((t0_ns + to_ns(IMAGE_DELAY_S), 1, "image", k))
-    for i, row in enumerate(poses):
+    for i, row in enumerate(poses if a.poses != "none" else []):
         if a.poses_until is not None and row[0] > a.poses_until:
             break
         events.append((epoch_ns + to_ns(row[0] + POSE_DELAY_S), 0, "pose", i))
+    imu = np.zeros((0, 7))
+    if a.imu != "none":
+        imu = np.loadtxt(os.path.join(ds, "imu.csv"), delimiter=",", skiprows=1, ndmin=2)
+        for i, row in enumerate(imu):
+            events.append((epoch_ns + to_ns(row[0] + POSE_DELAY_S), 0, "imu", i))
     events.sort()
     first_record_ns = events[0][0]
 
@@ -221,6 +231,18 @@ def main():
         K = np.array([[cam["fx"], 0, cam["cx"]], [0, cam["fy"], cam["cy"]], [0, 0, 1]], dtype=float)
 
     def make(kind, i):
+        if kind == "imu":
+            row = imu[i]
+            R_L_B = T_B_L[:3, :3].T
+            w = R_L_B @ row[1:4]
+            acc = R_L_B @ row[4:7] / (9.80665 if a.imu == "g" else 1.0)
+            m = Imu()
+            m.header.stamp = ns_time(epoch_ns + to_ns(row[0]))
+            m.header.frame_id = "livox_frame"
+            m.orientation_covariance[0] = -1.0   # no orientation, as Livox's driver
+            m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = w
+            m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = acc
+            return [("/livox/imu", m)]
         if kind == "pose":
             row = poses[i]
             if a.poses == "tf":
