@@ -1,5 +1,6 @@
 #include "io/run_output.hpp"
 
+#include <cmath>
 #include <fmt/format.h>
 
 #include "common/error.hpp"
@@ -9,6 +10,12 @@
 #include "io/pcd.hpp"
 
 namespace lidvel::io {
+
+std::string AbsoluteTimeText(int64_t origin_ns, double t_rel_s) {
+  const int64_t ns = origin_ns + static_cast<int64_t>(std::llround(t_rel_s * 1e9));
+  const int64_t s = ns >= 0 ? ns / 1000000000 : -((-ns + 999999999) / 1000000000);
+  return fmt::format("{}.{:09d}", s, ns - s * 1000000000);
+}
 
 std::string TracksCsvHeader() {
   return "frame,t,track_id,class,x,y,z,yaw,l,w,h,vx,vy,vz,cxx,cxy,cxz,cyy,cyz,czz,"
