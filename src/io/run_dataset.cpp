@@ -278,12 +278,6 @@ class EgoStream {
 
 }  // namespace
 
-std::string AbsoluteTimeText(int64_t origin_ns, double t_rel_s) {
-  const int64_t ns = origin_ns + static_cast<int64_t>(std::llround(t_rel_s * 1e9));
-  const int64_t s = ns >= 0 ? ns / 1000000000 : -((-ns + 999999999) / 1000000000);
-  return fmt::format("{}.{:09d}", s, ns - s * 1000000000);
-}
-
 RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out, const pipeline::PipelineOptions& options,
                     const RunSettings& settings) {
   pipeline::ValidateOptions(options);
