@@ -1,7 +1,7 @@
 // Every input a fuzz target (fuzz/) found a problem with, replayed through the same reader: the
 // outcome must be a value or an InputError, nothing else. Files in tests/data/fuzz_regressions/
-// are named by their target: config_*, pcd_*, csv_*, scenario_*, dataset_*, detections_*
-// (csv_ and detections_ keep the fuzz input's first byte, which picks the reader).
+// are named by their target: config_*, pcd_*, csv_*, scenario_*, dataset_*, detections_*, kitti_*
+// (csv_, detections_ and kitti_ keep the fuzz input's first byte, which picks the reader).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -10,6 +10,8 @@
 #include "io/csv.hpp"
 #include "io/dataset.hpp"
 #include "io/detections_yaml.hpp"
+#include "io/kitti_raw.hpp"
+#include "io/published_layout.hpp"
 #include "io/options_file.hpp"
 #include "io/pcd.hpp"
 #include "io/run_output.hpp"
@@ -48,6 +50,16 @@ void Replay(const fs::path& file, const fs::path& scratch) {
     const std::string p = rest("000001.yaml");
     if (bytes[0] % 2 == 0) io::ReadDetection3dYaml(p);
     else io::ReadDetection2dYaml(p);
+  } else if (name.starts_with("kitti_") && !bytes.empty()) {
+    const std::string text = bytes.substr(1);
+    int64_t ns = 0;
+    switch (static_cast<unsigned char>(bytes[0]) % 5) {
+      case 0: io::ParseKittiTime(text, &ns); break;
+      case 1: io::ParseOxts(text, name); break;
+      case 2: io::ParseKittiTrackingLabels(text, name, Iso3::Identity()); break;
+      case 3: io::KittiCalib(rest("calib.txt")).RigidRT("R", "T"); break;
+      default: EXPECT_FALSE(io::ParseNameTime(text, &ns) && ns < 0) << name;
+    }
   } else {
     ADD_FAILURE() << name << ": no reader for this prefix";
   }

@@ -61,7 +61,9 @@ TEST(PublishedLayout, NameTimes) {
   EXPECT_EQ(ns, 1620000000000000001LL);
   ASSERT_TRUE(io::ParseNameTime("1620000000123456789", &ns));
   EXPECT_EQ(ns, 1620000000123456789LL);
-  for (const char* bad : {"", "162000000_123456789", "1620000000_12345678x", "16200000001234567890", "abc"})
+  // Past int64 nanoseconds (found by fuzz_kitti: 9620000000 s overflowed): not a time.
+  for (const char* bad : {"", "162000000_123456789", "1620000000_12345678x", "16200000001234567890", "abc", "9620000000_123456789",
+                          "9999999999999999999"})
     EXPECT_FALSE(io::ParseNameTime(bad, &ns)) << bad;
 }
 

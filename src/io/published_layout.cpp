@@ -226,12 +226,16 @@ bool ParseNameTime(const std::string& stem, int64_t* ns) {
   const auto digits = [&](size_t a, size_t n) {
     return stem.size() >= a + n && std::all_of(stem.begin() + static_cast<long>(a), stem.begin() + static_cast<long>(a + n), ::isdigit);
   };
+  // Times past int64 nanoseconds (year 2262) are not times: refused before any arithmetic.
   if (stem.size() == 19 && digits(0, 19)) {
+    if (stem > "9223372036854775807") return false;
     *ns = std::stoll(stem);
     return true;
   }
   if (stem.size() == 20 && digits(0, 10) && !std::isdigit(static_cast<unsigned char>(stem[10])) && digits(11, 9)) {
-    *ns = std::stoll(stem.substr(0, 10)) * 1000000000LL + std::stoll(stem.substr(11, 9));
+    const int64_t s = std::stoll(stem.substr(0, 10));
+    if (s > 9223372035) return false;
+    *ns = s * 1000000000LL + std::stoll(stem.substr(11, 9));
     return true;
   }
   return false;
