@@ -35,7 +35,7 @@ find_package(benchmark REQUIRED)
 # roscpp_serialization and the message packages (header-only) (de)serialize the messages.
 # Their headers are included by io/bag_reader.cpp and io/result_bag.cpp only.
 set(ROS_BAG_LIBRARIES)
-foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridge roslz4)
+foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridge roslz4 bz2)
   find_library(LIDVEL_ROS_${lib} ${lib} REQUIRED)
   list(APPEND ROS_BAG_LIBRARIES ${LIDVEL_ROS_${lib}})
 endforeach()

@@ -22,7 +22,7 @@ PACKAGES=(
   clang libclang-rt-14-dev           # make fuzz: libFuzzer targets (fuzz/)
   # ROS 1 bags (docs/bags.md): rosbag storage, serialization and the message headers; no ROS
   # master, catkin or Python at run time.
-  librosbag-storage-dev libroscpp-core-dev libstd-msgs-dev libsensor-msgs-dev libnav-msgs-dev
+  librosbag-storage-dev libbz2-dev libroscpp-core-dev libstd-msgs-dev libsensor-msgs-dev libnav-msgs-dev
   libgeometry-msgs-dev libtf2-msgs-dev libvisualization-msgs-dev
   # tests: write bags with tools lidvel did not write (python3-rosbag, genpy-generated Livox
   # classes), read result.bag back, decode/encode images for them

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -334,6 +335,36 @@ TEST_F(Bags, BadBagsNameTopicMessageAndFieldAndWriteNothing) {
     for (size_t k = 0; k < 8; ++k) bytes[at + 10 + k] = '\0';
     lidvel::test::WriteText(*tmp_ / "unindexed.bag", bytes);
     expect_error((*tmp_ / "unindexed.bag").string(), {"unindexed.bag", "no index", "rosbag reindex"});
+  }
+  // Lengths and offsets rosbag_storage would trust (fuzz/fuzz_bag found each): the bag header
+  // record claiming a 3 GB header, and an index entry pointing into the middle of a message.
+  {
+    std::string b = lidvel::test::ReadText(good);
+    const uint32_t huge = 3000000000u;
+    std::memcpy(b.data() + 13, &huge, 4);
+    lidvel::test::WriteText(*tmp_ / "huge_header.bag", b);
+    expect_error((*tmp_ / "huge_header.bag").string(), {"huge_header.bag", "byte 13", "header_len", "beyond the end of the file"});
+    b = lidvel::test::ReadText(good);
+    // The first index record (op=0x04) after a chunk: its first entry's offset (time u64, then offset u32).
+    const size_t op = b.find(std::string("op=\x04", 4));
+    ASSERT_NE(op, std::string::npos);
+    uint32_t header_len = 0;
+    size_t rec = op;
+    // Walk back to the record start: the header's length sits 4 bytes before the header.
+    for (size_t k = op; k-- > 4;) {
+      std::memcpy(&header_len, b.data() + k - 4, 4);
+      if (k + header_len > op && header_len < 200 && header_len > 10) {
+        rec = k - 4;
+        break;
+      }
+    }
+    const size_t data = rec + 4 + header_len + 4;
+    uint32_t offset = 0;
+    std::memcpy(&offset, b.data() + data + 8, 4);
+    offset += 3;
+    std::memcpy(b.data() + data + 8, &offset, 4);
+    lidvel::test::WriteText(*tmp_ / "bad_offset.bag", b);
+    expect_error((*tmp_ / "bad_offset.bag").string(), {"bad_offset.bag", "offset", "points at no record"});
   }
   // A topic of the wrong type named as the lidar.
   expect_error(good.string() + " --lidar-topic /camera/image_raw", {"/camera/image_raw", "sensor_msgs/Image", "lidar"});

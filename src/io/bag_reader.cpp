@@ -3,6 +3,8 @@
 // roscpp_serialization and the message packages deserialize the standard messages. The Livox
 // CustomMsg has no Debian package: it is read here against its definition (src/io/livox_msg/),
 // whose MD5 the bag's connection header must carry.
+#include <bzlib.h>
+#include <roslz4/lz4s.h>
 #include <rosbag/bag.h>
 #include <rosbag/exceptions.h>
 #include <rosbag/view.h>
@@ -19,6 +21,7 @@
 #include <cmath>
 #include <cstring>
 #include <fmt/format.h>
+#include <fstream>
 #include <map>
 #include <optional>
 #include <opencv2/calib3d.hpp>
@@ -95,6 +98,57 @@ class Bytes {
   size_t pos_ = 0;
 };
 
+// roscpp's generated deserializers resize a vector to the length the message claims before they
+// check the bytes are there (fuzz/fuzz_bag: a 60-byte TFMessage claiming 2·10⁹ transforms). Each
+// message type lidvel instantiates whose layout holds variable-length arrays is walked here first,
+// every length checked against the bytes that remain.
+void CheckArrayLengths(const std::string& type, const std::vector<uint8_t>& raw) {
+  Bytes r(raw);
+  const auto header = [&]() {
+    r.Skip(12, "header");
+    r.String("header.frame_id");
+  };
+  const auto array = [&](size_t element, const char* field) {
+    const uint32_t n = r.Get<uint32_t>(field);
+    if (element > 0 && n > r.left() / element)
+      throw MessageError{field, fmt::format("{} elements of {} bytes claimed, {} bytes left", n, element, r.left())};
+    return n;
+  };
+  if (type == "tf2_msgs/TFMessage") {
+    const uint32_t n = array(12 + 4 + 4 + 56, "transforms");
+    for (uint32_t k = 0; k < n; ++k) {
+      header();
+      r.String("child_frame_id");
+      r.Skip(56, "transform");
+    }
+  } else if (type == "sensor_msgs/Image") {
+    header();
+    r.Skip(8, "height");
+    r.String("encoding");
+    r.Skip(5, "step");
+    r.Skip(array(1, "data"), "data");
+  } else if (type == "sensor_msgs/CompressedImage") {
+    header();
+    r.String("format");
+    r.Skip(array(1, "data"), "data");
+  } else if (type == "sensor_msgs/CameraInfo") {
+    header();
+    r.Skip(8, "height");
+    r.String("distortion_model");
+    r.Skip(8 * size_t{array(8, "D")}, "D");
+  } else if (type == "sensor_msgs/PointCloud2") {
+    header();
+    r.Skip(8, "height");
+    const uint32_t n = array(4 + 4 + 1 + 4, "fields");
+    for (uint32_t k = 0; k < n; ++k) {
+      r.String("fields.name");
+      r.Skip(9, "fields");
+    }
+    r.Skip(9, "point_step");
+    r.Skip(array(1, "data"), "data");
+  }
+}
+
 std::vector<uint8_t> RawBytes(const rosbag::MessageInstance& m) {
   std::vector<uint8_t> buf(m.size());
   ros::serialization::OStream os(buf.data(), static_cast<uint32_t>(buf.size()));
@@ -144,6 +198,7 @@ LidarScan DecodeLivox(const std::vector<uint8_t>& bytes, bool with_points, unsig
     throw MessageError{"points", fmt::format("{} points need {} bytes, the message has {} left (truncated)", n,
                                              static_cast<size_t>(n) * kPointBytes, r.left())};
   // Drivers set timebase to the first point's time; a zero timebase (some replays) falls back to the stamp.
+  if (timebase > (uint64_t{1} << 62)) throw MessageError{"timebase", fmt::format("{} ns is no time (after the year 2116)", timebase)};
   s.t0_ns = timebase != 0 ? static_cast<int64_t>(timebase) : s.header.stamp_ns;
   if (with_points) s.cloud.reserve(n);
   uint32_t prev = 0;
@@ -247,14 +302,21 @@ LidarScan DecodePointCloud2(const sensor_msgs::PointCloud2& m, bool with_points)
   for (const auto* f : {f_xyz[0], f_xyz[1], f_xyz[2], f_int, f_time, f_line})
     if (f && f->offset + FieldSize(f->datatype) > m.point_step)
       throw MessageError{f->name, fmt::format("field at offset {} overruns point_step {}", f->offset, m.point_step)};
-  if (m.data.size() < n * m.point_step)
-    throw MessageError{"data", fmt::format("{} points of {} bytes need {} bytes, data has {} (truncated)", n, m.point_step,
-                                           n * m.point_step, m.data.size())};
+  if (m.point_step == 0 && n > 0) throw MessageError{"point_step", "0 bytes per point"};
+  if (n > 0 && n > m.data.size() / m.point_step)   // by division: width · height · point_step can overflow
+    throw MessageError{"data", fmt::format("{} × {} points of {} bytes do not fit in {} bytes of data (truncated)", m.width, m.height,
+                                           m.point_step, m.data.size())};
   // Each point's time in ns since the stamp (relative layouts) or since the epoch (absolute).
   std::vector<int64_t> t_ns(n);
   for (size_t i = 0; i < n; ++i) {
     const double v = FieldValue(m.data.data() + i * m.point_step + f_time->offset, f_time->datatype);
     if (!std::isfinite(v)) throw MessageError{fmt::format("{}[{}]", f_time->name, i), "non-finite time"};
+    // A point more than a minute from its message's stamp is no point of this scan.
+    constexpr double kMaxOffset_s = 60;
+    const double stamp_s = static_cast<double>(s.header.stamp_ns) * 1e-9;
+    const double off_s = kind == TimeKind::kRelNs ? v * 1e-9 : kind == TimeKind::kRelS ? v : v > 1e15 ? v * 1e-9 - stamp_s : v - stamp_s;
+    if (!(std::abs(off_s) <= kMaxOffset_s))
+      throw MessageError{fmt::format("{}[{}]", f_time->name, i), fmt::format("time {} is more than {} s from the message's stamp", v, kMaxOffset_s)};
     if (kind == TimeKind::kAbsNs || kind == TimeKind::kAbsS) {
       if (i == 0) {
         if (v > 1e15) kind = TimeKind::kAbsNs;
@@ -306,12 +368,184 @@ struct MessageRef {
   size_t instance = 0;   // into BagSet::instances
 };
 
+// The record structure of a ROS 1 bag (format 2.0: "#ROSBAG V2.0\n", then records of
+// <header_len u32><header: fields <len u32>name=value><data_len u32><data>), checked before
+// rosbag_storage opens the file: Debian's rosbag trusts every length and offset (fuzz/fuzz_bag
+// found a record claiming a 3 GB header in a 22 kB file, and index offsets that made it read past
+// a chunk). Checked: every record and header field fits where it is; the bag header's index
+// position lies in the file; each chunk's content (decompressed: none, bz2, lz4) is whole records
+// of its declared size; every index entry points at a record start inside the chunk before it;
+// every chunk info points at a chunk; a connection's data is a field list.
+class BagStructure {
+ public:
+  explicit BagStructure(std::string path) : path_(std::move(path)) {}
+
+  // Streams the file (records read one at a time; only chunk, index and connection data held).
+  void Check() {
+    std::ifstream in(path_, std::ios::binary);
+    const uint64_t size = fs::file_size(path_);
+    char magic[13] = {};
+    in.read(magic, sizeof magic);
+    if (in.gcount() != 13 || std::string(magic, 13) != "#ROSBAG V2.0\n")
+      throw InputError(path_, "", "version", "not a ROS 1 bag of format 2.0 (no '#ROSBAG V2.0' line)");
+    std::vector<uint64_t> chunk_info_pos;
+    std::string buf;
+    for (uint64_t at = 13; at < size;) {
+      const std::string where = fmt::format("record at byte {}", at);
+      // The record's two lengths and header, then its data when it is checked.
+      auto read = [&](uint64_t pos, uint64_t n, const char* field) {
+        buf.resize(n);
+        in.seekg(static_cast<std::streamoff>(pos));
+        in.read(buf.data(), static_cast<std::streamsize>(n));
+        if (static_cast<uint64_t>(in.gcount()) != n) throw Fail(where, field, std::string("the file ends inside a record") + kTruncated);
+      };
+      read(at, 4, "header_len");
+      const uint64_t hl = Le32(buf.data());
+      if (hl > size - at - 4 || size - at - 4 - hl < 4)
+        throw Fail(where, "header_len", fmt::format("{} bytes: beyond the end of the file{}", hl, kTruncated));
+      read(at + 4, hl + 4, "header");
+      Record r;
+      r.where = where;
+      r.fields = Fields(buf.data(), hl, where);
+      r.data_len = Le32(buf.data() + hl);
+      if (r.data_len > size - at - 8 - hl)
+        throw Fail(where, "data_len", fmt::format("{} bytes: beyond the end of the file{}", r.data_len, kTruncated));
+      r.end = at + 8 + hl + r.data_len;
+      const char op = Op(r);
+      if (op == 0x04 || op == 0x05 || op == 0x06 || op == 0x07) {
+        read(at + 8 + hl, r.data_len, "data");
+        r.data = buf.data();
+      }
+      if (op == 0x03) {
+        if (U(r, "index_pos", 8) > size)
+          throw Fail(where, "index_pos", fmt::format("{} is beyond the end of the file ({} bytes){}", U(r, "index_pos", 8), size, kTruncated));
+      } else if (op == 0x05) {
+        chunks_.insert(at);
+        CheckChunk(r);
+      } else if (op == 0x04) {
+        CheckIndex(r);
+      } else if (op == 0x06) {
+        chunk_info_pos.push_back(U(r, "chunk_pos", 8));
+        if (r.data_len != 8 * U(r, "count", 4)) throw Fail(where, "count", "does not match the data length");
+      } else if (op == 0x07) {
+        Fields(r.data, r.data_len, where);
+      }
+      at = r.end;
+    }
+    for (uint64_t pos : chunk_info_pos)
+      if (!chunks_.count(pos)) throw Fail("chunk info", "chunk_pos", fmt::format("{} is not the start of a chunk", pos));
+  }
+
+ private:
+  static constexpr const char* kTruncated = " (truncated? a recording cut short may be repaired with `rosbag reindex`)";
+  struct Record {
+    std::map<std::string, std::string> fields;
+    const char* data = nullptr;
+    uint64_t data_len = 0, end = 0;
+    std::string where;
+  };
+
+  InputError Fail(const std::string& where, const std::string& field, const std::string& what) const {
+    return InputError(path_, where, field, what);
+  }
+  static uint32_t Le32(const char* p) {
+    uint32_t v;
+    std::memcpy(&v, p, 4);
+    return v;
+  }
+  std::map<std::string, std::string> Fields(const char* p, uint64_t n, const std::string& where) const {
+    std::map<std::string, std::string> f;
+    for (uint64_t k = 0; k < n;) {
+      if (n - k < 4) throw Fail(where, "header", "a field length runs past the header");
+      const uint32_t len = Le32(p + k);
+      if (len > n - k - 4) throw Fail(where, "header", fmt::format("a field of {} bytes runs past the header", len));
+      const std::string field(p + k + 4, len);
+      const size_t eq = field.find('=');
+      if (eq == std::string::npos) throw Fail(where, "header", "a field without '='");
+      f[field.substr(0, eq)] = field.substr(eq + 1);
+      k += 4 + len;
+    }
+    return f;
+  }
+  // A record inside a chunk's content.
+  Record ReadRecord(const std::string& buf, uint64_t at, const std::string& where) const {
+    if (buf.size() - at < 4) throw Fail(where, "header_len", "the chunk ends inside a record");
+    const uint64_t hl = Le32(buf.data() + at);
+    if (hl > buf.size() - at - 4 || buf.size() - at - 4 - hl < 4)
+      throw Fail(where, "header_len", fmt::format("{} bytes: beyond the end of the chunk", hl));
+    Record r;
+    r.where = where;
+    r.fields = Fields(buf.data() + at + 4, hl, where);
+    r.data_len = Le32(buf.data() + at + 4 + hl);
+    if (r.data_len > buf.size() - at - 8 - hl) throw Fail(where, "data_len", fmt::format("{} bytes: beyond the end of the chunk", r.data_len));
+    r.data = buf.data() + at + 8 + hl;
+    r.end = at + 8 + hl + r.data_len;
+    return r;
+  }
+  char Op(const Record& r) const {
+    const auto it = r.fields.find("op");
+    if (it == r.fields.end() || it->second.size() != 1) throw Fail(r.where, "op", "missing or not one byte");
+    return it->second[0];
+  }
+  uint64_t U(const Record& r, const char* name, size_t bytes) const {
+    const auto it = r.fields.find(name);
+    if (it == r.fields.end() || it->second.size() != bytes) throw Fail(r.where, name, "missing or of the wrong size");
+    uint64_t v = 0;
+    std::memcpy(&v, it->second.data(), bytes);
+    return v;
+  }
+  void CheckChunk(const Record& r) {
+    const auto c = r.fields.find("compression");
+    if (c == r.fields.end()) throw Fail(r.where, "compression", "missing");
+    const uint64_t raw_size = U(r, "size", 4);
+    if (raw_size > (uint64_t{1} << 30)) throw Fail(r.where, "size", fmt::format("an uncompressed chunk of {} bytes", raw_size));
+    std::string raw;
+    if (c->second == "none") {
+      raw.assign(r.data, r.data_len);
+    } else if (c->second == "bz2" || c->second == "lz4") {
+      raw.resize(raw_size);
+      unsigned int out = static_cast<unsigned int>(raw_size);
+      std::string in(r.data, r.data_len);
+      const bool ok = c->second == "bz2" ? BZ2_bzBuffToBuffDecompress(raw.data(), &out, in.data(), static_cast<unsigned int>(in.size()), 0, 0) == BZ_OK
+                                         : roslz4_buffToBuffDecompress(in.data(), static_cast<unsigned int>(in.size()), raw.data(), &out) == ROSLZ4_OK;
+      if (!ok) throw Fail(r.where, "data", c->second + " data that does not decompress to the chunk's size");
+      raw.resize(out);
+    } else {
+      throw Fail(r.where, "compression", "'" + c->second + "' (known: none, bz2, lz4)");
+    }
+    if (raw.size() != raw_size) throw Fail(r.where, "size", fmt::format("{} bytes declared, {} found", raw_size, raw.size()));
+    starts_.clear();
+    for (uint64_t at = 0; at < raw.size();) {
+      const Record m = ReadRecord(raw, at, r.where + fmt::format(", inner record at byte {}", at));
+      const char op = Op(m);
+      if (op != 0x02 && op != 0x07) throw Fail(m.where, "op", "a chunk holds messages and connections only");
+      if (op == 0x07) Fields(m.data, m.data_len, m.where);
+      starts_.insert(static_cast<uint32_t>(at));
+      at = m.end;
+    }
+  }
+  void CheckIndex(const Record& r) const {
+    const uint64_t count = U(r, "count", 4);
+    if (r.data_len != 12 * count) throw Fail(r.where, "count", "does not match the data length");
+    for (uint64_t k = 0; k < count; ++k)
+      if (!starts_.count(Le32(r.data + 12 * k + 8))) throw Fail(r.where, "offset", "an index entry points at no record of its chunk");
+  }
+
+  std::string path_;
+  std::set<uint64_t> chunks_;
+  std::set<uint32_t> starts_;   // record starts in the last chunk's content
+};
+
+void CheckBagStructure(const std::string& path) { BagStructure(path).Check(); }
+
 class BagSet {
  public:
   explicit BagSet(std::vector<std::string> paths) : paths_(std::move(paths)) {
     std::sort(paths_.begin(), paths_.end());
     for (const std::string& p : paths_) {
       if (!fs::exists(p)) throw InputError(p, "", "", "bag file does not exist");
+      CheckRegularFile(p, "", "bag");
+      CheckBagStructure(p);
       auto bag = std::make_unique<rosbag::Bag>();
       try {
         bag->open(p, rosbag::bagmode::Read);
@@ -392,6 +626,11 @@ class BagSet {
   template <class T>
   boost::shared_ptr<T> Instantiate(const MessageRef& r, const std::string& topic) const {
     boost::shared_ptr<T> m;
+    try {
+      if (instance(r).getDataType() == ros::message_traits::DataType<T>::value()) CheckArrayLengths(instance(r).getDataType(), Raw(r, topic));
+    } catch (const MessageError& e) {
+      throw InputError(path(r), Where(r, topic), e.field, e.what);
+    }
     try {
       m = instance(r).instantiate<T>();
     } catch (const std::exception& e) {
