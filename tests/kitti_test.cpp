@@ -13,6 +13,7 @@
 #include "io/dataset.hpp"
 #include "io/eval_run.hpp"
 #include "io/kitti_raw.hpp"
+#include "io/suite.hpp"
 #include "test_util.hpp"
 #include "velocity/scan_window.hpp"
 
@@ -341,6 +342,17 @@ TEST_F(KittiDrive, BadDriveFilesAreNamedSkippedOrRefused) {
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.output.find("calib_imu_to_velo.txt"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(*tmp_ / "bad_calib"));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(RotatingSuite, BuiltInSetIsTheHdl64DrivesAndNotInTheLibrary) {
+  const std::vector<sim::Scenario> rot = io::ResolveSuite("rotating");
+  ASSERT_EQ(rot.size(), 3u);
+  for (const sim::Scenario& s : rot) EXPECT_EQ(s.lidar.model, "velodyne_hdl64") << s.name;
+  for (const sim::Scenario& s : io::ResolveSuite("library")) EXPECT_NE(s.lidar.model, "velodyne_hdl64") << s.name;
 }
 
 }  // namespace

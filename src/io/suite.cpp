@@ -27,9 +27,11 @@ std::vector<sim::Scenario> ResolveSuite(const std::string& name) {
   std::string known;
   for (const auto& [n, text] : sim::EmbeddedScenarios()) {
     known += (known.empty() ? "" : ", ") + n;
-    if ((name == "library" && n != "demo") || n == name) out.push_back(ParseScenario(text, "<embedded " + n + ".yaml>"));
+    const bool rotating = n.rfind("rotating/", 0) == 0;
+    if ((name == "library" && n != "demo" && !rotating) || (name == "rotating" && rotating) || n == name)
+      out.push_back(ParseScenario(text, "<embedded " + n + ".yaml>"));
   }
-  if (out.empty()) throw InputError(name, "", "suite", "neither a directory nor a known suite (library, " + known + ")");
+  if (out.empty()) throw InputError(name, "", "suite", "neither a directory nor a known suite (library, rotating, " + known + ")");
   return out;
 }
 

@@ -21,7 +21,8 @@ struct SuiteSettings {
   pipeline::PipelineOptions base;   // options shared by every run (--config)
 };
 
-// Scenarios of NAME (an embedded one, or "library" for all of them but the demo) or of a directory of YAMLs.
+// Scenarios of NAME (an embedded one, "library" for the library but the demo, "rotating" for the
+// HDL-64 set of scenarios/rotating/) or of a directory of YAMLs.
 std::vector<sim::Scenario> ResolveSuite(const std::string& name_or_dir);
 // The embedded scenario NAME only, whatever directories the working directory holds.
 sim::Scenario EmbeddedScenario(const std::string& name);

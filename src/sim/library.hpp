@@ -1,5 +1,6 @@
 #pragma once
-// The scenario library of the repository (scenarios/*.yaml), compiled in.
+// The scenario library of the repository (scenarios/*.yaml), and the rotating-lidar set
+// (scenarios/rotating/*.yaml, named rotating/NAME), compiled in.
 #include <string>
 #include <utility>
 #include <vector>
