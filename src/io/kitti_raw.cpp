@@ -142,7 +142,7 @@ class KittiRawSource : public FrameSource {
     j["points_dropped_not_finite"] = dropped_points_;
     j["camera"] = rig_.camera.has_value();
     if (!labels_path_.empty())
-      j["labels"] = {{"file", labels_path_}, {"frames", boxes_.boxes.size()}, {"bad_frames", boxes_.bad_frames.size()}};
+      j["labels"] = {{"file", fs::absolute(labels_path_).string()}, {"frames", boxes_.boxes.size()}, {"bad_frames", boxes_.bad_frames.size()}};
     return j;
   }
 
@@ -178,7 +178,7 @@ class KittiRawSource : public FrameSource {
   void ReadCalibration() {
     const KittiCalib imu(CalibFile(drive_, "calib_imu_to_velo.txt").string());
     const KittiCalib velo(CalibFile(drive_, "calib_velo_to_cam.txt").string());
-    calib_paths_ = {imu.path(), velo.path()};
+    calib_paths_ = {fs::absolute(imu.path()).string(), fs::absolute(velo.path()).string()};
     const Iso3 T_velo_imu = imu.RigidRT("R", "T");
     const Iso3 T_cam0_velo = velo.RigidRT("R", "T");
     rig_.T_B_L = T_velo_imu.inverse();
@@ -186,7 +186,7 @@ class KittiRawSource : public FrameSource {
     T_velo_rect_ = T_cam0_velo.inverse();
     if (!fs::exists(cam_path)) return;
     const KittiCalib cam(cam_path.string());
-    calib_paths_.push_back(cam.path());
+    calib_paths_.push_back(fs::absolute(cam.path()).string());
     const std::vector<double> r = cam.Values("R_rect_00", 9), P = cam.Values("P_rect_02", 12), S = cam.Values("S_rect_02", 2);
     const Mat3 R_rect = Orthonormal(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r.data()), cam.path(), "R_rect_00");
     const Iso3 T_rect0_velo = FromRT(R_rect, Vec3::Zero()) * T_cam0_velo;
