@@ -31,27 +31,7 @@ find_package(nanoflann REQUIRED)
 find_package(Boost REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
-# ROS 1 bags (Debian's ROS packages, no catkin): rosbag_storage reads and writes the files,
-# roscpp_serialization and the message packages (header-only) (de)serialize the messages.
-# Their headers are included by io/bag_reader.cpp and io/result_bag.cpp only.
-set(ROS_BAG_LIBRARIES)
-foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridge roslz4 bz2)
-  find_library(LIDVEL_ROS_${lib} ${lib} REQUIRED)
-  list(APPEND ROS_BAG_LIBRARIES ${LIDVEL_ROS_${lib}})
-endforeach()
-find_path(LIDVEL_ROSBAG_INCLUDE rosbag/bag.h REQUIRED)
-find_path(LIDVEL_ROS_MSGS_INCLUDE sensor_msgs/PointCloud2.h REQUIRED)
-# rosbag/bag.h includes pluginlib (for its encryption plugins), which Debian installs with the
-# ROS 2 layout (include/<pkg>/<pkg>/), pulling class_loader, rcpputils, rcutils, ament_index_cpp.
-set(LIDVEL_ROSBAG_EXTRA_INCLUDES)
-foreach(pair "pluginlib;pluginlib/class_loader.hpp" "class_loader;class_loader/class_loader.hpp"
-             "rcpputils;rcpputils/shared_library.hpp" "rcutils;rcutils/types.h"
-             "ament_index_cpp;ament_index_cpp/get_package_prefix.hpp")
-  list(GET pair 0 pkg)
-  list(GET pair 1 header)
-  find_path(LIDVEL_INCLUDE_${pkg} ${header} PATH_SUFFIXES ${pkg} REQUIRED)
-  list(APPEND LIDVEL_ROSBAG_EXTRA_INCLUDES ${LIDVEL_INCLUDE_${pkg}})
-endforeach()
+include(${CMAKE_SOURCE_DIR}/cmake/ros_bag.cmake)
 
 # The core: one folder a pipeline stage (SPEC §3). PCL is confined to the two files that need it
 # (io/pcd.cpp, detect/cluster_pcl.cpp) so that the heavy headers compile in few translation units.

@@ -44,22 +44,9 @@ endforeach()
 
 # The ROS 1 bag reader: io/bag_reader.cpp (C++17, ROS's headers) and Debian's rosbag_storage, whose
 # own code is not instrumented (a system library): findings inside it show as crashes all the same.
-set(ROS_LIBS)
-foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridge roslz4 bz2)
-  find_library(FUZZ_ROS_${lib} ${lib} REQUIRED)
-  list(APPEND ROS_LIBS ${FUZZ_ROS_${lib}})
-endforeach()
-set(ROS_EXTRA_INCLUDES)
-foreach(pair "pluginlib;pluginlib/class_loader.hpp" "class_loader;class_loader/class_loader.hpp"
-             "rcpputils;rcpputils/shared_library.hpp" "rcutils;rcutils/types.h"
-             "ament_index_cpp;ament_index_cpp/get_package_prefix.hpp")
-  list(GET pair 0 pkg)
-  list(GET pair 1 header)
-  find_path(FUZZ_INCLUDE_${pkg} ${header} PATH_SUFFIXES ${pkg} REQUIRED)
-  list(APPEND ROS_EXTRA_INCLUDES ${FUZZ_INCLUDE_${pkg}})
-endforeach()
+include(${ROOT}/cmake/ros_bag.cmake)
 find_package(Boost REQUIRED)
 add_executable(fuzz_bag fuzz_bag.cpp ${ROOT}/src/io/bag_reader.cpp)
-set_source_files_properties(${ROOT}/src/io/bag_reader.cpp PROPERTIES INCLUDE_DIRECTORIES "${ROS_EXTRA_INCLUDES}" COMPILE_OPTIONS "-std=gnu++17")
+set_source_files_properties(${ROOT}/src/io/bag_reader.cpp PROPERTIES INCLUDE_DIRECTORIES "${LIDVEL_ROSBAG_EXTRA_INCLUDES}" COMPILE_OPTIONS "-std=gnu++17")
 target_compile_options(fuzz_bag PRIVATE -fsanitize=fuzzer)
-target_link_libraries(fuzz_bag PRIVATE fuzz_core -fsanitize=fuzzer ${SAN} ${ROS_LIBS} Boost::boost)
+target_link_libraries(fuzz_bag PRIVATE fuzz_core -fsanitize=fuzzer ${SAN} ${ROS_BAG_LIBRARIES} Boost::boost)

@@ -31,6 +31,9 @@ import sys
 
 import numpy as np
 import yaml
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from lidvel_dataset import read_dataset, read_pcd  # noqa: E402
 import genpy
 import genpy.dynamic
 import rosbag
@@ -60,29 +63,6 @@ def livox_classes(package):
     text = main + "\n" + sep + "MSG: std_msgs/Header\n" + HEADER_DEF + "\n" + sep + "MSG: %s/CustomPoint\n" % package + point
     m = genpy.dynamic.generate_dynamic(package + "/CustomMsg", text)
     return m[package + "/CustomMsg"], m[package + "/CustomPoint"]
-
-
-def read_pcd(path):
-    with open(path, "rb") as f:
-        data = f.read()
-    header = {}
-    pos = 0
-    while True:
-        end = data.index(b"\n", pos)
-        line = data[pos:end].decode()
-        pos = end + 1
-        if not line or line.startswith("#"):
-            continue
-        key, *vals = line.split()
-        header[key] = vals
-        if key == "DATA":
-            break
-    if header["DATA"][0] != "binary":
-        sys.exit("%s: only binary PCD is supported here" % path)
-    kinds = {("F", "4"): "<f4", ("F", "8"): "<f8", ("U", "1"): "u1", ("U", "2"): "<u2", ("U", "4"): "<u4", ("I", "4"): "<i4"}
-    dtype = np.dtype([(n, kinds[(t, s)]) for n, t, s in zip(header["FIELDS"], header["TYPE"], header["SIZE"])])
-    n = int(header["POINTS"][0])
-    return np.frombuffer(data, dtype=dtype, count=n, offset=pos)
 
 
 def ns_time(ns):
@@ -185,18 +165,9 @@ def main():
     a = ap.parse_args()
 
     ds = a.dataset
-    with open(os.path.join(ds, "dataset.yaml")) as f:
-        info = yaml.safe_load(f)
-    T_B_L = np.array(info["T_B_L"], dtype=float).reshape(4, 4)
-    T_B_C = np.array(info["T_B_C"], dtype=float).reshape(4, 4)
+    info, T_B_L, T_B_C, frames = read_dataset(ds)
     period = 1.0 / float(info["frame_rate_hz"])
     epoch_ns = a.epoch * 1000000000
-    frames = []
-    with open(os.path.join(ds, "frames.csv")) as f:
-        next(f)
-        for line in f:
-            k, t0, t1, lidar, image = line.strip().split(",")
-            frames.append((int(k), float(t0), float(t1), lidar, image))
     poses = np.loadtxt(os.path.join(ds, "poses.csv"), delimiter=",", skiprows=1, ndmin=2)
 
     if a.lidar in ("custom", "custom2"):

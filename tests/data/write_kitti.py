@@ -19,35 +19,20 @@ so every transform of the reader is exercised. Prints the drive directory.
 import argparse
 import datetime
 import os
+import sys
 import shutil
 
 import numpy as np
 import yaml
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from lidvel_dataset import read_dataset, read_pcd  # noqa: E402
 
 EARTH_RADIUS = 6378137.0
 LAT0, LON0, ALT0 = 49.011, 8.42, 112.0
 EPOCH = datetime.datetime(2011, 9, 26, 13, 0, 0, tzinfo=datetime.timezone.utc)
 BASELINE_M = 0.06          # camera 0 sits this far to the right of camera 2 (KITTI: ≈ 6 cm)
 RECT_RPY = (0.004, -0.003, 0.002)   # a small rectifying rotation
-
-
-def read_pcd(path):
-    with open(path, "rb") as f:
-        data = f.read()
-    header, pos = {}, 0
-    while True:
-        end = data.index(b"\n", pos)
-        line = data[pos:end].decode()
-        pos = end + 1
-        if not line or line.startswith("#"):
-            continue
-        key, *vals = line.split()
-        header[key] = vals
-        if key == "DATA":
-            break
-    kinds = {("F", "4"): "<f4", ("F", "8"): "<f8", ("U", "1"): "u1", ("U", "2"): "<u2", ("U", "4"): "<u4", ("I", "4"): "<i4"}
-    dtype = np.dtype([(n, kinds[(t, s)]) for n, t, s in zip(header["FIELDS"], header["TYPE"], header["SIZE"])])
-    return np.frombuffer(data, dtype=dtype, count=int(header["POINTS"][0]), offset=pos)
 
 
 def quat_to_rot(w, x, y, z):
@@ -130,17 +115,8 @@ def main():
     ap.add_argument("--min-label-points", type=int, default=10)
     a = ap.parse_args()
     ds = a.dataset
-    with open(os.path.join(ds, "dataset.yaml")) as f:
-        info = yaml.safe_load(f)
-    T_B_L = np.array(info["T_B_L"], dtype=float).reshape(4, 4)
-    T_B_C = np.array(info["T_B_C"], dtype=float).reshape(4, 4)
+    info, T_B_L, T_B_C, frames = read_dataset(ds)
     cam = info.get("camera")
-    frames = []
-    with open(os.path.join(ds, "frames.csv")) as f:
-        next(f)
-        for line in f:
-            k, t0, t1, lidar, image = line.strip().split(",")
-            frames.append((int(k), float(t0), float(t1), lidar, image))
     ego = np.loadtxt(os.path.join(ds, "gt", "ego.csv"), delimiter=",", skiprows=1, ndmin=2)
     objs = np.genfromtxt(os.path.join(ds, "gt", "objects.csv"), delimiter=",", names=True, dtype=None, encoding=None)
 
