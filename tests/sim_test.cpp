@@ -132,8 +132,10 @@ TEST(Simulator, ObjectPointsProjectOntoTheObjectsPixels) {
   const CameraIntrinsics& K = sc.camera->intrinsics;
   const Iso3 T_C_W = (sim.TrueEgoPose(f.t0) * sim.T_B_C()).inverse();
   int inside = 0, total = 0;
-  // Each point carried with the object from its own time t_i back to the image time t0.
-  for (const Vec3& p_t0 : sim.ObjectPointsAtT0(f)[1]) {
+  // Each point carried with the object from its own time t_i back to the image time t0. The map is
+  // held here: a range-for over a temporary's element would read freed memory (ASan found it).
+  const auto object_points = sim.ObjectPointsAtT0(f);
+  for (const Vec3& p_t0 : object_points.at(1)) {
     const Vec3 pc = T_C_W * p_t0;
     const int u = static_cast<int>(std::floor(K.fx * pc.x() / pc.z() + K.cx));
     const int v = static_cast<int>(std::floor(K.fy * pc.y() / pc.z() + K.cy));
