@@ -140,6 +140,40 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   return run;
 }
 
+// `run`: the config merged under the command line's options, the input through the pipeline.
+void RunCommand(RunArgs& ra, const CLI::App& run, bool quiet) {
+  if (!ra.config.empty()) ApplyConfig(ra.config, run, ra.options);
+  if (!ra.ego_source.empty())
+    ra.options.ego.source = ra.ego_source == "odometry" ? ego::EgoOptions::Source::kOdometry : ego::EgoOptions::Source::kIns;
+  ra.settings.progress = !quiet;
+  ra.settings.result_bag = !ra.no_result_bag;
+  const io::RunSummary s = io::RunInput(ra.inputs, ra.out, ra.options, ra.settings);
+  std::printf("run written to %s: %d frames processed, %d skipped, %.1f ms per frame\n", ra.out.c_str(), s.frames_processed,
+              s.frames_skipped, s.mean_frame_ms);
+  if (s.frames_skipped > 0) std::printf("skipped frames and their errors are listed in %s/run.json\n", ra.out.c_str());
+}
+
+struct SimulateArgs {
+  std::string scenario, out;
+  bool overwrite = false, bag = false;
+};
+
+CLI::App* AddSimulateCommand(CLI::App& app, SimulateArgs& a) {
+  auto* simulate = app.add_subcommand("simulate", "simulate a scenario YAML into a dataset directory");
+  simulate->add_option("scenario", a.scenario, "scenario YAML (SPEC §6)")->required();
+  simulate->add_option("-o,--output", a.out, "dataset directory to write")->required();
+  simulate->add_flag("--overwrite", a.overwrite, "replace an existing output directory");
+  simulate->add_flag("--bag", a.bag, "also write the drive as a Livox ROS 1 bag, DATASET/drive.bag");
+  return simulate;
+}
+
+void SimulateCommand(const SimulateArgs& a, bool quiet) {
+  const sim::Scenario sc = io::LoadScenario(a.scenario);
+  io::GenerateDataset(sc, a.out, {a.overwrite, !quiet, a.bag});
+  std::printf("dataset written to %s\n", a.out.c_str());
+  if (a.bag) std::printf("bag written to %s/drive.bag\n", a.out.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -151,14 +185,8 @@ int main(int argc, char** argv) {
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no progress output");
 
-  std::string scenario_path, sim_out;
-  bool overwrite = false;
-  auto* simulate = app.add_subcommand("simulate", "simulate a scenario YAML into a dataset directory");
-  simulate->add_option("scenario", scenario_path, "scenario YAML (SPEC §6)")->required();
-  simulate->add_option("-o,--output", sim_out, "dataset directory to write")->required();
-  simulate->add_flag("--overwrite", overwrite, "replace an existing output directory");
-  bool sim_bag = false;
-  simulate->add_flag("--bag", sim_bag, "also write the drive as a Livox ROS 1 bag, DATASET/drive.bag");
+  SimulateArgs sa;
+  CLI::App* simulate = AddSimulateCommand(app, sa);
 
   RunArgs ra;
   CLI::App* run = AddRunCommand(app, ra);
@@ -208,20 +236,9 @@ int main(int argc, char** argv) {
   InstallInterruptHandlers();
   try {
     if (*simulate) {
-      const sim::Scenario sc = io::LoadScenario(scenario_path);
-      io::GenerateDataset(sc, sim_out, {overwrite, !quiet, sim_bag});
-      std::printf("dataset written to %s\n", sim_out.c_str());
-      if (sim_bag) std::printf("bag written to %s/drive.bag\n", sim_out.c_str());
+      SimulateCommand(sa, quiet);
     } else if (*run) {
-      if (!ra.config.empty()) ApplyConfig(ra.config, *run, ra.options);
-      if (!ra.ego_source.empty())
-        ra.options.ego.source = ra.ego_source == "odometry" ? ego::EgoOptions::Source::kOdometry : ego::EgoOptions::Source::kIns;
-      ra.settings.progress = !quiet;
-      ra.settings.result_bag = !ra.no_result_bag;
-      const io::RunSummary s = io::RunInput(ra.inputs, ra.out, ra.options, ra.settings);
-      std::printf("run written to %s: %d frames processed, %d skipped, %.1f ms per frame\n", ra.out.c_str(),
-                  s.frames_processed, s.frames_skipped, s.mean_frame_ms);
-      if (s.frames_skipped > 0) std::printf("skipped frames and their errors are listed in %s/run.json\n", ra.out.c_str());
+      RunCommand(ra, *run, quiet);
     } else if (*info) {
       std::printf("%s", io::BagInfo(info_bags, info_options).c_str());
     } else if (*evalc) {
