@@ -159,7 +159,7 @@ TEST(ScanWindowTest, RotatingOrOscillatingFromOneFrame) {
 
 TEST(ScanWindowTest, KeepsTheLastFramesAndDropsStaleOnes) {
   velocity::ScanWindow w;
-  for (int k = 0; k < 4; ++k) w.Push({0.1 * k, {Vec3(k, 0, 0)}, {0.01}}, 3, 0.1);
+  for (int k = 0; k < 4; ++k) w.Push({0.1 * k, {Vec3(k, 0, 0)}, {0.01}}, 3);
   EXPECT_EQ(w.size(), 2u);   // N − 1 = 2 past frames: those of t0 = 0.2 and 0.3
   std::vector<Vec3> P;
   std::vector<double> dt;
@@ -353,6 +353,25 @@ TEST(RotatingSuite, BuiltInSetIsTheHdl64DrivesAndNotInTheLibrary) {
   ASSERT_EQ(rot.size(), 3u);
   for (const sim::Scenario& s : rot) EXPECT_EQ(s.lidar.model, "velodyne_hdl64") << s.name;
   for (const sim::Scenario& s : io::ResolveSuite("library")) EXPECT_NE(s.lidar.model, "velodyne_hdl64") << s.name;
+}
+
+}  // namespace
+
+namespace {
+
+TEST(KeepPoint, IndexMapsKeptPointsBackOnceOneIsDropped) {
+  // Five input points; each case keeps a subset, the index must give each kept point's position.
+  auto keep = [](const std::vector<uint32_t>& kept) {
+    PointCloud c;
+    std::vector<uint32_t> index;
+    for (uint32_t i : kept) io::KeepPoint(c, index, i, Vec3(i, 0, 0), 0, 0, 0);
+    EXPECT_EQ(c.size(), kept.size());
+    return index;
+  };
+  EXPECT_TRUE(keep({0, 1, 2, 3, 4}).empty());                        // nothing dropped: positions are the order
+  EXPECT_TRUE(keep({0, 1, 2}).empty());                              // only the tail dropped: still the order
+  EXPECT_EQ(keep({1, 2, 4}), (std::vector<uint32_t>{1, 2, 4}));      // the first point dropped
+  EXPECT_EQ(keep({0, 1, 3, 4}), (std::vector<uint32_t>{0, 1, 3, 4})); // one in the middle
 }
 
 }  // namespace

@@ -216,16 +216,12 @@ LidarScan DecodeLivox(const std::vector<uint8_t>& bytes, bool with_points, unsig
     s.last_point_ns = std::max<int64_t>(s.last_point_ns, offset);
     if (!with_points) continue;
     if ((tag & tag_mask) != 0) {
-      // The first dropped point starts the index of the kept ones (clouds/ `index` maps back).
-      if (s.index.empty())
-        for (uint32_t j = 0; j < s.cloud.size(); ++j) s.index.push_back(j);
       ++s.dropped;
       continue;
     }
     if (!std::isfinite(xyz[0]) || !std::isfinite(xyz[1]) || !std::isfinite(xyz[2]))
       throw MessageError{fmt::format("points[{}].x", i), "non-finite coordinate"};
-    if (s.dropped > 0) s.index.push_back(i);
-    s.cloud.push_back(Vec3(xyz[0], xyz[1], xyz[2]), static_cast<float>(reflectivity), static_cast<double>(offset) / 1e9, line);
+    KeepPoint(s.cloud, s.index, i, Vec3(xyz[0], xyz[1], xyz[2]), static_cast<float>(reflectivity), static_cast<double>(offset) / 1e9, line);
   }
   return s;
 }

@@ -41,6 +41,19 @@ struct InputBoxes {
   std::map<int, std::string> bad_frames;
 };
 
+// Point `i` of a message or file kept in `cloud` (points are kept in input order): once a point
+// before it has been dropped, `index` holds every kept point's position in the input (SourceFrame).
+inline void KeepPoint(PointCloud& cloud, std::vector<uint32_t>& index, uint32_t i, const Vec3& p, float intensity, double t,
+                      uint8_t line) {
+  if (index.empty() && cloud.size() != i) {   // the first kept point after a drop: map those before
+    for (uint32_t j = 0; j < cloud.size(); ++j) index.push_back(j);
+    index.push_back(i);
+  } else if (!index.empty()) {
+    index.push_back(i);
+  }
+  cloud.push_back(p, intensity, t, line);
+}
+
 class FrameSource {
  public:
   virtual ~FrameSource() = default;

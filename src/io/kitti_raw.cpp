@@ -86,13 +86,6 @@ fs::path CalibFile(const fs::path& drive, const std::string& name) {
   return fs::exists(beside) ? beside : drive / name;
 }
 
-Iso3 FromRT(const Mat3& R, const Vec3& t) {
-  Iso3 T = Iso3::Identity();
-  T.linear() = R;
-  T.translation() = t;
-  return T;
-}
-
 // A KITTI raw drive as a frame stream.
 class KittiRawSource : public FrameSource {
  public:
@@ -189,14 +182,14 @@ class KittiRawSource : public FrameSource {
     calib_paths_.push_back(fs::absolute(cam.path()).string());
     const std::vector<double> r = cam.Values("R_rect_00", 9), P = cam.Values("P_rect_02", 12), S = cam.Values("S_rect_02", 2);
     const Mat3 R_rect = Orthonormal(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r.data()), cam.path(), "R_rect_00");
-    const Iso3 T_rect0_velo = FromRT(R_rect, Vec3::Zero()) * T_cam0_velo;
+    const Iso3 T_rect0_velo = MakePose(Vec3::Zero(), R_rect) * T_cam0_velo;
     T_velo_rect_ = T_rect0_velo.inverse();
     // P_rect_02 = K [I | t]: camera 2's rectified frame is rectified camera 0 shifted by t = K⁻¹ p₄.
     const double fx = P[0], fy = P[5], cx = P[2], cy = P[6];
     if (!(fx > 0 && fy > 0) || S[0] < 1 || S[1] < 1 || S[0] > 100000 || S[1] > 100000)
       throw InputError(cam.path(), "", "P_rect_02", "focal lengths must be positive and S_rect_02 a size in pixels");
     const double tz = P[11], ty = (P[7] - cy * tz) / fy, tx = (P[3] - P[1] * ty - cx * tz) / fx;
-    const Iso3 T_c2_velo = FromRT(Mat3::Identity(), Vec3(tx, ty, tz)) * T_rect0_velo;
+    const Iso3 T_c2_velo = MakePose(Vec3(tx, ty, tz), Mat3::Identity()) * T_rect0_velo;
     rig_.T_B_C = rig_.T_B_L * T_c2_velo.inverse();
     CameraIntrinsics K;
     K.width = static_cast<int>(std::lround(S[0]));
@@ -237,7 +230,7 @@ class KittiRawSource : public FrameSource {
     // half a period outside them. Both ends are extended by the records' own velocities.
     const double ext = 0.6 / rate_hz_;
     const auto moved = [&](size_t i, double dt) {
-      return T[i] * FromRT(ExpSO3(rec[i].w_body * dt), rec[i].v_body * dt);
+      return T[i] * MakePose(rec[i].v_body * dt, ExpSO3(rec[i].w_body * dt));
     };
     std::vector<StampedPose> samples;
     samples.push_back({t.front() - ext, moved(0, -ext)});
@@ -274,20 +267,14 @@ class KittiRawSource : public FrameSource {
       throw InputError(path, where, "velodyne", fmt::format("{} bytes: not a whole number of points (float32 x y z reflectance, 16 bytes)", bytes.size()));
     const size_t n = bytes.size() / 16;
     s.cloud.reserve(n);
-    bool dropped = false;
     for (size_t i = 0; i < n; ++i) {
       float v[4];
       std::memcpy(v, bytes.data() + 16 * i, sizeof v);
       if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]) || !std::isfinite(v[3])) {
-        if (!dropped) {
-          for (size_t j = 0; j < i; ++j) s.index.push_back(static_cast<uint32_t>(j));
-          dropped = true;
-        }
         ++dropped_points_;
         continue;
       }
-      if (dropped) s.index.push_back(static_cast<uint32_t>(i));
-      s.cloud.push_back(Vec3(v[0], v[1], v[2]), v[3], 0.0, 0);
+      KeepPoint(s.cloud, s.index, static_cast<uint32_t>(i), Vec3(v[0], v[1], v[2]), v[3], 0.0, 0);
     }
     if (s.cloud.empty()) throw InputError(path, where, "velodyne", "no finite point");
   }
@@ -387,7 +374,7 @@ std::vector<Iso3> OxtsToPoses(const std::vector<OxtsRecord>& records) {
     const Vec3 t(scale * r.lon * M_PI * kEarthRadius / 180.0, scale * kEarthRadius * std::log(std::tan((90.0 + r.lat) * M_PI / 360.0)), r.alt);
     const Mat3 R = (Eigen::AngleAxisd(r.yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(r.pitch, Vec3::UnitY()) *
                     Eigen::AngleAxisd(r.roll, Vec3::UnitX())).toRotationMatrix();
-    const Iso3 T = FromRT(R, t);
+    const Iso3 T = MakePose(t, R);
     if (i == 0) T0_inv = T.inverse();
     out.push_back(T0_inv * T);
   }
@@ -414,7 +401,7 @@ std::vector<double> KittiCalib::Values(const std::string& key, size_t n) const {
 Iso3 KittiCalib::RigidRT(const std::string& key_r, const std::string& key_t) const {
   const std::vector<double> r = Values(key_r, 9), t = Values(key_t, 3);
   const Mat3 R = Orthonormal(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r.data()), path_, key_r);
-  return FromRT(R, Vec3(t[0], t[1], t[2]));
+  return MakePose(Vec3(t[0], t[1], t[2]), R);
 }
 
 std::vector<double> KittiPointTimes(const std::vector<Vec3>& xyz, double t_start, double t_fwd, double t_end, bool clockwise) {

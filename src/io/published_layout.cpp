@@ -62,37 +62,38 @@ class PublishedSource : public FrameSource {
     int ignored = 0;
     const std::vector<NamedTime> files = TimedEntries(f.path, ".pcd", &ignored);
     if (files.empty()) throw InputError(f.path.string(), where, "pcd", "no PCD named by its 19-digit nanosecond time");
-    // Point i of a file of N points: (file time − frame time) + i · period / N (the authors' rule).
-    std::vector<std::pair<Vec3, double>> pts;
+    // Point i of a file of N points: (file time − frame time) + i · period / N (the authors' rule);
+    // the frame spans the earliest to the latest of these times.
+    struct File {
+      std::vector<PcdColumn> cols;
+      const PcdColumn *x, *y, *z;
+      double offset;
+    };
+    std::vector<File> read;
     double t_min = 0, t_max = 0;
     for (const NamedTime& file : files) {
       CheckRegularFile(file.path, where, "pcd");
-      const std::vector<PcdColumn> cols = ReadPcd(file.path.string());
-      const PcdColumn *x = FindColumn(cols, "x"), *y = FindColumn(cols, "y"), *z = FindColumn(cols, "z");
-      if (!x || !y || !z) throw InputError(file.path.string(), where, "FIELDS", "needs x, y and z");
-      const double offset = static_cast<double>(file.ns - f.ns) * 1e-9;
-      if (std::abs(offset) > period_) throw InputError(file.path.string(), where, "name", fmt::format("{:.6f} s from the frame's time", offset));
-      const size_t n = x->values.size();
-      for (size_t i = 0; i < n; ++i) {
-        const double t = offset + static_cast<double>(i) * period_ / static_cast<double>(n);
-        t_min = std::min(t_min, t);
-        t_max = std::max(t_max, t);
-        pts.push_back({Vec3(x->values[i], y->values[i], z->values[i]), t});
+      File r{ReadPcd(file.path.string()), nullptr, nullptr, nullptr, static_cast<double>(file.ns - f.ns) * 1e-9};
+      r.x = FindColumn(r.cols, "x"), r.y = FindColumn(r.cols, "y"), r.z = FindColumn(r.cols, "z");
+      if (!r.x || !r.y || !r.z) throw InputError(file.path.string(), where, "FIELDS", "needs x, y and z");
+      if (std::abs(r.offset) > period_) throw InputError(file.path.string(), where, "name", fmt::format("{:.6f} s from the frame's time", r.offset));
+      const size_t n = r.x->values.size();
+      if (n > 0) {
+        t_min = std::min(t_min, r.offset);
+        t_max = std::max(t_max, r.offset + static_cast<double>(n - 1) * period_ / static_cast<double>(n));
       }
+      read.push_back(std::move(r));
     }
     s.t0 = Rel(f.ns) + t_min;
     s.t1 = Rel(f.ns) + std::max(t_max, t_min + 1e-6);
-    s.cloud.reserve(pts.size());
-    bool dropped = false;
-    for (size_t i = 0; i < pts.size(); ++i) {
-      if (!pts[i].first.allFinite()) {
-        if (!dropped)
-          for (size_t j = 0; j < i; ++j) s.index.push_back(static_cast<uint32_t>(j));
-        dropped = true;
-        continue;
+    uint32_t i = 0;   // the point's position in the frame's concatenated files
+    for (const File& r : read) {
+      const size_t n = r.x->values.size();
+      for (size_t j = 0; j < n; ++j, ++i) {
+        const Vec3 p(r.x->values[j], r.y->values[j], r.z->values[j]);
+        if (p.allFinite())
+          KeepPoint(s.cloud, s.index, i, p, 0.0f, r.offset + static_cast<double>(j) * period_ / static_cast<double>(n) - t_min, 0);
       }
-      if (dropped) s.index.push_back(static_cast<uint32_t>(i));
-      s.cloud.push_back(pts[i].first, 0.0f, pts[i].second - t_min, 0);
     }
     if (s.cloud.empty()) throw InputError(f.path.string(), where, "pcd", "no finite point");
     if (with_image && rig_.camera) LoadImage(k, s);

@@ -416,7 +416,7 @@ void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
       w.points.push_back(s.world.xyz[i]);
       w.dt.push_back(s.world.t[i]);
     }
-    mem.window.Push(std::move(w), window_frames_, s.in.t1 - s.in.t0);
+    mem.window.Push(std::move(w), window_frames_);
   }
   if (camera_ && !s.gray.empty()) {
     // Each return's time since the image (the next frame carries them to this image's time).

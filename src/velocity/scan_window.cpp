@@ -28,11 +28,9 @@ bool LooksRotating(const PointCloud& cloud, double frame_span_s) {
   return spread[spread.size() / 2] < 0.1 * frame_span_s;
 }
 
-void ScanWindow::Push(WindowFrame f, int frames, double period_s) {
-  const double newest = f.t0;
+void ScanWindow::Push(WindowFrame f, int frames) {
   frames_.push_back(std::move(f));
-  while (!frames_.empty() && (static_cast<int>(frames_.size()) > frames - 1 || frames_.front().t0 < newest - (frames - 0.5) * period_s))
-    frames_.pop_front();
+  while (!frames_.empty() && static_cast<int>(frames_.size()) > frames - 1) frames_.pop_front();
 }
 
 int ScanWindow::AppendTo(double t0, double max_age_s, std::vector<Vec3>& P, std::vector<double>& dt) const {

@@ -24,12 +24,12 @@ struct WindowFrame {
   std::vector<double> dt;
 };
 
-// A track's last frames, oldest first, at most `frames − 1` of them (the current frame makes N),
-// none older than (frames − 0.5) periods before the newest start: a frame the track missed leaves
-// a gap, not a stale cloud.
+// A track's last frames, oldest first, at most `frames − 1` of them (the current frame makes N).
+// Which of them join an estimate is decided by their age there (AppendTo): a frame the track
+// missed leaves a gap, not a stale cloud.
 class ScanWindow {
  public:
-  void Push(WindowFrame f, int frames, double period_s);
+  void Push(WindowFrame f, int frames);
   // Appends the points of the window's frames that started within max_age_s before t0 to P, and
   // their times relative to t0 to dt; returns the number of frames appended.
   int AppendTo(double t0, double max_age_s, std::vector<Vec3>& P, std::vector<double>& dt) const;

@@ -1,5 +1,5 @@
 """What the test writers (write_bag.py, write_kitti.py) read of a lidvel dataset directory (SPEC §6),
-with numpy and yaml alone: dataset.yaml, frames.csv and binary PCD files."""
+with numpy and yaml alone: dataset.yaml, frames.csv and binary PCD files; quaternions."""
 import os
 import sys
 
@@ -43,3 +43,10 @@ def read_pcd(path):
     kinds = {("F", "4"): "<f4", ("F", "8"): "<f8", ("U", "1"): "u1", ("U", "2"): "<u2", ("U", "4"): "<u4", ("I", "4"): "<i4"}
     dtype = np.dtype([(n, kinds[(t, s)]) for n, t, s in zip(header["FIELDS"], header["TYPE"], header["SIZE"])])
     return np.frombuffer(data, dtype=dtype, count=int(header["POINTS"][0]), offset=pos)
+
+
+def quat_to_rot(w, x, y, z):
+    """The rotation matrix of a unit quaternion."""
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])

@@ -33,7 +33,7 @@ import numpy as np
 import yaml
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lidvel_dataset import read_dataset, read_pcd  # noqa: E402
+from lidvel_dataset import quat_to_rot, read_dataset, read_pcd  # noqa: E402
 import genpy
 import genpy.dynamic
 import rosbag
@@ -218,10 +218,7 @@ def main():
             row = poses[i]
             if a.poses == "tf":
                 T = np.eye(4)
-                w, x, y, z = row[4:8]
-                T[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                             [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
+                T[:3, :3] = quat_to_rot(*row[4:8])
                 T[:3, 3] = row[1:4]
                 return [("/tf", TFMessage(transforms=[transform_msg(ns_time(epoch_ns + to_ns(row[0])), "map", "base_link", T)]))]
             if a.poses == "posestamped":

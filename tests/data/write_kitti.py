@@ -26,19 +26,13 @@ import numpy as np
 import yaml
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lidvel_dataset import read_dataset, read_pcd  # noqa: E402
+from lidvel_dataset import quat_to_rot, read_dataset, read_pcd  # noqa: E402
 
 EARTH_RADIUS = 6378137.0
 LAT0, LON0, ALT0 = 49.011, 8.42, 112.0
 EPOCH = datetime.datetime(2011, 9, 26, 13, 0, 0, tzinfo=datetime.timezone.utc)
 BASELINE_M = 0.06          # camera 0 sits this far to the right of camera 2 (KITTI: ≈ 6 cm)
 RECT_RPY = (0.004, -0.003, 0.002)   # a small rectifying rotation
-
-
-def quat_to_rot(w, x, y, z):
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def rpy_to_rot(r, p, y):
