@@ -21,16 +21,16 @@ struct NamedTime {
   int64_t ns = 0;
 };
 
-// The entries of `dir` whose stem is a time (files with extension `ext`, or directories when
-// `ext` is empty), in time order; others are left out and counted.
-std::vector<NamedTime> TimedEntries(const fs::path& dir, const std::string& ext, int* ignored) {
+// The entries of `dir` whose stem is a time — files with one of `extensions`, or directories when
+// none are given — in time order; others are left out.
+std::vector<NamedTime> TimedEntries(const fs::path& dir, const std::vector<std::string>& extensions = {}) {
   std::vector<NamedTime> out;
   if (!fs::is_directory(dir)) return out;
   for (const auto& e : fs::directory_iterator(dir)) {
-    const bool want = ext.empty() ? e.is_directory() : e.path().extension() == ext;
+    const bool want = extensions.empty() ? e.is_directory()
+                                         : std::find(extensions.begin(), extensions.end(), e.path().extension().string()) != extensions.end();
     int64_t ns = 0;
-    if (want && ParseNameTime(ext.empty() ? e.path().filename().string() : e.path().stem().string(), &ns)) out.push_back({e.path(), ns});
-    else if (ignored) ++*ignored;
+    if (want && ParseNameTime(extensions.empty() ? e.path().filename().string() : e.path().stem().string(), &ns)) out.push_back({e.path(), ns});
   }
   std::sort(out.begin(), out.end(), [](const NamedTime& a, const NamedTime& b) { return a.ns < b.ns; });
   return out;
@@ -59,8 +59,7 @@ class PublishedSource : public FrameSource {
     s.frame = static_cast<int>(k);
     const std::string where = "frame " + std::to_string(k);
     s.where = f.path.string() + ": " + where;
-    int ignored = 0;
-    const std::vector<NamedTime> files = TimedEntries(f.path, ".pcd", &ignored);
+    const std::vector<NamedTime> files = TimedEntries(f.path, {".pcd"});
     if (files.empty()) throw InputError(f.path.string(), where, "pcd", "no PCD named by its 19-digit nanosecond time");
     // Point i of a file of N points: (file time − frame time) + i · period / N (the authors' rule);
     // the frame spans the earliest to the latest of these times.
@@ -115,8 +114,7 @@ class PublishedSource : public FrameSource {
   double Rel(int64_t ns) const { return static_cast<double>(ns - origin_ns_) * 1e-9; }
 
   void ReadFrames() {
-    int ignored = 0;
-    frames_ = TimedEntries(dir_ / "pcd", "", &ignored);
+    frames_ = TimedEntries(dir_ / "pcd");
     if (frames_.empty()) throw InputError((dir_ / "pcd").string(), "", "pcd", "no frame folder named SSSSSSSSSS_NNNNNNNNN");
     origin_ns_ = frames_.front().ns;
     std::vector<double> d;
@@ -169,12 +167,7 @@ class PublishedSource : public FrameSource {
   }
 
   void ReadImages() {
-    int ignored = 0;
-    for (const char* ext : {".png", ".jpg", ".jpeg", ".bmp"}) {
-      std::vector<NamedTime> v = TimedEntries(dir_ / "rgb_img", ext, &ignored);
-      images_.insert(images_.end(), v.begin(), v.end());
-    }
-    std::sort(images_.begin(), images_.end(), [](const NamedTime& a, const NamedTime& b) { return a.ns < b.ns; });
+    images_ = TimedEntries(dir_ / "rgb_img", {".png", ".jpg", ".jpeg", ".bmp"});
     if (!images_.empty()) rig_.camera = camera_;
   }
 
