@@ -211,3 +211,61 @@ TEST(ClusterMerge, AFaceAndTheCabinBehindItAtTheSameBearingsAreOneCar) {
   EXPECT_EQ(apart.size(), 2u);
 }
 
+
+namespace {
+
+// A 3D detector that reports one fixed box.
+class FixedDetector final : public detect::Detector {
+ public:
+  explicit FixedDetector(Detection d) : d_(std::move(d)) {}
+  std::vector<Detection> Detect(const detect::FrameContext&) override { return {d_}; }
+  std::string name() const override { return "fixed"; }
+
+ private:
+  Detection d_;
+};
+
+}  // namespace
+
+TEST(CameraAided, TheBoxIsMovedToTheImagesTimeBeforeItIsMatched) {
+  // Camera at the origin looking along +z (world = camera). A 0.8 m wide box 10 m ahead moving
+  // along +x at 10 m/s: the detector's box describes mid-frame (t = 0.05 s, x = 0), the image was
+  // taken at t = 0, when the box was 0.5 m to the left. Projected unmoved, the two image boxes
+  // overlap by 0.3 of 1.3 m of width (IoU ≈ 0.23 < the 0.3 gate): no ROI. Moved by the track's
+  // velocity over −0.05 s, it lands on the 2D box exactly (IoU 1).
+  CameraIntrinsics K{400, 400, 200, 200, 200, 200};
+  Detection d;
+  d.t = 0.05;
+  d.box.bottom_center = Vec3(0, 0, 9.5);
+  d.box.l = 0.8;
+  d.box.w = 0.8;
+  d.box.h = 1.0;
+  Box3 at_image = d.box;
+  at_image.bottom_center.x() -= 0.5;
+  const auto image_box = detect::ProjectBox(at_image, Iso3::Identity(), K);
+  ASSERT_TRUE(image_box);
+  const auto mid_box = detect::ProjectBox(d.box, Iso3::Identity(), K);
+  ASSERT_TRUE(mid_box);
+  ASSERT_LT(detect::Iou2D(*image_box, *mid_box), 0.3);   // the case the shift exists for
+  auto run = [&](const std::vector<detect::FrameContext::PredictedMotion>& predicted) {
+    detect::CameraAidedDetector det(std::make_unique<FixedDetector>(d),
+                                    std::make_unique<detect::FileDetector2D>(std::map<int, std::vector<detect::Box2D>>{
+                                        {0, {*image_box}}}),
+                                    detect::CameraAidedOptions{}, detect::ClusterOptions{});
+    PointCloud none;
+    detect::FrameContext f;
+    f.t0 = 0;
+    f.t1 = 0.1;
+    f.t_image = 0;
+    f.points_world = &none;
+    f.camera = &K;
+    f.predicted = predicted;
+    return det.Detect(f);
+  };
+  EXPECT_FALSE(run({}).at(0).roi) << "no track: the box stays at mid-frame and misses the gate";
+  const auto moved = run({{Vec3(0.1, 0, 9.5), Vec3(10, 0, 0), 1.0}});
+  ASSERT_TRUE(moved.at(0).roi);
+  EXPECT_NEAR(moved.at(0).roi->x1, image_box->x1, 1e-9);
+  // A track whose centre is farther than its radius is another object's: its velocity is not used.
+  EXPECT_FALSE(run({{Vec3(3, 0, 9.5), Vec3(10, 0, 0), 1.0}}).at(0).roi);
+}

@@ -68,6 +68,37 @@ std::map<std::string, io::RunEvaluation> EndToEnd::evals_;
 
 }  // namespace
 
+namespace {
+
+// The tracks' mean NEES against a consistent 3-D covariance (E = 3 per record). The records of one
+// track are correlated frame to frame, so take the most conservative view — each of the drive's
+// two cars one independent draw: the mean of two χ²₃ is χ²₆ / 2, whose 99.9 % interval is
+// [0.872, 22.46] / 2. The lidar measurement's covariance is inflated ×3 (the box centres' is not),
+// so a track's NEES may sit up to 3× below: [0.872 / 6, 22.46 / 2].
+void ExpectNeesOfTwoTracks(double nees, const std::string& method) {
+  EXPECT_GT(nees, 0.872 / 6) << method << ": the covariance is far too wide";
+  EXPECT_LT(nees, 22.46 / 2) << method << ": the covariance is overconfident";
+}
+
+// The drive's cars go straight at constant speed, so a corrected point is off where it truly was
+// at the frame start by exactly (t_i − t0)(v̂ − v): its mean over a record is at most the frame
+// length T times the velocity error of the track that corrected it (the sensor noise is carried
+// along with the point and cancels; the box, the heading and the ego do not enter). A
+// correction made with another velocity than the one reported, or at another reference time,
+// breaks it. Uncorrected records (mpe = mpe_raw: the track not yet significant) are not bound.
+void ExpectPointErrorFromTheVelocityError(const std::vector<eval::ObjectFrameRecord>& records, const std::string& method) {
+  const double T = 0.1;
+  int checked = 0;
+  for (const auto& r : records) {
+    if (r.mpe == r.mpe_raw) continue;
+    ++checked;
+    EXPECT_LE(r.mpe, T * (r.v_est - r.v_gt).norm() + 1e-4) << method << " frame " << r.frame << " object " << r.gt_id;
+  }
+  EXPECT_GT(checked, 30) << method;
+}
+
+}  // namespace
+
 TEST_F(EndToEnd, LidarVelocityCorrectsTheSmear) {
   const auto raw = eval::Summarize(evals_["none"].records);
   const auto lidar = eval::Summarize(evals_["lidar"].records);
@@ -78,7 +109,8 @@ TEST_F(EndToEnd, LidarVelocityCorrectsTheSmear) {
   EXPECT_LT(lidar.mpe, 0.2 * lidar.mpe_raw);
   EXPECT_LT(lidar.mpe, 0.05);
   EXPECT_LT(lidar.v_median, 0.5);
-  EXPECT_LT(lidar.nees, 20.0);  // the covariance is not wildly overconfident
+  ExpectNeesOfTwoTracks(lidar.nees, "lidar");
+  ExpectPointErrorFromTheVelocityError(evals_["lidar"].records, "lidar");
   for (const auto& o : evals_["lidar"].objects) {
     if (o.frames_tracked < 5) continue;
     EXPECT_GE(o.crisp_corrected, o.crisp_raw) << "object " << o.gt_id;
@@ -93,8 +125,8 @@ TEST_F(EndToEnd, TheCameraSharpensTheTangentialVelocity) {
   const auto fused = eval::Summarize(evals_["fusion"].records);
   ASSERT_EQ(fused.n, lidar.n);
   EXPECT_LE(fused.v_rmse_tangential, lidar.v_rmse_tangential);
-  EXPECT_LE(fused.mpe, 1.1 * lidar.mpe);
-  EXPECT_LT(fused.nees, 20.0);
+  ExpectNeesOfTwoTracks(fused.nees, "fusion");
+  ExpectPointErrorFromTheVelocityError(evals_["fusion"].records, "fusion");
   std::ifstream in(run("fusion") / "run.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_GT(j["camera"]["camera_used"].get<int>(), 10);

@@ -40,6 +40,88 @@ TEST(VarianceCost, HandSolvedTwoPointSet) {
   EXPECT_TRUE(SolveVarianceClosedForm(P, dt, sets, {1.0, 1.0}).isApprox(Vec3(10, 20, 0), 1e-12));
 }
 
+namespace {
+
+// The paper's cost on its own noise model: the sandwich covariance unscaled.
+LidarVelocityOptions PapersCostUnscaled() {
+  LidarVelocityOptions o;
+  o.cost = Cost::kVariance;
+  o.variance_covariance_inflation = 1.0;
+  return o;
+}
+
+}  // namespace
+
+TEST(VarianceCost, TheEstimateIsTheFixedPointWhereverTheIterationStarts) {
+  // Drawn on the cloud corrected by the start, the voxels give the start back along every surface
+  // that continues beyond them, so where the passes stop depended on where they began. The fixed
+  // point is a property of the returns: started at the truth or 2.2 m/s off it, the two estimates
+  // agree within a quarter σ (not to the digit: the finite-difference Jacobian is local). The
+  // passes alone, before: up to 0.31 σ.
+  const LidarVelocityOptions o = PapersCostUnscaled();
+  const Vec3 v_true(8, 2, 0);
+  for (uint64_t seed = 1; seed <= 16; ++seed) {
+    const auto obj = sim::MakeSyntheticObject(3000, v_true, seed);
+    const LidarVelocity a = EstimateLidarVelocity(obj.points, obj.dt, o, v_true);
+    const LidarVelocity b = EstimateLidarVelocity(obj.points, obj.dt, o, Vec3(v_true + Vec3(2, -1, 0)));
+    ASSERT_TRUE(a.valid && b.valid) << a.reason << b.reason;
+    const Vec3 d = b.v - a.v;
+    EXPECT_LT(std::sqrt(d.dot(a.covariance.inverse() * d)), 0.25) << "seed " << seed << ": " << a.v.transpose() << " vs "
+                                                                  << b.v.transpose();
+  }
+}
+
+TEST(VarianceCost, TheCovarianceHoldsOnItsNoiseModel) {
+  // Independent returns (the synthetic box: random points and times, 2 cm range noise): the
+  // sandwich through the fixed point is the estimate's covariance, so the NEES of 32 boxes is a
+  // sum of χ²(3) draws — χ²(96), whose 99.9 % interval [53, 139] bounds the mean to [1.65, 4.35].
+  // (The passes' own sandwich, before: 8.7.)
+  // (The scan passes of a real pattern are not independent: the pipeline scales this covariance
+  // by lidar.variance_covariance_inflation, fitted on the calibration drives.)
+  const LidarVelocityOptions o = PapersCostUnscaled();
+  const Vec3 v_true(8, 2, 0);
+  double nees = 0;
+  for (uint64_t seed = 1; seed <= 32; ++seed) {
+    const auto obj = sim::MakeSyntheticObject(3000, v_true, seed);
+    const LidarVelocity r = EstimateLidarVelocity(obj.points, obj.dt, o, Vec3(v_true + Vec3(1, 1, 0)));
+    ASSERT_TRUE(r.valid) << r.reason;
+    const Vec3 e = r.v - v_true;
+    nees += e.dot(r.covariance.inverse() * e);
+  }
+  nees /= 32;
+  EXPECT_GT(nees, 1.65);
+  EXPECT_LT(nees, 4.35);
+}
+
+TEST(VarianceCost, AFaceSeenWithoutItsEdgesCarriesNoVelocityAlongItself) {
+  // A 20 × 20 m wall (x = 10) moving at (1, 3, 0), 4000 returns, voxels only (no whole-object
+  // set, no ground): inside the wall the voxels drawn at any velocity give that velocity back
+  // along it, only its border voxels see motion along it. The normal velocity is measured (σ a
+  // few mm/s), along the wall the covariance says there is next to nothing: σ beyond 30 times
+  // the normal one.
+  LidarVelocityOptions o = PapersCostUnscaled();
+  o.global_weight = 0;
+  o.vertical_prior_sigma_mps = 0;
+  const Vec3 v_true(1, 3, 0);
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    const CounterRng rng(seed, 5);
+    std::vector<Vec3> P;
+    std::vector<double> dt;
+    for (uint64_t i = 0; i < 4000; ++i) {
+      const double t = rng.Uniform(i, 0, 0, 0.1);
+      const Vec3 X(10 + 0.02 * rng.Normal(i, 1), rng.Uniform(i, 2, -10, 10), rng.Uniform(i, 3, 0, 20));
+      P.push_back(X + t * v_true);
+      dt.push_back(t);
+    }
+    const LidarVelocity r = EstimateLidarVelocity(P, dt, o, v_true);
+    ASSERT_TRUE(r.valid) << r.reason;
+    const double s_normal = std::sqrt(r.covariance(0, 0));
+    EXPECT_LT(std::abs(r.v.x() - v_true.x()), std::max(4 * s_normal, 0.01)) << "seed " << seed;
+    EXPECT_GT(std::sqrt(r.covariance(1, 1)), 30 * s_normal) << "seed " << seed;
+    EXPECT_GT(std::sqrt(r.covariance(2, 2)), 30 * s_normal) << "seed " << seed;
+  }
+}
+
 TEST(PlanarEstimator, RecoversTheVelocityOfARigidObjectWithinTheNoise) {
   LidarVelocityOptions o;
   o.vertical_prior_sigma_mps = 0;  // this object may move vertically

@@ -21,8 +21,21 @@ struct FrameContext {
   Vec3 sensor_world = Vec3::Zero();           // lidar position at t0
   const cv::Mat* image = nullptr;             // may be null or empty
   const CameraIntrinsics* camera = nullptr;   // null without a camera
-  Iso3 T_W_C = Iso3::Identity();              // camera pose at the image time (t0)
+  Iso3 T_W_C = Iso3::Identity();              // camera pose at the image time
+  double t_image = 0;                         // the image's time (absolute, as t0)
+  // The tracks' motion predicted to mid-frame: a box centre and its velocity. A detector
+  // that joins the image to 3D boxes moves each box to the image's time with the velocity of the
+  // track it lies on (a box describes mid-frame, the image its own instant).
+  struct PredictedMotion {
+    Vec3 centre;
+    Vec3 velocity;
+    double radius_m;   // how far from the centre a detection still belongs to it
+  };
+  std::vector<PredictedMotion> predicted;
 };
+
+// The velocity of the predicted track nearest to `centre` within its radius; zero without one.
+Vec3 PredictedVelocityAt(const FrameContext& frame, const Vec3& centre);
 
 class Detector {
  public:

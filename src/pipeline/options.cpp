@@ -226,6 +226,7 @@ void DeclareLidar(PipelineOptions& o, Declare d) {
   d.Num("lidar.pass_gap_s", l.pass_gap_s, Positive(1));
   d.Num("lidar.min_time_span_s", l.min_time_span_s, In(0, 10));
   d.Num("lidar.covariance_inflation", l.covariance_inflation, Positive(1e6));
+  d.Num("lidar.variance_covariance_inflation", l.variance_covariance_inflation, Positive(1e6));
   d.Num("lidar.covariance_floor_mps", l.covariance_floor_mps, In(0, 100));
   d.Num("lidar.normal_sigma_rad", l.normal_sigma_rad, In(0, 1.5));
   d.Num("lidar.covariance_speed_fraction", l.covariance_speed_fraction, In(0, 10));

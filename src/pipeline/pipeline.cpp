@@ -138,11 +138,18 @@ void Pipeline::Detect(FrameState& s) {
     ctx.camera = &*rig_.camera;
     ctx.T_W_C = s.T_W_C;
   }
+  ctx.t_image = s.t_image;
+  // The tracks predicted to mid-frame: their motion moves the detector's boxes to the image's time.
+  tracker_.Predict(s.t_meas);
+  for (const track::Track& tr : tracker_.tracks()) {
+    if (tr.hits < 2) continue;   // a single sighting has no velocity yet
+    const Box3 b = tr.kf.box();
+    ctx.predicted.push_back({b.bottom_center, tr.kf.velocity(), 0.5 * std::hypot(b.l, b.w) + 0.5});
+  }
   s.dets = detector_->Detect(ctx);
 }
 
 void Pipeline::AssociateAndExtract(FrameState& s) {
-  tracker_.Predict(s.t_meas);
   s.dets = tracker_.MergeSplitDetections(std::move(s.dets));
   s.assoc = tracker_.Associate(s.dets);
   s.queries = MakeQueries(s);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <numeric>
 
 #include "geometry/voxel_key.hpp"
 
@@ -413,25 +414,88 @@ bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const
 // their spread under the current estimate feeds back (the voxels that estimate makes crisp gain
 // weight), and down-weighting the whole-object set lets the scan pattern's drift inside each
 // voxel read as motion along the surfaces (measured in docs/experiments.md).
+// Objects on the ground: v_z = 0 ± σ_z as a pseudo-measurement of the solve (a Kalman update of
+// (v, C) by z = 0). The vertical oscillation of the scan moves each laser up and down a voxel in
+// step with time, which the isotropic cost reads as vertical motion; the sandwich covariance says
+// how much, and this update weighs it against the ground. The same fact the planar cost's vertical
+// prior states.
+void ApplyGroundConstraint(double sigma_z, Vec3& v, Mat3& C) {
+  const Vec3 k = C.col(2) / (C(2, 2) + sigma_z * sigma_z);
+  v -= k * v.z();
+  C -= k * C.row(2);
+}
+
 struct VarianceSets {
   double h = 0;        // the voxel size the sets were drawn at (0: none yet)
+  Vec3 u = Vec3::Zero();   // the velocity whose corrected cloud they were drawn on
   PointSets sets;
 };
+
+// The paper's iteration is a map F(u): draw the voxels on the cloud corrected by u, solve. Where
+// a surface continues beyond its voxels, the voxels drawn at u hold the points that u puts
+// together, and the solve returns u itself: ∂F/∂u = 1 along the surface, and no pass of the
+// iteration moves the estimate there (it walks by its noise instead). Only the surfaces' normals,
+// their edges and the whole-object set pull F towards the truth. Around the drawing velocity u,
+// F(u') ≈ F(u) + A (u' − u), and the fixed point v = F(v) solves (I − A) v = F(u) − A u: a linear
+// measurement of v with the solve's noise Σ_F (the sandwich). In information form J = Mᵀ Σ_F⁻¹ M
+// (M = I − A, plus the ground's v_z = 0 ± σ_z), eigen-direction by eigen-direction as for the
+// planar cost: where the returns hold information, the fixed point; where not (a face seen
+// without its edges), u and σ = kUnconstrainedSigma_mps. A is the central difference of F over
+// ±ε per axis, ε moving the frame's extreme points by a quarter voxel (the voxel draw is a step
+// function of u; the difference has to span many steps).
+void VarianceFixedPoint(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<double>& w,
+                        const LidarVelocityOptions& o, const VarianceSets& drawn, const VariancePass& at_u, Vec3& v,
+                        LidarVelocity& out) {
+  const size_t n = P.size();
+  const double dt_mean = std::accumulate(dt.begin(), dt.end(), 0.0) / static_cast<double>(n);
+  double reach = 0;
+  for (double t : dt) reach = std::max(reach, std::abs(t - dt_mean));
+  const double eps = 0.25 * drawn.h / std::max(reach, 1e-3);
+  std::vector<Vec3> q(n);
+  auto F = [&](const Vec3& u) {
+    for (size_t i = 0; i < n; ++i) q[i] = P[i] - dt[i] * u;
+    return SolveVarianceClosedForm(P, dt, VoxelSets(q, drawn.h, o.global_weight, o.min_voxel_points), w);
+  };
+  Mat3 A;
+  for (int k = 0; k < 3; ++k) A.col(k) = (F(drawn.u + eps * Vec3::Unit(k)) - F(drawn.u - eps * Vec3::Unit(k))) / (2 * eps);
+  const Mat3 M = Mat3::Identity() - A;
+  const Vec3 r = at_u.v - A * drawn.u;
+  const Mat3 info_F = (at_u.covariance + Mat3::Identity() * 1e-12).inverse();
+  Mat3 J = M.transpose() * info_F * M;
+  if (o.vertical_prior_sigma_mps > 0) J(2, 2) += 1.0 / (o.vertical_prior_sigma_mps * o.vertical_prior_sigma_mps);
+  const Vec3 rhs = M.transpose() * info_F * r;
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (J + J.transpose()));
+  const double min_info = 1.0 / (kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
+  Mat3 C = Mat3::Zero();
+  v.setZero();
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 e = es.eigenvectors().col(k);
+    const double lambda = es.eigenvalues()(k);
+    const bool measured = lambda > min_info;
+    v += e * (measured ? e.dot(rhs) / lambda : e.dot(drawn.u));
+    C += e * e.transpose() * (measured ? 1.0 / lambda : kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
+  }
+  out.covariance = o.variance_covariance_inflation * C;
+}
 
 void VarianceCostPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,
                       std::vector<double>& w, const LidarVelocityOptions& o, int pass, VarianceSets& drawn, Vec3& v,
                       LidarVelocity& out) {
   const bool last = pass + 1 == o.passes;
   const double h = std::max(o.voxel_size_m, o.coarse_voxel_size_m / static_cast<double>(1 << std::min(pass, 10)));
-  if (h != drawn.h) drawn = {h, VoxelSets(q, h, o.global_weight, o.min_voxel_points)};
+  if (h != drawn.h) drawn = {h, v, VoxelSets(q, h, o.global_weight, o.min_voxel_points)};
   const PointSets& sets = drawn.sets;
   out.voxels = static_cast<int>(sets.sets.size()) - (o.global_weight > 0 ? 1 : 0);
   VariancePass vp = SolveVariancePass(P, dt, sets, w);
-  v = vp.v;
-  out.covariance = o.covariance_inflation * vp.covariance;
   out.rms_residual_m = vp.rms;
-  if (!last)
-    for (size_t i = 0; i < P.size(); ++i) w[i] = RobustWeight(o.loss, vp.residual[i], o.loss_scale_m);
+  if (last) {
+    VarianceFixedPoint(P, dt, w, o, drawn, vp, v, out);
+    return;
+  }
+  v = vp.v;
+  out.covariance = o.variance_covariance_inflation * vp.covariance;
+  if (o.vertical_prior_sigma_mps > 0) ApplyGroundConstraint(o.vertical_prior_sigma_mps, v, out.covariance);
+  for (size_t i = 0; i < P.size(); ++i) w[i] = RobustWeight(o.loss, vp.residual[i], o.loss_scale_m);
 }
 
 }  // namespace

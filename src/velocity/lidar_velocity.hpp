@@ -61,6 +61,10 @@ struct LidarVelocityOptions {
   // of the IRLS weights. With `normal_sigma_rad`, calibrated on the simulator's single-frame
   // errors and the tracks' NEES (README, "Covariance calibration").
   double covariance_inflation = 3.0;
+  // The same scale for the variance cost's fixed-point covariance: its noise model treats the
+  // returns as independent, the scan passes' are not. Fitted on the calibration drives
+  // (scenarios/calibration; docs/experiments.md), not on the library.
+  double variance_covariance_inflation = 20.0;
   double covariance_floor_mps = 0.0;       // isotropic σ added to the covariance (0: off)
   // σ of a patch normal's model error (a car's side is not flat): it turns the patch's sliding
   // along itself into apparent normal motion, added to the covariance through the solve.

@@ -1,0 +1,20 @@
+#include "detect/detector.hpp"
+
+#include <limits>
+
+namespace lidvel::detect {
+
+Vec3 PredictedVelocityAt(const FrameContext& frame, const Vec3& centre) {
+  Vec3 v = Vec3::Zero();
+  double best = std::numeric_limits<double>::infinity();
+  for (const FrameContext::PredictedMotion& m : frame.predicted) {
+    const double d = (m.centre - centre).head<2>().norm();
+    if (d <= m.radius_m && d < best) {
+      best = d;
+      v = m.velocity;
+    }
+  }
+  return v;
+}
+
+}  // namespace lidvel::detect
