@@ -120,6 +120,20 @@ TEST_F(EndToEnd, LidarVelocityCorrectsTheSmear) {
   EXPECT_EQ(evals_["lidar"].tracking.id_switches, 0);
 }
 
+TEST_F(EndToEnd, ThePapersCostCorrectsTheSmearWithAnHonestCovariance) {
+  // lidar.cost: variance (the paper's cost) through the whole pipeline: the same noise-model
+  // bounds as the planar cost's, and a correction that removes most of the smear.
+  pipeline::PipelineOptions o;
+  o.lidar.cost = velocity::Cost::kVariance;
+  const io::RunEvaluation e = RunAndEvaluate(dataset(), tmp_->path() / "run_variance", o);
+  const auto s = eval::Summarize(e.records);
+  ASSERT_GT(s.n, 30);
+  EXPECT_LT(s.mpe, 0.2 * s.mpe_raw);
+  ExpectNeesOfTwoTracks(s.nees, "variance");
+  ExpectPointErrorFromTheVelocityError(e.records, "variance");
+  EXPECT_EQ(e.tracking.id_switches, 0);
+}
+
 TEST_F(EndToEnd, TheCameraSharpensTheTangentialVelocity) {
   const auto lidar = eval::Summarize(evals_["lidar"].records);
   const auto fused = eval::Summarize(evals_["fusion"].records);
