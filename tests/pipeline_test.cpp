@@ -72,22 +72,23 @@ namespace {
 
 // The tracks' mean NEES against a consistent 3-D covariance (E = 3 per record). The records of one
 // track are correlated frame to frame, so take the most conservative view — each of the drive's
-// two cars one independent draw: the mean of two χ²₃ is χ²₆ / 2, whose 99.9 % interval is
-// [0.872, 22.46] / 2. The lidar measurement's covariance is inflated ×3 (the box centres' is not),
-// so a track's NEES may sit up to 3× below: [0.872 / 6, 22.46 / 2].
-void ExpectNeesOfTwoTracks(double nees, const std::string& method) {
-  EXPECT_GT(nees, 0.872 / 6) << method << ": the covariance is far too wide";
+// two cars one independent draw: the mean of two χ²₃ is χ²₆ / 2, whose 0.1 % and 99.9 % quantiles
+// are 0.381 / 2 and 22.46 / 2. The lidar measurement's covariance is inflated by `inflation` (the
+// box centres' is not), so a track's NEES may sit up to that factor below.
+void ExpectNeesOfTwoTracks(double nees, const std::string& method, double inflation) {
+  EXPECT_GT(nees, 0.381 / 2 / inflation) << method << ": the covariance is far too wide";
   EXPECT_LT(nees, 22.46 / 2) << method << ": the covariance is overconfident";
 }
 
 // The drive's cars go straight at constant speed, so a corrected point is off where it truly was
-// at the frame start by exactly (t_i − t0)(v̂ − v): its mean over a record is at most the frame
-// length T times the velocity error of the track that corrected it (the sensor noise is carried
-// along with the point and cancels; the box, the heading and the ego do not enter). A
+// at the frame start by exactly (t_i − t0)(v̂ − v) — kinematics, not a fit: its mean over a record
+// is at most the frame length T times the velocity error of the track that corrected it (the
+// sensor noise is carried along with the point and cancels; the box, the heading and the ego do
+// not enter; the mean of t_i − t0 is about T/2, so the bound has a factor 2 to spare). A
 // correction made with another velocity than the one reported, or at another reference time,
 // breaks it. Uncorrected records (mpe = mpe_raw: the track not yet significant) are not bound.
 void ExpectPointErrorFromTheVelocityError(const std::vector<eval::ObjectFrameRecord>& records, const std::string& method) {
-  const double T = 0.1;
+  const double T = 0.1;   // the drive's frames: 10 Hz
   int checked = 0;
   for (const auto& r : records) {
     if (r.mpe == r.mpe_raw) continue;
@@ -109,7 +110,7 @@ TEST_F(EndToEnd, LidarVelocityCorrectsTheSmear) {
   EXPECT_LT(lidar.mpe, 0.2 * lidar.mpe_raw);
   EXPECT_LT(lidar.mpe, 0.05);
   EXPECT_LT(lidar.v_median, 0.5);
-  ExpectNeesOfTwoTracks(lidar.nees, "lidar");
+  ExpectNeesOfTwoTracks(lidar.nees, "lidar", velocity::LidarVelocityOptions{}.covariance_inflation);
   ExpectPointErrorFromTheVelocityError(evals_["lidar"].records, "lidar");
   for (const auto& o : evals_["lidar"].objects) {
     if (o.frames_tracked < 5) continue;
@@ -129,7 +130,7 @@ TEST_F(EndToEnd, ThePapersCostCorrectsTheSmearWithAnHonestCovariance) {
   const auto s = eval::Summarize(e.records);
   ASSERT_GT(s.n, 30);
   EXPECT_LT(s.mpe, 0.2 * s.mpe_raw);
-  ExpectNeesOfTwoTracks(s.nees, "variance");
+  ExpectNeesOfTwoTracks(s.nees, "variance", o.lidar.variance_covariance_inflation);
   ExpectPointErrorFromTheVelocityError(e.records, "variance");
   EXPECT_EQ(e.tracking.id_switches, 0);
 }
@@ -139,7 +140,7 @@ TEST_F(EndToEnd, TheCameraSharpensTheTangentialVelocity) {
   const auto fused = eval::Summarize(evals_["fusion"].records);
   ASSERT_EQ(fused.n, lidar.n);
   EXPECT_LE(fused.v_rmse_tangential, lidar.v_rmse_tangential);
-  ExpectNeesOfTwoTracks(fused.nees, "fusion");
+  ExpectNeesOfTwoTracks(fused.nees, "fusion", velocity::LidarVelocityOptions{}.covariance_inflation);
   ExpectPointErrorFromTheVelocityError(evals_["fusion"].records, "fusion");
   std::ifstream in(run("fusion") / "run.json");
   const auto j = nlohmann::json::parse(in);

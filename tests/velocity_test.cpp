@@ -74,8 +74,8 @@ TEST(VarianceCost, TheEstimateIsTheFixedPointWhereverTheIterationStarts) {
 TEST(VarianceCost, TheCovarianceHoldsOnItsNoiseModel) {
   // Independent returns (the synthetic box: random points and times, 2 cm range noise): the
   // sandwich through the fixed point is the estimate's covariance, so the NEES of 32 boxes is a
-  // sum of χ²(3) draws — χ²(96), whose 99.9 % interval [53, 139] bounds the mean to [1.65, 4.35].
-  // (The passes' own sandwich, before: 8.7.)
+  // sum of χ²(3) draws — χ²(96), whose 0.1 % and 99.9 % quantiles, 58.80 and 144.57, bound the
+  // mean to [1.84, 4.52]. (The passes' own sandwich, before: 8.7.)
   // (The scan passes of a real pattern are not independent: the pipeline scales this covariance
   // by lidar.variance_covariance_inflation, fitted on the calibration drives.)
   const LidarVelocityOptions o = PapersCostUnscaled();
@@ -89,8 +89,8 @@ TEST(VarianceCost, TheCovarianceHoldsOnItsNoiseModel) {
     nees += e.dot(r.covariance.inverse() * e);
   }
   nees /= 32;
-  EXPECT_GT(nees, 1.65);
-  EXPECT_LT(nees, 4.35);
+  EXPECT_GT(nees, 58.80 / 32);
+  EXPECT_LT(nees, 144.57 / 32);
 }
 
 TEST(VarianceCost, AFaceSeenWithoutItsEdgesCarriesNoVelocityAlongItself) {
@@ -117,8 +117,11 @@ TEST(VarianceCost, AFaceSeenWithoutItsEdgesCarriesNoVelocityAlongItself) {
     ASSERT_TRUE(r.valid) << r.reason;
     const double s_normal = std::sqrt(r.covariance(0, 0));
     EXPECT_LT(std::abs(r.v.x() - v_true.x()), std::max(4 * s_normal, 0.01)) << "seed " << seed;
-    EXPECT_GT(std::sqrt(r.covariance(1, 1)), 30 * s_normal) << "seed " << seed;
-    EXPECT_GT(std::sqrt(r.covariance(2, 2)), 30 * s_normal) << "seed " << seed;
+    for (int k : {1, 2}) {
+      const double s_along = std::sqrt(r.covariance(k, k));
+      EXPECT_GT(s_along, 30 * s_normal) << "seed " << seed << " axis " << k;
+      EXPECT_LT(std::abs(r.v(k) - v_true(k)), 4 * s_along) << "seed " << seed << " axis " << k;
+    }
   }
 }
 

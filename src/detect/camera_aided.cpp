@@ -54,11 +54,7 @@ std::vector<Detection> CameraAidedDetector::Detect(const FrameContext& f) {
   std::vector<std::optional<Box2D>> projected;
   // Each box moved to the image's instant before it is projected (at 10 m/s the mid-frame box is
   // 0.5 m from where a frame-start image sees the object).
-  for (const Detection& d : dets) {
-    Box3 at_image = d.box;
-    at_image.bottom_center += (f.t_image - d.t) * PredictedVelocityAt(f, d.box.bottom_center);
-    projected.push_back(ProjectBox(at_image, f.T_W_C, *f.camera));
-  }
+  for (const Detection& d : dets) projected.push_back(ProjectBox(AtImageTime(f, d.box, d.t), f.T_W_C, *f.camera));
   const std::vector<int> match = AssociateByIou(projected, boxes, o_.min_iou);
   std::vector<bool> used(boxes.size(), false);
   for (size_t i = 0; i < dets.size(); ++i)
@@ -85,9 +81,7 @@ std::vector<Detection> CameraAidedDetector::Detect(const FrameContext& f) {
     for (int i : idx) pts.push_back(f.points_world->xyz[static_cast<size_t>(i)]);
     std::optional<Detection> d = FootprintBox(pts, plane, 0.5 * (f.t0 + f.t1), ground_);
     if (!d) continue;
-    Box3 at_image = d->box;
-    at_image.bottom_center += (f.t_image - d->t) * PredictedVelocityAt(f, d->box.bottom_center);
-    const auto back = ProjectBox(at_image, f.T_W_C, *f.camera);
+    const auto back = ProjectBox(AtImageTime(f, d->box, d->t), f.T_W_C, *f.camera);
     if (!back || Iou2D(*back, boxes[j]) < o_.min_seed_iou) continue;
     d->cls = boxes[j].cls;
     d->score = boxes[j].score;

@@ -1,5 +1,6 @@
 #include "detect/detector.hpp"
 
+#include <cmath>
 #include <limits>
 
 namespace lidvel::detect {
@@ -15,6 +16,12 @@ Vec3 PredictedVelocityAt(const FrameContext& frame, const Vec3& centre) {
     }
   }
   return v;
+}
+
+Box3 AtImageTime(const FrameContext& frame, const Box3& box, double t) {
+  Box3 out = box;
+  if (std::isfinite(frame.t_image)) out.bottom_center += (frame.t_image - t) * PredictedVelocityAt(frame, box.bottom_center);
+  return out;
 }
 
 }  // namespace lidvel::detect

@@ -1,5 +1,6 @@
 #pragma once
 // Object detection (SPEC §3.2, §5): every detector turns one ego-undistorted frame into boxes.
+#include <limits>
 #include <memory>
 #include <optional>
 #include <opencv2/core.hpp>
@@ -22,7 +23,7 @@ struct FrameContext {
   const cv::Mat* image = nullptr;             // may be null or empty
   const CameraIntrinsics* camera = nullptr;   // null without a camera
   Iso3 T_W_C = Iso3::Identity();              // camera pose at the image time
-  double t_image = 0;                         // the image's time (absolute, as t0)
+  double t_image = std::numeric_limits<double>::quiet_NaN();   // the image's time (absolute, as t0); NaN: unknown
   // The tracks' motion predicted to mid-frame: a box centre and its velocity. A detector
   // that joins the image to 3D boxes moves each box to the image's time with the velocity of the
   // track it lies on (a box describes mid-frame, the image its own instant).
@@ -36,6 +37,9 @@ struct FrameContext {
 
 // The velocity of the predicted track nearest to `centre` within its radius; zero without one.
 Vec3 PredictedVelocityAt(const FrameContext& frame, const Vec3& centre);
+// `box`, describing time `t`, moved to the image's time with that velocity (unmoved when the
+// image's time is unknown).
+Box3 AtImageTime(const FrameContext& frame, const Box3& box, double t);
 
 class Detector {
  public:

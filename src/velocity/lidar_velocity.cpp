@@ -437,12 +437,16 @@ struct VarianceSets {
 // iteration moves the estimate there (it walks by its noise instead). Only the surfaces' normals,
 // their edges and the whole-object set pull F towards the truth. Around the drawing velocity u,
 // F(u') ≈ F(u) + A (u' − u), and the fixed point v = F(v) solves (I − A) v = F(u) − A u: a linear
-// measurement of v with the solve's noise Σ_F (the sandwich). In information form J = Mᵀ Σ_F⁻¹ M
-// (M = I − A, plus the ground's v_z = 0 ± σ_z), eigen-direction by eigen-direction as for the
-// planar cost: where the returns hold information, the fixed point; where not (a face seen
-// without its edges), u and σ = kUnconstrainedSigma_mps. A is the central difference of F over
-// ±ε per axis, ε moving the frame's extreme points by a quarter voxel (the voxel draw is a step
-// function of u; the difference has to span many steps).
+// measurement of v with the solve's noise Σ_F (the sandwich, scaled by
+// variance_covariance_inflation). A is the central difference of F over ±ε per axis, ε moving the
+// frame's extreme points by a quarter voxel (the voxel draw is a step function of u; the
+// difference has to span many steps). A pull |M e| (M = I − A) below kMinPull is within that
+// difference's own error and counts as none. In information form J = Mᵀ Σ_F⁻¹ M plus the ground's
+// v_z = 0 ± σ_z, eigen-direction by eigen-direction as for the planar cost: where there is
+// information, the fixed point; where not (a face seen without its edges), σ = kUnconstrainedSigma_mps
+// around the start's component.
+constexpr double kMinPull = 0.1;
+
 void VarianceFixedPoint(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<double>& w,
                         const LidarVelocityOptions& o, const VarianceSets& drawn, const VariancePass& at_u, Vec3& v,
                         LidarVelocity& out) {
@@ -452,17 +456,24 @@ void VarianceFixedPoint(const std::vector<Vec3>& P, const std::vector<double>& d
   for (double t : dt) reach = std::max(reach, std::abs(t - dt_mean));
   const double eps = 0.25 * drawn.h / std::max(reach, 1e-3);
   std::vector<Vec3> q(n);
-  auto F = [&](const Vec3& u) {
+  // F at u; nullopt when no set is left to solve (then that column carries no pull: A = I there).
+  auto F = [&](const Vec3& u) -> std::optional<Vec3> {
     for (size_t i = 0; i < n; ++i) q[i] = P[i] - dt[i] * u;
-    return SolveVarianceClosedForm(P, dt, VoxelSets(q, drawn.h, o.global_weight, o.min_voxel_points), w);
+    const PointSets sets = VoxelSets(q, drawn.h, o.global_weight, o.min_voxel_points);
+    if (sets.sets.empty()) return std::nullopt;
+    return SolveVarianceClosedForm(P, dt, sets, w);
   };
-  Mat3 A;
-  for (int k = 0; k < 3; ++k) A.col(k) = (F(drawn.u + eps * Vec3::Unit(k)) - F(drawn.u - eps * Vec3::Unit(k))) / (2 * eps);
+  Mat3 A = Mat3::Identity();
+  for (int k = 0; k < 3; ++k) {
+    const auto hi = F(drawn.u + eps * Vec3::Unit(k)), lo = F(drawn.u - eps * Vec3::Unit(k));
+    if (hi && lo) A.col(k) = (*hi - *lo) / (2 * eps);
+  }
   const Mat3 M = Mat3::Identity() - A;
   const Vec3 r = at_u.v - A * drawn.u;
-  const Mat3 info_F = (at_u.covariance + Mat3::Identity() * 1e-12).inverse();
-  Mat3 J = M.transpose() * info_F * M;
-  if (o.vertical_prior_sigma_mps > 0) J(2, 2) += 1.0 / (o.vertical_prior_sigma_mps * o.vertical_prior_sigma_mps);
+  const Mat3 info_F = (o.variance_covariance_inflation * at_u.covariance + Mat3::Identity() * 1e-12).inverse();
+  Mat3 ground = Mat3::Zero();
+  if (o.vertical_prior_sigma_mps > 0) ground(2, 2) = 1.0 / (o.vertical_prior_sigma_mps * o.vertical_prior_sigma_mps);
+  const Mat3 J = M.transpose() * info_F * M + ground;
   const Vec3 rhs = M.transpose() * info_F * r;
   const Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (J + J.transpose()));
   const double min_info = 1.0 / (kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
@@ -471,11 +482,12 @@ void VarianceFixedPoint(const std::vector<Vec3>& P, const std::vector<double>& d
   for (int k = 0; k < 3; ++k) {
     const Vec3 e = es.eigenvectors().col(k);
     const double lambda = es.eigenvalues()(k);
-    const bool measured = lambda > min_info;
+    // Information, and from the returns' pull or mostly from the ground.
+    const bool measured = lambda > min_info && ((M * e).norm() >= kMinPull || e.dot(ground * e) >= 0.5 * lambda);
     v += e * (measured ? e.dot(rhs) / lambda : e.dot(drawn.u));
     C += e * e.transpose() * (measured ? 1.0 / lambda : kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
   }
-  out.covariance = o.variance_covariance_inflation * C;
+  out.covariance = C;
 }
 
 void VarianceCostPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,

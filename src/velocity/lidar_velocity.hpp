@@ -5,10 +5,12 @@
 // The paper's cost is the variance of the corrected points in every voxel plus that of the whole
 // object, E(v) = Σ_S ω_S Σ_{i∈S} w_i ‖(P_i − Δt_i v) − c_S(v)‖². It is quadratic in v, so each
 // pass is a linear solve with the sets fixed; the corrected cloud is re-voxelised and the robust
-// weights w_i updated (IRLS) between passes; the sets are redrawn only when their size changes (see
-// the .cpp), and a point's IRLS residual is its distance within its voxel. Its covariance is the sandwich (JᵀJ)⁻¹(Σ g_i g_iᵀ)(JᵀJ)⁻¹ — JᵀJ of an
+// weights w_i updated (IRLS) between passes; the sets are redrawn only when their size changes, and
+// a point's IRLS residual is its distance within its voxel. The last pass solves for the fixed
+// point of "draw the voxels at u, solve" (the voxels follow the estimate along every surface; see
+// the .cpp), with the sandwich (JᵀJ)⁻¹(Σ g_i g_iᵀ)(JᵀJ)⁻¹ as the solve's noise — JᵀJ of an
 // isotropic cost is a multiple of I, the residuals are not: along a surface they hold where the
-// scan happened to hit, across it only range noise.
+// scan happened to hit, across it only range noise — and v_z = 0 ± vertical_prior_sigma_mps.
 //
 // The `planar` cost (beyond the paper) keeps only the part of each residual along its voxel's
 // surface normal, (n_Sᵀ((P_i − Δt_i v) − c_S))², so the along-surface scan pattern can no longer
