@@ -70,7 +70,7 @@ Iso3 LidarOdometry::Bootstrap(const Points& p0, double t0, double t1, const std:
     const std::vector<Vec3> keypoints = VoxelDownsample(VoxelDownsample(Deskew(p1.xyz, p1.dt, m1), o_.frame_voxel_m), o_.registration_voxel_m);
     // The threshold shrinks as the guess improves: from the initial one (at highway speed the
     // first guess, standing still, is ~2 frames' travel off) down to the floor.
-    const double tau = std::max(o_.min_threshold_m, o_.initial_threshold_m / (1 << it));
+    const double tau = std::max(o_.min_threshold_m, o_.bootstrap_threshold_m / (1 << it));
     const RegistrationSummary reg = Register(keypoints, first, end1, tau, tau * o_.kernel_fraction, o_);
     *iterations += reg.iterations;
     delta = ScaleMotion(reg.T, span0 / (next.t1 - t0));

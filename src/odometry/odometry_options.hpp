@@ -32,8 +32,14 @@ struct OdometryOptions {
   // Adaptive correspondence threshold (KISS-ICP §III-C): 3σ of the prediction's deviation from
   // the registered pose, σ over the frames whose motion exceeds min_motion_m; until then
   // initial_threshold_m. Never below min_threshold_m: the map points lie up to half a voxel
-  // apart, so a perfectly aligned point's nearest neighbour is that far.
-  double initial_threshold_m = 2.0;
+  // apart, so a perfectly aligned point's nearest neighbour is that far. KISS-ICP starts at 2 m;
+  // on the calibration drives (scenarios/calibration, not the library) 0.5 m did better (RPE
+  // 0.231 / 0.193 % against 0.275 / 0.215 % on cal_mixed / cal_turning): with 2 m the first
+  // frames' moving vehicles pair with whatever lies near (docs/odometry.md).
+  double initial_threshold_m = 0.5;
+  // The first frame's bootstrap starts from standing still: at highway speed that guess is ~2 m
+  // off, so it starts from KISS-ICP's 2 m and halves each pass down to min_threshold_m.
+  double bootstrap_threshold_m = 2.0;
   double min_threshold_m = 0.3;
   double min_motion_m = 0.1;
   // The robust kernel's scale (Geman–McClure) is this fraction of the threshold (KISS-ICP: 1/3).

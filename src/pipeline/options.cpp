@@ -125,7 +125,33 @@ void DeclareEgo(PipelineOptions& o, Declare d) {
   d.Choice<Source>("ego.source", o.ego.source, {{"ins", Source::kIns}, {"odometry", Source::kOdometry}});
 }
 
-void DeclareOdometry(PipelineOptions& o, Declare d) { d.Flag("odometry.use_imu", o.odometry.use_imu); }
+void DeclareOdometry(PipelineOptions& o, Declare d) {
+  odometry::OdometryOptions& m = o.odometry;
+  d.Num("odometry.min_range_m", m.min_range_m, In(0, 100));
+  d.Num("odometry.max_range_m", m.max_range_m, Positive(1000));
+  d.Num("odometry.map_voxel_m", m.map_voxel_m, In(0.05, 10));
+  d.Int("odometry.max_points_per_voxel", m.max_points_per_voxel, In(1, 1000));
+  d.Num("odometry.frame_voxel_m", m.frame_voxel_m, In(0.01, 10));
+  d.Num("odometry.registration_voxel_m", m.registration_voxel_m, In(0.01, 10));
+  d.Num("odometry.planarity", m.planarity, Positive(1));
+  d.Int("odometry.min_plane_points", m.min_plane_points, In(3, 1000));
+  d.Int("odometry.max_iterations", m.max_iterations, In(1, 1000));
+  d.Num("odometry.convergence", m.convergence, Positive(1));
+  d.Int("odometry.deskew_passes", m.deskew_passes, In(1, 10));
+  d.Num("odometry.initial_threshold_m", m.initial_threshold_m, Positive(100));
+  d.Num("odometry.bootstrap_threshold_m", m.bootstrap_threshold_m, Positive(100));
+  d.Num("odometry.min_threshold_m", m.min_threshold_m, Positive(100));
+  d.Num("odometry.min_motion_m", m.min_motion_m, In(0, 100));
+  d.Num("odometry.kernel_fraction", m.kernel_fraction, Positive(10));
+  d.Num("odometry.exclusion_margin_m", m.exclusion_margin_m, In(0, 10));
+  d.Num("odometry.exclusion_min_speed_mps", m.exclusion_min_speed_mps, In(0, 100));
+  d.Int("odometry.contradiction_min_points", m.contradiction_min_points, In(1, 1000));
+  d.Flag("odometry.use_imu", m.use_imu);
+  d.Num("odometry.imu_rotation_sigma_deg", m.imu_rotation_sigma_deg, Positive(90));
+  d.Num("odometry.point_sigma_m", m.point_sigma_m, Positive(10));
+  d.Int("odometry.bootstrap_iterations", m.bootstrap_iterations, In(1, 100));
+  d.Int("odometry.samples_per_frame", m.samples_per_frame, In(2, 1000));
+}
 
 void DeclareOracle(PipelineOptions& o, Declare d) {
   d.Num("oracle.center_sigma_m", o.oracle.center_sigma_m, In(0, 10));
@@ -389,9 +415,11 @@ void ValidateOptions(const PipelineOptions& const_o) {
     if (r.kind == OptionRef::Kind::kNumber || r.kind == OptionRef::Kind::kInteger) r.SetChecked(r.get_number());
     else if (r.kind == OptionRef::Kind::kChoice) r.set_text(r.get_text());
   }
-  if (!(o.camera_ego.min_depth_m < o.camera_ego.max_depth_m))
-    throw std::invalid_argument(fmt::format("option 'camera_ego.min_depth_m' ({}) must be below 'camera_ego.max_depth_m' ({})",
-                                            o.camera_ego.min_depth_m, o.camera_ego.max_depth_m));
+  auto below = [](const char* a, double va, const char* b, double vb) {
+    if (!(va < vb)) throw std::invalid_argument(fmt::format("option '{}' ({}) must be below '{}' ({})", a, va, b, vb));
+  };
+  below("camera_ego.min_depth_m", o.camera_ego.min_depth_m, "camera_ego.max_depth_m", o.camera_ego.max_depth_m);
+  below("odometry.min_range_m", o.odometry.min_range_m, "odometry.max_range_m", o.odometry.max_range_m);
 }
 
 std::string OptionsMarkdown() {

@@ -36,7 +36,7 @@ struct PipelineOptions {
   // a rotating lidar, which sees a car once per turn, 1 for an oscillating one.
   int lidar_window_frames = 0;
   ego::EgoOptions ego;
-  odometry::OdometryOptions odometry;   // with ego.source odometry; only use_imu is listed (the rest: defaults)
+  odometry::OdometryOptions odometry;   // with ego.source odometry
   detect::OracleOptions oracle;
   detect::ClusterOptions cluster;
   detect::ExtractOptions extract;
