@@ -15,7 +15,10 @@ struct OdometryOptions {
   double map_voxel_m = 1.0;
   int max_points_per_voxel = 20;
   double frame_voxel_m = 0.25;
-  double registration_voxel_m = 0.5;
+  // Keypoints at 0.3 m and the kernel at 0.2 of the threshold were fitted without the IMU on the
+  // calibration drives (RPE % cal_mixed / cal_turning: 0.5 m and 1/3 0.400 / 0.236, 0.3 m and 0.2
+  // 0.199 / 0.139; 0.25 m and 0.2 0.174 / 0.135 at 47 % more time: docs/odometry.md).
+  double registration_voxel_m = 0.3;
   // A voxel whose points' smallest covariance eigenvalue is below planarity × the middle one is a
   // plane: its correspondences are point-to-plane, the others point-to-point.
   double planarity = 0.1;
@@ -42,8 +45,9 @@ struct OdometryOptions {
   double bootstrap_threshold_m = 2.0;
   double min_threshold_m = 0.3;
   double min_motion_m = 0.1;
-  // The robust kernel's scale (Geman–McClure) is this fraction of the threshold (KISS-ICP: 1/3).
-  double kernel_fraction = 1.0 / 3.0;
+  // The robust kernel's scale (Geman–McClure) is this fraction of the threshold (KISS-ICP: 1/3;
+  // fitted as above).
+  double kernel_fraction = 0.2;
   // Moving objects: the points inside a moving track's box, predicted to mid-frame and grown by
   // exclusion_margin_m plus half the distance the object covers in a frame, are neither
   // registered nor mapped. A track moving slower than exclusion_min_speed_mps is static scene.
