@@ -36,7 +36,7 @@ struct OdometryOptions {
   // the registered pose, σ over the frames whose motion exceeds min_motion_m; until then
   // initial_threshold_m. Never below min_threshold_m: the map points lie up to half a voxel
   // apart, so a perfectly aligned point's nearest neighbour is that far. KISS-ICP starts at 2 m;
-  // on the calibration drives (scenarios/calibration, not the library) 0.5 m did better (RPE
+  // on the calibration drives (scenarios/calibration, not the library) 0.5 m did better (`lidar`, RPE
   // 0.231 / 0.193 % against 0.275 / 0.215 % on cal_mixed / cal_turning): with 2 m the first
   // frames' moving vehicles pair with whatever lies near (docs/odometry.md).
   double initial_threshold_m = 0.5;

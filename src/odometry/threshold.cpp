@@ -13,7 +13,7 @@ void AdaptiveThreshold::Update(const Iso3& dev) {
 }
 
 double AdaptiveThreshold::Value() const {
-  if (n_ == 0) return o_.initial_threshold_m;
+  if (n_ == 0) return std::max(o_.min_threshold_m, o_.initial_threshold_m);
   return std::max(o_.min_threshold_m, 3.0 * std::sqrt(sum_sq_ / n_));
 }
 
