@@ -1,6 +1,7 @@
 #pragma once
 // 2D detections joined to the lidar (SPEC §3.2). Each 3D box (from any 3D detector, or none) is
-// projected into the image with K T_C_W and matched to the 2D boxes by IoU (Hungarian); a
+// moved to the image's time with the velocity of the track it lies on (the box describes
+// mid-frame), projected into the image with K T_C_W and matched to the 2D boxes by IoU (Hungarian); a
 // matched 2D box becomes the object's camera ROI. A 2D box left unmatched seeds a 3D box from
 // its frustum: the non-ground returns that project into it, cut to the nearest dominant cluster
 // of their depths, boxed like a lidar cluster. This is how `--detector onnx` (2D only) tracks.
