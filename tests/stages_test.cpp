@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "common/error.hpp"
+#include "detect/box_fit.hpp"
 #include "detect/box_refine.hpp"
 #include "detect/extract.hpp"
 #include "ego/ego_motion.hpp"
@@ -224,4 +225,24 @@ TEST(Extract, BoxCentreIsRefinedAcrossWhenBothSideEdgesAreSeen) {
   const detect::CentreRefinement h = detect::RefineBoxCentre(box, half, o);
   EXPECT_EQ(h.shift, Vec3::Zero());
   EXPECT_LT(h.sigma_across_m, 0);
+}
+
+TEST(BoxFit, TheLShapeFitBoxesACarSeenFromItsCornerByItsTwoFaces) {
+  // A car's two visible faces from its corner (0, 0): 4.5 m along the heading 20°, 1.8 m across,
+  // a return every 5 cm, ±1 cm of noise across each face. The closeness criterion puts the edges
+  // on the faces: heading 20° (to the 1° search step), 4.5 × 1.8 m, centre at the corner plus
+  // half of each (to the noise). The minimum-area rectangle of the same L ties the faces with
+  // the hypotenuse (both areas are 4.5 · 1.8) and need not.
+  const double yaw = 20.0 * std::numbers::pi / 180.0;
+  const Eigen::Vector2d e1(std::cos(yaw), std::sin(yaw)), e2(-std::sin(yaw), std::cos(yaw));
+  std::vector<Eigen::Vector2d> xy;
+  int k = 0;
+  for (double s = 0; s <= 4.5 + 1e-9; s += 0.05, ++k) xy.push_back(s * e1 + 0.01 * ((k % 3) - 1) * e2);
+  for (double s = 0.05; s <= 1.8 + 1e-9; s += 0.05, ++k) xy.push_back(s * e2 + 0.01 * ((k % 3) - 1) * e1);
+  const detect::Rectangle r = detect::LShapeRectangle(xy);
+  const double dyaw = std::remainder(r.yaw - yaw, std::numbers::pi);
+  EXPECT_LT(std::abs(dyaw), 0.5 * std::numbers::pi / 180.0 + 1e-9);
+  EXPECT_NEAR(r.length, 4.5, 0.05);
+  EXPECT_NEAR(r.width, 1.8, 0.05);
+  EXPECT_LT((r.centre - (2.25 * e1 + 0.9 * e2)).norm(), 0.05);
 }

@@ -9,8 +9,11 @@
 
 namespace lidvel::detect {
 
+enum class BoxFit { kMinArea, kLShape };
+
 struct ClusterOptions {
   double max_range_m = 60.0;         // beyond, returns are too sparse to cluster reliably
+  BoxFit box_fit = BoxFit::kMinArea;   // the footprint rectangle (detect/box_fit.hpp)
   double ground_threshold_m = 0.25;  // points this close above the ground plane are ground
   double max_height_m = 4.0;         // above the ground: drop (trees, signs, building tops)
   double cluster_tolerance_m = 0.6;  // Euclidean clustering neighbour distance

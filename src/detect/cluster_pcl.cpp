@@ -9,6 +9,7 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include "detect/cluster.hpp"
+#include "detect/box_fit.hpp"
 
 namespace lidvel::detect {
 
@@ -86,23 +87,19 @@ std::optional<Detection> FootprintBox(const std::vector<Vec3>& pts, const Eigen:
                                       const ClusterOptions& options) {
   if (pts.empty()) return std::nullopt;
   auto height = [&](const Vec3& p) { return plane.head<3>().dot(p) + plane.w(); };
-  std::vector<cv::Point2f> xy;
+  std::vector<Eigen::Vector2d> xy;
   double z_top = -1e9;
   for (const Vec3& p : pts) {
-    xy.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+    xy.emplace_back(p.x(), p.y());
     z_top = std::max(z_top, height(p));
   }
-  const cv::RotatedRect r = cv::minAreaRect(xy);
-  double l = r.size.width, w = r.size.height, yaw = r.angle * kDegToRad;
-  if (w > l) {
-    std::swap(l, w);
-    yaw += 0.5 * 3.141592653589793;
-  }
+  const Rectangle r = options.box_fit == BoxFit::kLShape ? LShapeRectangle(xy) : MinAreaRectangle(xy);
+  const double l = r.length, w = r.width, yaw = r.yaw;
   const double h = z_top;
   if (l > options.max_length_m || w > options.max_width_m || h < options.min_height_m || h > options.max_box_height_m)
     return std::nullopt;
   if (l < 1.0 && w < 1.0 && h > 2.2) return std::nullopt;  // a pole, not a pedestrian
-  const Vec3 c2(r.center.x, r.center.y, 0);
+  const Vec3 c2(r.centre.x(), r.centre.y(), 0);
   const double ground = -(plane.x() * c2.x() + plane.y() * c2.y() + plane.w()) / plane.z();
   Detection d;
   d.t = t;

@@ -164,6 +164,7 @@ void DeclareOracle(PipelineOptions& o, Declare d) {
 }
 
 void DeclareCluster(PipelineOptions& o, Declare d) {
+  d.Choice<detect::BoxFit>("cluster.box_fit", o.cluster.box_fit, {{"min_area", detect::BoxFit::kMinArea}, {"l_shape", detect::BoxFit::kLShape}});
   d.Num("cluster.max_range_m", o.cluster.max_range_m, Positive(1000));
   d.Num("cluster.ground_threshold_m", o.cluster.ground_threshold_m, In(0, 5));
   d.Num("cluster.max_height_m", o.cluster.max_height_m, Positive(100));

@@ -1,0 +1,74 @@
+#include "detect/box_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+namespace lidvel::detect {
+
+namespace {
+
+constexpr double kPi = 3.141592653589793;
+
+// The rectangle with its length along the longer side.
+Rectangle Oriented(const Eigen::Vector2d& centre, double a, double b, double yaw) {
+  Rectangle r;
+  r.centre = centre;
+  r.length = a;
+  r.width = b;
+  r.yaw = yaw;
+  if (b > a) {
+    std::swap(r.length, r.width);
+    r.yaw += 0.5 * kPi;
+  }
+  return r;
+}
+
+}  // namespace
+
+Rectangle MinAreaRectangle(const std::vector<Eigen::Vector2d>& xy) {
+  std::vector<cv::Point2f> pts;
+  pts.reserve(xy.size());
+  for (const auto& p : xy) pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+  const cv::RotatedRect r = cv::minAreaRect(pts);
+  return Oriented(Eigen::Vector2d(r.center.x, r.center.y), r.size.width, r.size.height, r.angle * kPi / 180.0);
+}
+
+Rectangle LShapeRectangle(const std::vector<Eigen::Vector2d>& xy, double step_deg, double d0_m) {
+  if (xy.empty()) return {};
+  const int steps = std::max(1, static_cast<int>(std::lround(90.0 / step_deg)));
+  std::vector<double> c1(xy.size()), c2(xy.size());
+  double best_score = -1, best_theta = 0;
+  for (int k = 0; k < steps; ++k) {
+    const double theta = k * (0.5 * kPi / steps);
+    const Eigen::Vector2d e1(std::cos(theta), std::sin(theta)), e2(-std::sin(theta), std::cos(theta));
+    for (size_t i = 0; i < xy.size(); ++i) {
+      c1[i] = e1.dot(xy[i]);
+      c2[i] = e2.dot(xy[i]);
+    }
+    const auto [lo1, hi1] = std::minmax_element(c1.begin(), c1.end());
+    const auto [lo2, hi2] = std::minmax_element(c2.begin(), c2.end());
+    double score = 0;
+    for (size_t i = 0; i < xy.size(); ++i) {
+      const double d1 = std::min(*hi1 - c1[i], c1[i] - *lo1), d2 = std::min(*hi2 - c2[i], c2[i] - *lo2);
+      score += 1.0 / std::max(std::min(d1, d2), d0_m);
+    }
+    if (score > best_score) {
+      best_score = score;
+      best_theta = theta;
+    }
+  }
+  const Eigen::Vector2d e1(std::cos(best_theta), std::sin(best_theta)), e2(-std::sin(best_theta), std::cos(best_theta));
+  double lo1 = std::numeric_limits<double>::infinity(), hi1 = -lo1, lo2 = lo1, hi2 = -lo1;
+  for (const auto& p : xy) {
+    lo1 = std::min(lo1, e1.dot(p));
+    hi1 = std::max(hi1, e1.dot(p));
+    lo2 = std::min(lo2, e2.dot(p));
+    hi2 = std::max(hi2, e2.dot(p));
+  }
+  const Eigen::Vector2d centre = 0.5 * (lo1 + hi1) * e1 + 0.5 * (lo2 + hi2) * e2;
+  return Oriented(centre, hi1 - lo1, hi2 - lo2, best_theta);
+}
+
+}  // namespace lidvel::detect
