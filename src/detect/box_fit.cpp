@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <opencv2/imgproc.hpp>
 
 namespace lidvel::detect {
@@ -39,7 +38,7 @@ Rectangle LShapeRectangle(const std::vector<Eigen::Vector2d>& xy, double step_de
   if (xy.empty()) return {};
   const int steps = std::max(1, static_cast<int>(std::lround(90.0 / step_deg)));
   std::vector<double> c1(xy.size()), c2(xy.size());
-  double best_score = -1, best_theta = 0;
+  double best_score = -1, best_theta = 0, lo1 = 0, hi1 = 0, lo2 = 0, hi2 = 0;
   for (int k = 0; k < steps; ++k) {
     const double theta = k * (0.5 * kPi / steps);
     const Eigen::Vector2d e1(std::cos(theta), std::sin(theta)), e2(-std::sin(theta), std::cos(theta));
@@ -47,26 +46,20 @@ Rectangle LShapeRectangle(const std::vector<Eigen::Vector2d>& xy, double step_de
       c1[i] = e1.dot(xy[i]);
       c2[i] = e2.dot(xy[i]);
     }
-    const auto [lo1, hi1] = std::minmax_element(c1.begin(), c1.end());
-    const auto [lo2, hi2] = std::minmax_element(c2.begin(), c2.end());
+    const auto [a1, b1] = std::minmax_element(c1.begin(), c1.end());
+    const auto [a2, b2] = std::minmax_element(c2.begin(), c2.end());
     double score = 0;
     for (size_t i = 0; i < xy.size(); ++i) {
-      const double d1 = std::min(*hi1 - c1[i], c1[i] - *lo1), d2 = std::min(*hi2 - c2[i], c2[i] - *lo2);
+      const double d1 = std::min(*b1 - c1[i], c1[i] - *a1), d2 = std::min(*b2 - c2[i], c2[i] - *a2);
       score += 1.0 / std::max(std::min(d1, d2), d0_m);
     }
     if (score > best_score) {
       best_score = score;
       best_theta = theta;
+      lo1 = *a1, hi1 = *b1, lo2 = *a2, hi2 = *b2;
     }
   }
   const Eigen::Vector2d e1(std::cos(best_theta), std::sin(best_theta)), e2(-std::sin(best_theta), std::cos(best_theta));
-  double lo1 = std::numeric_limits<double>::infinity(), hi1 = -lo1, lo2 = lo1, hi2 = -lo1;
-  for (const auto& p : xy) {
-    lo1 = std::min(lo1, e1.dot(p));
-    hi1 = std::max(hi1, e1.dot(p));
-    lo2 = std::min(lo2, e2.dot(p));
-    hi2 = std::max(hi2, e2.dot(p));
-  }
   const Eigen::Vector2d centre = 0.5 * (lo1 + hi1) * e1 + 0.5 * (lo2 + hi2) * e2;
   return Oriented(centre, hi1 - lo1, hi2 - lo2, best_theta);
 }

@@ -1,8 +1,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <opencv2/imgproc.hpp>
 
+#include "detect/box_fit.hpp"
 #include "detect/cluster.hpp"
 
 namespace lidvel::detect {
@@ -27,12 +27,12 @@ RayExtent Extent(const std::vector<Vec3>& pts, const Vec3& s, double ref) {
 
 // Length and width of the minimum-area rectangle of the footprint.
 std::pair<double, double> FootprintSize(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  std::vector<cv::Point2f> xy;
+  std::vector<Eigen::Vector2d> xy;
   xy.reserve(a.size() + b.size());
   for (const auto* v : {&a, &b})
-    for (const Vec3& p : *v) xy.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
-  const cv::RotatedRect r = cv::minAreaRect(xy);
-  return {std::max(r.size.width, r.size.height), std::min(r.size.width, r.size.height)};
+    for (const Vec3& p : *v) xy.emplace_back(p.x(), p.y());
+  const Rectangle r = MinAreaRectangle(xy);
+  return {r.length, r.width};
 }
 
 }  // namespace

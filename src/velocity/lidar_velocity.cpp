@@ -349,24 +349,32 @@ Prior MakePrior(const Vec3& v_start, const LidarVelocityOptions& o) {
 // σ = kUnconstrainedSigma around the pass's solution — no information, as the covariance says.
 constexpr double kUnconstrainedSigma_mps = 100.0;   // beyond any road user's speed
 
+// The solve of information J, right-hand side rhs, eigen-direction by eigen-direction: a direction
+// `measured` says holds information gets J⁺ rhs there; any other is reported as no information,
+// σ = kUnconstrainedSigma_mps around `fallback`'s component. Returns the covariance; sets v.
+template <class Measured>
+Mat3 SolveByDirection(const Mat3& J, const Vec3& rhs, const Vec3& fallback, Measured measured, Vec3& v) {
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (J + J.transpose()));
+  const double min_info = 1.0 / (kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
+  Mat3 C = Mat3::Zero();
+  v.setZero();
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 e = es.eigenvectors().col(k);
+    const double lambda = es.eigenvalues()(k);
+    const bool yes = lambda > min_info && measured(e, lambda);
+    v += e * (yes ? e.dot(rhs) / lambda : e.dot(fallback));
+    C += e * e.transpose() * (yes ? 1.0 / lambda : kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
+  }
+  return C;
+}
+
 void ReturnsOnlyMeasurement(const PlanarSystem& sys, double s2, const Prior& prior, const Mat3& leak, const LidarVelocityOptions& o,
                             Vec3& v, LidarVelocity& out) {
   Mat3 vertical = Mat3::Zero();
   if (o.vertical_prior_sigma_mps > 0) vertical(2, 2) = prior.info(2, 2);
-  const Mat3 J = sys.A / s2 + vertical;
-  const Eigen::SelfAdjointEigenSolver<Mat3> es(J);
-  const Vec3 rhs = sys.b / s2;   // the vertical prior's mean is 0
-  Vec3 v_meas = Vec3::Zero();
-  Mat3 M = Mat3::Zero();
-  const double min_info = 1.0 / (kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
-  for (int k = 0; k < 3; ++k) {
-    const Vec3 u = es.eigenvectors().col(k);
-    const double lambda = es.eigenvalues()(k);
-    const bool measured = lambda > min_info;
-    v_meas += u * (measured ? u.dot(rhs) / lambda : u.dot(v));
-    M += u * u.transpose() * (measured ? 1.0 / lambda : kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
-  }
-  v = v_meas;
+  // The vertical prior's mean is 0: it adds nothing to the right-hand side.
+  const Vec3 start = v;
+  const Mat3 M = SolveByDirection(sys.A / s2 + vertical, sys.b / s2, start, [](const Vec3&, double) { return true; }, v);
   out.covariance = o.covariance_inflation * M + M * leak * M;
 }
 
@@ -404,16 +412,6 @@ bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const
   return true;
 }
 
-// One pass of the paper's cost, on a grid coarse to fine without a guess: voxels larger than the
-// smear of a wrong start, halving down to the fine size.
-// The paper's schedule: voxels larger than the smear of a wrong start, halving down to the fine
-// size. They are drawn again only when their size changes: drawn on the cloud corrected with the
-// current estimate, they group returns by where that estimate puts them, so redrawing them at
-// every pass of one size walks the estimate away by its own noise; the passes at one size
-// re-weight (IRLS) within fixed sets. Every set keeps the paper's weight: weighting the voxels by
-// their spread under the current estimate feeds back (the voxels that estimate makes crisp gain
-// weight), and down-weighting the whole-object set lets the scan pattern's drift inside each
-// voxel read as motion along the surfaces (measured in docs/experiments.md).
 // Objects on the ground: v_z = 0 ± σ_z as a pseudo-measurement of the solve (a Kalman update of
 // (v, C) by z = 0). The vertical oscillation of the scan moves each laser up and down a voxel in
 // step with time, which the isotropic cost reads as vertical motion; the sandwich covariance says
@@ -425,6 +423,16 @@ void ApplyGroundConstraint(double sigma_z, Vec3& v, Mat3& C) {
   C -= k * C.row(2);
 }
 
+// One pass of the paper's cost, on a grid coarse to fine without a guess: voxels larger than the
+// smear of a wrong start, halving down to the fine size.
+// The paper's schedule: voxels larger than the smear of a wrong start, halving down to the fine
+// size. They are drawn again only when their size changes: drawn on the cloud corrected with the
+// current estimate, they group returns by where that estimate puts them, so redrawing them at
+// every pass of one size walks the estimate away by its own noise; the passes at one size
+// re-weight (IRLS) within fixed sets. Every set keeps the paper's weight: weighting the voxels by
+// their spread under the current estimate feeds back (the voxels that estimate makes crisp gain
+// weight), and down-weighting the whole-object set lets the scan pattern's drift inside each
+// voxel read as motion along the surfaces (measured in docs/experiments.md).
 struct VarianceSets {
   double h = 0;        // the voxel size the sets were drawn at (0: none yet)
   Vec3 u = Vec3::Zero();   // the velocity whose corrected cloud they were drawn on
@@ -473,21 +481,9 @@ void VarianceFixedPoint(const std::vector<Vec3>& P, const std::vector<double>& d
   const Mat3 info_F = (o.variance_covariance_inflation * at_u.covariance + Mat3::Identity() * 1e-12).inverse();
   Mat3 ground = Mat3::Zero();
   if (o.vertical_prior_sigma_mps > 0) ground(2, 2) = 1.0 / (o.vertical_prior_sigma_mps * o.vertical_prior_sigma_mps);
-  const Mat3 J = M.transpose() * info_F * M + ground;
-  const Vec3 rhs = M.transpose() * info_F * r;
-  const Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (J + J.transpose()));
-  const double min_info = 1.0 / (kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
-  Mat3 C = Mat3::Zero();
-  v.setZero();
-  for (int k = 0; k < 3; ++k) {
-    const Vec3 e = es.eigenvectors().col(k);
-    const double lambda = es.eigenvalues()(k);
-    // Information, and from the returns' pull or mostly from the ground.
-    const bool measured = lambda > min_info && ((M * e).norm() >= kMinPull || e.dot(ground * e) >= 0.5 * lambda);
-    v += e * (measured ? e.dot(rhs) / lambda : e.dot(drawn.u));
-    C += e * e.transpose() * (measured ? 1.0 / lambda : kUnconstrainedSigma_mps * kUnconstrainedSigma_mps);
-  }
-  out.covariance = C;
+  // Measured: pulled by the returns, or held mostly by the ground.
+  auto measured = [&](const Vec3& e, double lambda) { return (M * e).norm() >= kMinPull || e.dot(ground * e) >= 0.5 * lambda; };
+  out.covariance = SolveByDirection(M.transpose() * info_F * M + ground, M.transpose() * info_F * r, drawn.u, measured, v);
 }
 
 void VarianceCostPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,
