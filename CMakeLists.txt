@@ -32,6 +32,9 @@ find_package(Boost REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 include(${CMAKE_SOURCE_DIR}/cmake/ros_bag.cmake)
+# ROS 2 recordings (io/mcap.cpp, io/ros2_reader.cpp): MCAP chunk compression, CRC32, SQLite3.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ROS2IO REQUIRED IMPORTED_TARGET libzstd liblz4 sqlite3 zlib)
 
 # The core: one folder a pipeline stage (SPEC §3). PCL is confined to the two files that need it
 # (io/pcd.cpp, detect/cluster_pcl.cpp) so that the heavy headers compile in few translation units.
@@ -65,7 +68,7 @@ target_include_directories(lidvel_core PUBLIC src)
 target_compile_definitions(lidvel_core PUBLIC LIDVEL_VERSION="${PROJECT_VERSION}")
 target_link_libraries(lidvel_core PUBLIC
   Eigen3::Eigen Ceres::ceres ${OpenCV_LIBS} yaml-cpp spdlog::spdlog fmt::fmt
-  nlohmann_json::nlohmann_json TBB::tbb nanoflann::nanoflann Boost::boost)
+  nlohmann_json::nlohmann_json TBB::tbb nanoflann::nanoflann Boost::boost PkgConfig::ROS2IO)
 target_include_directories(lidvel_core PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_include_directories(lidvel_core PRIVATE ${PCL_INCLUDE_DIRS})
 set_source_files_properties(src/io/bag_reader.cpp src/io/result_bag.cpp PROPERTIES

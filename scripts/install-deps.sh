@@ -28,7 +28,17 @@ PACKAGES=(
   # classes), read result.bag back, decode/encode images for them
   python3-rosbag python3-genpy python3-genmsg python3-std-msgs python3-sensor-msgs python3-nav-msgs
   python3-geometry-msgs python3-tf2-msgs python3-visualization-msgs python3-opencv
+  # ROS 2 recordings (docs/bags.md): MCAP chunks (zstd, lz4), CRC32, rosbag2's SQLite3 storage
+  libzstd-dev liblz4-dev zlib1g-dev libsqlite3-dev
 )
+# tests: rosbag2 recordings are written, and result.mcap checked, with the MCAP project's and
+# Foxglove's TypeScript libraries (tests/node/package.json, exact versions in its lock file),
+# installed from the npm registry at set-up with Node.js (Debian's nodejs and npm when no node is
+# on the machine; a machine with NodeSource's nodejs already has npm).
+
+if ! command -v npm >/dev/null 2>&1; then
+  PACKAGES+=(nodejs npm)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -37,17 +47,23 @@ for p in "${PACKAGES[@]}"; do
   fi
 done
 
-if [ ${#missing[@]} -eq 0 ]; then
-  echo "install-deps: all ${#PACKAGES[@]} packages present"
-  exit 0
-fi
-
 if [ "$(id -u)" -ne 0 ]; then
   SUDO=sudo
 else
   SUDO=
 fi
-echo "install-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+else
+  echo "install-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# The tests' npm packages, once (npm ci installs exactly the lock file's versions).
+NODE_DIR="$(cd "$(dirname "$0")/.." && pwd)/tests/node"
+if [ ! -f "$NODE_DIR/node_modules/.package-lock.json" ] || [ "$NODE_DIR/package-lock.json" -nt "$NODE_DIR/node_modules/.package-lock.json" ]; then
+  echo "install-deps: npm ci in tests/node"
+  (cd "$NODE_DIR" && npm ci --no-audit --no-fund --loglevel=error)
+fi

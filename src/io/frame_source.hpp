@@ -77,7 +77,7 @@ class FrameSource {
   virtual const std::vector<odometry::ImuSample>* imu() const { return nullptr; }
 };
 
-// Bag inputs (io/bag_reader.cpp): which topics and frames to take.
+// Recording inputs (ROS 1 bags, ROS 2 recordings; io/recording_source.cpp): which topics and frames to take.
 struct BagOptions {
   std::string lidar_topic, image_topic, camera_info_topic, pose_topic, imu_topic;   // empty: by type
   std::string world_frame = "map";       // /tf poses: world_frame → base_frame
@@ -91,9 +91,13 @@ struct BagOptions {
   unsigned livox_tag_mask = 0;
 };
 
+// A recording `run` reads as a stream: .bag files (ROS 1), or a rosbag2 directory, .mcap or .db3
+// file (ROS 2, io/recording.hpp).
 bool IsBagPath(const std::string& path);
-// One stream of one or more bags of one split recording (any order). Reads the poses, extrinsics
-// and camera info up front and indexes the lidar and image messages by header stamp.
+bool IsRos1BagPath(const std::string& path);
+// One stream of one or more bags of one split recording (any order), or of one ROS 2 recording.
+// Reads the poses, extrinsics and camera info up front and indexes the lidar and image messages
+// by header stamp.
 std::unique_ptr<FrameSource> OpenBags(const std::vector<std::string>& bags, const BagOptions& options);
 // `lidvel info`: topics, types, counts, rates, span, and what `run` would take and why.
 std::string BagInfo(const std::vector<std::string>& bags, const BagOptions& options);
