@@ -144,10 +144,10 @@ def pointcloud2(header, pts, t0_ns, layout):
     return msg
 
 
-def main():
+def arg_parser(output_help="output .bag (with --split: NAME_0.bag and NAME_1.bag)"):
     ap = argparse.ArgumentParser()
     ap.add_argument("dataset")
-    ap.add_argument("bag", help="output .bag (with --split: NAME_0.bag and NAME_1.bag)")
+    ap.add_argument("bag", help=output_help)
     ap.add_argument("--epoch", type=int, default=1700000000, help="seconds added to every dataset time")
     ap.add_argument("--split", type=float, default=None, help="cut at this many seconds of record time")
     ap.add_argument("--lidar", default="custom")
@@ -162,8 +162,11 @@ def main():
     ap.add_argument("--tag-every", type=int, default=0,
                     help="Livox: flag every N-th point (from the first) as high-confidence spatial noise, tag 0x01")
     ap.add_argument("--compression", default="none", choices=["none", "bz2", "lz4"])
-    a = ap.parse_args()
+    return ap
 
+
+def messages(a):
+    """(record time ns, topic, message) in record order: /tf_static first, then the drive."""
     ds = a.dataset
     info, T_B_L, T_B_C, frames = read_dataset(ds)
     period = 1.0 / float(info["frame_rate_hz"])
@@ -293,6 +296,19 @@ def main():
         out.append(("/camera/camera_info", ci))
         return out
 
+    if not a.no_tf_static:
+        stamp = ns_time(first_record_ns)
+        tf = TFMessage(transforms=[transform_msg(stamp, "base_link", "livox_frame", T_B_L),
+                                   transform_msg(stamp, "base_link", "camera_optical", T_B_C)])
+        yield first_record_ns, "/tf_static", tf
+    for rec_ns, _, kind, i in events:
+        for topic, m in make(kind, i):
+            yield rec_ns, topic, m
+
+
+def main():
+    a = arg_parser().parse_args()
+    epoch_ns = a.epoch * 1000000000
     comp = {"none": rosbag.Compression.NONE, "bz2": rosbag.Compression.BZ2, "lz4": rosbag.Compression.LZ4}[a.compression]
     if a.split is None:
         paths = [a.bag]
@@ -301,15 +317,9 @@ def main():
         paths = [stem + "_0.bag", stem + "_1.bag"]
     bags = [rosbag.Bag(p, "w", compression=comp) for p in paths]
     try:
-        if not a.no_tf_static:
-            stamp = ns_time(first_record_ns)
-            tf = TFMessage(transforms=[transform_msg(stamp, "base_link", "livox_frame", T_B_L),
-                                       transform_msg(stamp, "base_link", "camera_optical", T_B_C)])
-            bags[0].write("/tf_static", tf, ns_time(first_record_ns))
-        for rec_ns, _, kind, i in events:
+        for rec_ns, topic, m in messages(a):
             b = bags[0] if a.split is None or rec_ns < epoch_ns + to_ns(a.split) else bags[1]
-            for topic, m in make(kind, i):
-                b.write(topic, m, ns_time(rec_ns))
+            b.write(topic, m, ns_time(rec_ns))
     finally:
         for b in bags:
             b.close()
