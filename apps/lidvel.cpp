@@ -116,9 +116,10 @@ struct RunArgs {
 };
 
 CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
-  auto* run = app.add_subcommand("run", "run the pipeline on a dataset directory, ROS 1 bags or a KITTI raw drive");
+  auto* run = app.add_subcommand("run", "run the pipeline on a dataset directory, ROS 1 bags, a ROS 2 recording or a KITTI raw drive");
   run->add_option("input", a.inputs,
-                  "dataset directory (SPEC §6), one or more .bag files of one recording (any order), or a KITTI raw *_sync drive")
+                  "dataset directory (SPEC §6), one or more .bag files of one recording (any order), a rosbag2 directory, .mcap or "
+                  ".db3 file (ROS 2), or a KITTI raw *_sync drive")
       ->required();
   run->add_option("-o,--output", a.out, "run output directory to write")->required();
   run->add_option("--config", a.config, "YAML file of options (see README; printed into run.json)");
@@ -135,7 +136,11 @@ CLI::App* AddRunCommand(CLI::App& app, RunArgs& a) {
   run->add_flag("--strict", a.settings.strict, "stop at the first bad frame instead of skipping it");
   run->add_flag("--overwrite", a.settings.overwrite, "replace an existing output directory");
   AddBagOptions(run, a.settings.bag);
-  run->add_flag("--no-result-bag", a.no_result_bag, "bag input: do not write OUT/result.bag");
+  run->add_flag("--no-result-bag", a.no_result_bag, "write no result recording (--output-format none)");
+  run->add_option("--output-format", a.settings.result_format,
+                  "result recording: auto (OUT/result.bag for ROS 1 bags, OUT/result.mcap for ROS 2 recordings, none otherwise), "
+                  "bag, mcap or none, for any input")
+      ->check(CLI::IsMember({"auto", "bag", "mcap", "none"}))->capture_default_str();
   run->add_option("--kitti-labels", a.settings.kitti.labels, "KITTI drive: tracking labels (label_02/NNNN.txt) for --detector file");
   return run;
 }
@@ -146,7 +151,7 @@ void RunCommand(RunArgs& ra, const CLI::App& run, bool quiet) {
   if (!ra.ego_source.empty())
     ra.options.ego.source = ra.ego_source == "odometry" ? ego::EgoOptions::Source::kOdometry : ego::EgoOptions::Source::kIns;
   ra.settings.progress = !quiet;
-  ra.settings.result_bag = !ra.no_result_bag;
+  if (ra.no_result_bag) ra.settings.result_format = "none";
   const io::RunSummary s = io::RunInput(ra.inputs, ra.out, ra.options, ra.settings);
   std::printf("run written to %s: %d frames processed, %d skipped, %.1f ms per frame\n", ra.out.c_str(), s.frames_processed,
               s.frames_skipped, s.mean_frame_ms);
@@ -193,8 +198,8 @@ int main(int argc, char** argv) {
 
   std::vector<std::string> info_bags;
   io::BagOptions info_options;
-  auto* info = app.add_subcommand("info", "what ROS 1 bags hold and which topics `run` would take");
-  info->add_option("bags", info_bags, ".bag files of one recording")->required();
+  auto* info = app.add_subcommand("info", "what a recording (ROS 1 bags, a ROS 2 rosbag2 / .mcap / .db3) holds and which topics `run` would take");
+  info->add_option("bags", info_bags, ".bag files of one recording, or one rosbag2 directory, .mcap or .db3 file")->required();
   AddBagOptions(info, info_options);
 
   std::string eval_dataset, eval_json;

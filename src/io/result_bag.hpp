@@ -1,15 +1,7 @@
 #pragma once
-// OUT/result.bag of a run on a bag (SPEC §9), for RViz and Foxglove. Topics (docs/bags.md):
-//   /lidvel/corrected       sensor_msgs/PointCloud2, frame map: x y z intensity t (float32, s since
-//                           the frame start) track (int32, −1 static): the corrected cloud
-//   /lidvel/ego_undistorted sensor_msgs/PointCloud2, frame map: x y z intensity t, ego motion only
-//   /lidvel/markers         visualization_msgs/MarkerArray: DELETEALL, then per track a box, a
-//                           velocity arrow (1 s of motion) and a text "id class speed"
-//   /lidvel/tracks          sensor_msgs/PointCloud2, frame map, one point per track: the tracks.csv
-//                           columns as float64 fields (see TrackFieldNames())
-//   /tf                     tf2_msgs/TFMessage map → base_link at each frame's reference time
-// Stamps are the frames' reference times (absolute, ns); the record time equals the stamp.
-// Written under a temporary name and renamed by Close(): never half a bag.
+// OUT/result.bag of a run on a ROS 1 bag (SPEC §9), for RViz and Foxglove: the topics of
+// io/result_messages.hpp in ROS 1 serialization. Written under a temporary name and renamed by
+// Close(): never half a bag.
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -18,10 +10,6 @@
 #include "pipeline/pipeline.hpp"
 
 namespace lidvel::io {
-
-// The per-track fields of /lidvel/tracks, in order; class_id: 0 car, 1 truck, 2 cyclist,
-// 3 pedestrian, −1 other.
-const std::vector<std::string>& TrackFieldNames();
 
 class Dataset;
 // `lidvel simulate --bag`: a dataset directory written as a car records it (docs/bags.md):

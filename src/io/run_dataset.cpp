@@ -17,6 +17,7 @@
 #include "io/kitti_raw.hpp"
 #include "io/published_layout.hpp"
 #include "io/result_bag.hpp"
+#include "io/result_mcap.hpp"
 #include "io/run_output.hpp"
 #include "odometry/lidar_odometry.hpp"
 #include "pipeline/pipeline.hpp"
@@ -135,7 +136,7 @@ std::unique_ptr<FrameSource> OpenSource(const std::vector<std::string>& inputs, 
   const bool bags = std::all_of(inputs.begin(), inputs.end(), [](const std::string& p) { return IsBagPath(p); });
   if (!bags && (inputs.size() > 1 || !fs::is_directory(inputs.front())))
     throw InputError(inputs.front(), "", "",
-                     fs::exists(inputs.front()) ? "not a dataset directory, a KITTI raw drive, the published layout or a .bag file (several inputs must all be .bag files)"
+                     fs::exists(inputs.front()) ? "not a dataset directory, a KITTI raw drive, the published layout, a .bag file (several inputs must all be .bag files) or a ROS 2 recording (rosbag2 directory, .mcap, .db3)"
                                                 : "does not exist");
   *dataset = nullptr;
   std::unique_ptr<FrameSource> source;
@@ -155,6 +156,31 @@ std::unique_ptr<FrameSource> OpenSource(const std::vector<std::string>& inputs, 
   *dataset = d.get();
   return d;
 }
+
+// OUT/result.bag or OUT/result.mcap (RunSettings::result_format).
+class ResultWriter {
+ public:
+  ResultWriter(const std::string& format, const std::vector<std::string>& inputs, const fs::path& dir, int64_t origin_ns) {
+    std::string f = format;
+    if (f == "auto") f = IsRos1BagPath(inputs.front()) ? "bag" : IsBagPath(inputs.front()) ? "mcap" : "none";
+    if (f == "bag") bag_ = std::make_unique<ResultBagWriter>(dir / "result.bag", origin_ns);
+    else if (f == "mcap") mcap_ = std::make_unique<ResultMcapWriter>(dir / "result.mcap", origin_ns);
+    else if (f != "none") throw std::invalid_argument("output format '" + format + "' (auto, bag, mcap, none)");
+  }
+  bool active() const { return bag_ || mcap_; }
+  void Write(const pipeline::FrameResult& r, const PointCloud& ego_world, const Iso3& T_W_B) {
+    if (bag_) bag_->Write(r, ego_world, T_W_B);
+    if (mcap_) mcap_->Write(r, ego_world, T_W_B);
+  }
+  void Close() {
+    if (bag_) bag_->Close();
+    if (mcap_) mcap_->Close();
+  }
+
+ private:
+  std::unique_ptr<ResultBagWriter> bag_;
+  std::unique_ptr<ResultMcapWriter> mcap_;
+};
 
 // What the frame loop gathers for run.json.
 struct RunRecord {
@@ -300,9 +326,7 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
   RunRecord rec;
   if (files.boxes_2d.unmatched_files > 0) rec.counters["detections_2d_files_without_frame"] = files.boxes_2d.unmatched_files;
   const bool needs_image = options.method == "fusion" || options.detector == "onnx" || options.detector_2d == "onnx";
-  std::unique_ptr<ResultBagWriter> result_bag;
-  if (bags && settings.result_bag)
-    result_bag = std::make_unique<ResultBagWriter>(staged.staging() / "result.bag", source->time_origin_ns());
+  ResultWriter result(settings.result_format, inputs, staged.staging(), source->time_origin_ns());
   const size_t n = settings.max_frames >= 0 ? std::min<size_t>(source->size(), settings.max_frames) : source->size();
   Progress progress("run " + options.method, n, settings.progress);
   for (size_t k = 0; k < n; ++k) {
@@ -329,7 +353,7 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
       rec.tracks += TracksCsvRows(r, source->time_origin_ns());
       WriteCorrectedCloud((staged.staging() / "clouds" / (FrameName(f.frame) + ".pcd")).string(), r, f.index);
       // The cloud before the object correction: ego-motion undistortion only (SPEC §3 step 1).
-      if (result_bag) result_bag->Write(r, ego::ToWorld(f.cloud, f.t0, f.t1, poses, rig.T_B_L, options.ego), poses.At(r.t_ref));
+      if (result.active()) result.Write(r, ego::ToWorld(f.cloud, f.t0, f.t1, poses, rig.T_B_L, options.ego), poses.At(r.t_ref));
       ++rec.summary.frames_processed;
     } catch (const InputError& e) {
       if (settings.strict) throw;
@@ -343,7 +367,7 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
     throw InputError(inputs.front(), "", "", fmt::format("no frame could be processed ({} skipped)", rec.summary.frames_skipped));
   WriteTextAtomic(staged.staging() / "tracks.csv", rec.tracks);
   WriteTextAtomic(staged.staging() / "ego.csv", ego_stream.Csv());
-  if (result_bag) result_bag->Close();
+  result.Close();
   WriteRunJson(staged.staging() / "run.json", inputs, bags, *source, dataset, options, settings, ego_stream.Json(), rec);
   staged.Commit();
   return rec.summary;

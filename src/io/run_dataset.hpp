@@ -22,7 +22,9 @@ struct RunSettings {
   std::string recorded_dataset;    // non-empty: the dataset path run.json records (a staged suite's final path)
   BagOptions bag;                  // bag inputs only
   KittiOptions kitti;              // KITTI raw drives only
-  bool result_bag = true;          // bag inputs: also write OUT/result.bag
+  // The result recording: auto = OUT/result.bag for a ROS 1 input, OUT/result.mcap for a ROS 2
+  // one, none otherwise; bag, mcap or none for any input.
+  std::string result_format = "auto";
 };
 
 struct RunSummary {
@@ -31,7 +33,8 @@ struct RunSummary {
   double mean_frame_ms = 0;
 };
 
-// INPUT: one dataset directory, or one or more .bag files (any order; one stream).
+// INPUT: one dataset directory, KITTI drive or published layout; one or more .bag files (any order;
+// one stream); or one ROS 2 recording (a rosbag2 directory, .mcap or .db3).
 RunSummary RunInput(const std::vector<std::string>& inputs, const std::filesystem::path& out,
                     const pipeline::PipelineOptions& options, const RunSettings& settings);
 RunSummary RunDataset(const std::filesystem::path& dataset, const std::filesystem::path& out,
