@@ -83,11 +83,13 @@ target_link_libraries(lidvel PRIVATE lidvel_core CLI11::CLI11)
 enable_testing()
 # Debian's interpreter (with python3-onnx) builds the tiny ONNX graphs of the onnx detector's tests.
 find_program(LIDVEL_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+# Node.js runs the MCAP project's and Foxglove's libraries (tests/node/) for the ROS 2 tests.
+find_program(LIDVEL_NODE node REQUIRED)
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
 add_executable(lidvel_tests ${TEST_SOURCES})
 target_link_libraries(lidvel_tests PRIVATE lidvel_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(lidvel_tests PRIVATE
-  LIDVEL_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LIDVEL_BINARY="$<TARGET_FILE:lidvel>" LIDVEL_PYTHON="${LIDVEL_PYTHON}")
+  LIDVEL_SOURCE_DIR="${CMAKE_SOURCE_DIR}" LIDVEL_BINARY="$<TARGET_FILE:lidvel>" LIDVEL_PYTHON="${LIDVEL_PYTHON}" LIDVEL_NODE="${LIDVEL_NODE}")
 add_dependencies(lidvel_tests lidvel)
 include(GoogleTest)
 gtest_discover_tests(lidvel_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

@@ -12,80 +12,14 @@
 #include <sstream>
 
 #include "io/run_output.hpp"
+#include "recording_util.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr long kEpoch_s = 1700000000;   // write_bag.py's default --epoch
-
-struct Result {
-  int code;
-  std::string output;
-};
-
-Result Shell(const std::string& cmd, const fs::path& log) {
-  const int rc = std::system((cmd + " > " + log.string() + " 2>&1").c_str());
-  return {WEXITSTATUS(rc), lidvel::test::ReadText(log)};
-}
-Result Lidvel(const std::string& args, const fs::path& log) { return Shell(std::string(LIDVEL_BINARY) + " -q " + args, log); }
-Result WriteBag(const fs::path& ds, const fs::path& bag, const std::string& args, const fs::path& log) {
-  return Shell(std::string(LIDVEL_PYTHON) + " " + lidvel::test::SourceDir() + "/tests/data/write_bag.py " + ds.string() + " " +
-                   bag.string() + " " + args,
-               log);
-}
-
-std::vector<std::vector<std::string>> CsvRows(const fs::path& p) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(lidvel::test::ReadText(p));
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ls(line);
-    std::string c;
-    while (std::getline(ls, c, ',')) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
-// "1700000000.123456789" minus the epoch, from the text: the digits a double could not hold at 1.7e9.
-double RelativeFromAbsolute(const std::string& t) {
-  const size_t dot = t.find('.');
-  return static_cast<double>(std::stol(t.substr(0, dot)) - kEpoch_s) + std::stod("0" + t.substr(dot));
-}
-
-// tracks.csv of a bag run against the dataset run's. The inputs are equal but for the point times'
-// representation: the dataset's float32 seconds since t0 (half an ulp at 0.1 s: 3.7e-9 s) against
-// the bag's integer ns (PointCloud2 layouts with absolute float64 times: 256 ns / 0.24 µs steps).
-// At ≤ 15 m/s that moves a point by ≤ 4 µm, far below the simulated range noise (2 cm); but the
-// estimators make discrete choices (RANSAC and IRLS inliers, KLT features) that such a change
-// can flip, and each flip moves an estimate within its own uncertainty. So: the same tracks in the
-// same frames at the same times, positions within half the range noise (1 cm), each velocity axis
-// within half its σ from the run's covariance (at least 2 mm/s, the printed digits' scale).
-void ExpectSameTracks(const fs::path& ds_run, const fs::path& bag_run, double tol_m = 0.01, double sigma_fraction = 0.5) {
-  const auto a = CsvRows(ds_run / "tracks.csv"), b = CsvRows(bag_run / "tracks.csv");
-  ASSERT_EQ(a.size(), b.size()) << "different number of track rows";
-  ASSERT_GT(a.size(), 5u) << "too few tracks to compare";
-  ASSERT_EQ(a[0], b[0]);
-  for (size_t i = 1; i < a.size(); ++i) {
-    SCOPED_TRACE("row " + std::to_string(i));
-    ASSERT_EQ(a[i].size(), b[i].size());
-    EXPECT_EQ(a[i][0], b[i][0]);   // frame
-    EXPECT_EQ(a[i][2], b[i][2]);   // track_id
-    EXPECT_EQ(a[i][3], b[i][3]);   // class
-    // t: absolute with nanosecond digits, the dataset's time plus the epoch.
-    EXPECT_EQ(b[i][1].size(), std::string("1700000000.000000000").size()) << b[i][1];
-    EXPECT_NEAR(RelativeFromAbsolute(b[i][1]), std::stod(a[i][1]), 1e-9) << b[i][1] << " vs " << a[i][1];
-    for (int c : {4, 5, 6}) EXPECT_NEAR(std::stod(a[i][c]), std::stod(b[i][c]), tol_m) << a[0][c];
-    const int var_column[3] = {14, 17, 19};   // cxx, cyy, czz
-    for (int k = 0; k < 3; ++k) {
-      const double tol_mps = std::max(2e-3, sigma_fraction * std::sqrt(std::stod(a[i][var_column[k]])));
-      EXPECT_NEAR(std::stod(a[i][11 + k]), std::stod(b[i][11 + k]), tol_mps) << a[0][11 + k];
-    }
-  }
-}
+using namespace lidvel::test;
 
 // How far a bag run's velocities are from the dataset run's, per axis in units of the dataset
 // run's σ (its covariance): the median and the largest over all rows and axes.
@@ -106,65 +40,50 @@ Difference VelocityDifference(const fs::path& ds_run, const fs::path& bag_run) {
   return {d[d.size() / 2], d.back()};
 }
 
-// One short simulated drive (a crossing car and an oncoming one, static clutter, a small camera)
-// and its dataset run, shared by the tests.
 class Bags : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    tmp_ = new lidvel::test::TempDir("bags");
-    lidvel::test::WriteText(
-        *tmp_ / "s.yaml",
-        "name: bagdrive\nseed: 5\nduration_s: 1.5\nframe_rate_hz: 10\n"
-        "camera: {width: 480, height: 180, fx: 306, fy: 305, cx: 257, cy: 91, noise_std: 2.0,\n"
-        "         mount: {xyz: [0.1, 0, 1.7], rpy_deg: [-90, 0, -90]}}\n"
-        "ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 6}\n"
-        "objects:\n"
-        "  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [22, -9, 0], yaw_deg: 90}, speed_mps: 8}\n"
-        "  - {id: 2, class: car, size: [4.6, 1.85, 1.5], start: {xyz: [40, 3.6, 0], yaw_deg: 180}, speed_mps: 9}\n"
-        "static: {random_boxes: 10, area: [-10, 60, -30, 30]}\n");
-    ASSERT_EQ(Lidvel("simulate " + (*tmp_ / "s.yaml").string() + " -o " + ds().string(), *tmp_ / "log").code, 0);
-    const Result r = Lidvel("run " + ds().string() + " -o " + ds_run().string() + " " + kRunArgs, *tmp_ / "log");
-    ASSERT_EQ(r.code, 0) << r.output;
+    drive_ = new RecordingDrive("bags");
+    ASSERT_TRUE(drive_->ok());
   }
   static void TearDownTestSuite() {
-    delete tmp_;
-    tmp_ = nullptr;
+    delete drive_;
+    drive_ = nullptr;
   }
-  static fs::path ds() { return *tmp_ / "ds"; }
-  static fs::path ds_run() { return *tmp_ / "ds_run"; }
-  // Fusion exercises the camera path; the cluster detector needs no ground truth (a bag has none).
-  static constexpr const char* kRunArgs = "--method fusion --detector cluster";
-  static lidvel::test::TempDir* tmp_;
+  static fs::path ds() { return drive_->ds(); }
+  static fs::path ds_run() { return drive_->ds_run(); }
+  static constexpr const char* kRunArgs = RecordingDrive::kRunArgs;
+  static RecordingDrive* drive_;
 };
-lidvel::test::TempDir* Bags::tmp_ = nullptr;
+RecordingDrive* Bags::drive_ = nullptr;
 
 TEST_F(Bags, LivoxDefinitionHashesToTheMd5TheReaderChecks) {
   // genpy generates the classes from src/io/livox_msg/*.msg and genmsg hashes the definition:
   // the MD5 every livox_ros_driver{,2} bag carries, and the constant bag_reader.cpp compares.
   for (const char* layout : {"custom", "custom2"}) {
-    const Result w = WriteBag(ds(), *tmp_ / "md5.bag", std::string("--lidar ") + layout + " --poses-until 0.3", *tmp_ / "log");
+    const Result w = WriteBag(ds(), *drive_ / "md5.bag", std::string("--lidar ") + layout + " --poses-until 0.3", *drive_ / "log");
     ASSERT_EQ(w.code, 0) << w.output;
     EXPECT_EQ(w.output.substr(0, 32), "e4d6829bdfe657cb6c21a746c86b21a6") << layout;
   }
 }
 
 TEST_F(Bags, RunOnBagGivesTheDatasetsTracksAndAResultBag) {
-  const fs::path bag = *tmp_ / "drive.bag", out = *tmp_ / "bag_run";
-  ASSERT_EQ(WriteBag(ds(), bag, "", *tmp_ / "log").code, 0);
-  const Result info = Lidvel("info " + bag.string(), *tmp_ / "log");
+  const fs::path bag = *drive_ / "drive.bag", out = *drive_ / "bag_run";
+  ASSERT_EQ(WriteBag(ds(), bag, "", *drive_ / "log").code, 0);
+  const Result info = Lidvel("info " + bag.string(), *drive_ / "log");
   ASSERT_EQ(info.code, 0) << info.output;
   for (const char* s : {"/livox/lidar", "livox_ros_driver/CustomMsg", "/ins/odometry", "/camera/image_raw", "/camera/camera_info",
                         "/tf_static", "run would take", "15 by header stamp"})
     EXPECT_NE(info.output.find(s), std::string::npos) << s << "\n" << info.output;
-  const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " " + kRunArgs, *tmp_ / "log");
+  const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " " + kRunArgs, *drive_ / "log");
   ASSERT_EQ(r.code, 0) << r.output;
   ExpectSameTracks(ds_run(), out);
   // Every output point maps back to its message: the same clouds, point for point.
   EXPECT_EQ(fs::file_size(ds_run() / "clouds" / "000007.pcd"), fs::file_size(out / "clouds" / "000007.pcd"));
   // result.bag: rosbag's own tools read it, and python3-rosbag finds one message per topic per frame.
-  EXPECT_EQ(Shell("rosbag info " + (out / "result.bag").string(), *tmp_ / "log").code, 0);
+  EXPECT_EQ(Shell("rosbag info " + (out / "result.bag").string(), *drive_ / "log").code, 0);
   const Result check = Shell(std::string(LIDVEL_PYTHON) + " " + lidvel::test::SourceDir() + "/tests/data/check_result_bag.py " +
-                                 (out / "result.bag").string(), *tmp_ / "log");
+                                 (out / "result.bag").string(), *drive_ / "log");
   ASSERT_EQ(check.code, 0) << check.output;
   const size_t rows = CsvRows(out / "tracks.csv").size() - 1;
   EXPECT_NE(check.output.find("frames 15 tracks " + std::to_string(rows)), std::string::npos) << check.output;
@@ -172,21 +91,21 @@ TEST_F(Bags, RunOnBagGivesTheDatasetsTracksAndAResultBag) {
 }
 
 TEST_F(Bags, SplitRecordingGivenInAnyOrderIsOneStream) {
-  const fs::path stem = *tmp_ / "split.bag", out = *tmp_ / "split_run";
+  const fs::path stem = *drive_ / "split.bag", out = *drive_ / "split_run";
   // Cut at 0.75 s of record time: a frame's poses and its image land in one file, the frame in the next.
-  ASSERT_EQ(WriteBag(ds(), stem, "--split 0.75 --compression lz4", *tmp_ / "log").code, 0);
-  const Result r = Lidvel("run " + (*tmp_ / "split_1.bag").string() + " " + (*tmp_ / "split_0.bag").string() + " -o " +
-                              out.string() + " " + kRunArgs, *tmp_ / "log");
+  ASSERT_EQ(WriteBag(ds(), stem, "--split 0.75 --compression lz4", *drive_ / "log").code, 0);
+  const Result r = Lidvel("run " + (*drive_ / "split_1.bag").string() + " " + (*drive_ / "split_0.bag").string() + " -o " +
+                              out.string() + " " + kRunArgs, *drive_ / "log");
   ASSERT_EQ(r.code, 0) << r.output;
   ExpectSameTracks(ds_run(), out);
 }
 
 TEST_F(Bags, LivoxTagFilterDropsFlaggedPointsAndIndexStillMapsBack) {
   // Every 7th point flagged as spatial noise (tag bits 0–1 = 01); --livox-tag-mask 0x03 drops them.
-  const fs::path bag = *tmp_ / "tags.bag", out = *tmp_ / "tags_run", all = *tmp_ / "tags_all_run";
-  ASSERT_EQ(WriteBag(ds(), bag, "--tag-every 7 --poses-until 0.45", *tmp_ / "log").code, 0);
-  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --livox-tag-mask 0x03 --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
-  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + all.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+  const fs::path bag = *drive_ / "tags.bag", out = *drive_ / "tags_run", all = *drive_ / "tags_all_run";
+  ASSERT_EQ(WriteBag(ds(), bag, "--tag-every 7 --poses-until 0.45", *drive_ / "log").code, 0);
+  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --livox-tag-mask 0x03 --no-result-bag " + kRunArgs, *drive_ / "log").code, 0);
+  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + all.string() + " --no-result-bag " + kRunArgs, *drive_ / "log").code, 0);
   const auto kept = lidvel::io::ReadCorrectedCloud((out / "clouds" / "000002.pcd").string());
   const auto every = lidvel::io::ReadCorrectedCloud((all / "clouds" / "000002.pcd").string());
   const size_t n = every.index.size();
@@ -202,9 +121,9 @@ TEST_F(Bags, PosesAsPoseStampedOrTf) {
   // The INS as geometry_msgs/PoseStamped, or as /tf map → base_link (beside /tf_static's extrinsics).
   for (const char* poses : {"posestamped", "tf"}) {
     SCOPED_TRACE(poses);
-    const fs::path bag = *tmp_ / (std::string(poses) + ".bag"), out = *tmp_ / (std::string(poses) + "_run");
-    ASSERT_EQ(WriteBag(ds(), bag, std::string("--poses ") + poses, *tmp_ / "log").code, 0);
-    const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log");
+    const fs::path bag = *drive_ / (std::string(poses) + ".bag"), out = *drive_ / (std::string(poses) + "_run");
+    ASSERT_EQ(WriteBag(ds(), bag, std::string("--poses ") + poses, *drive_ / "log").code, 0);
+    const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *drive_ / "log");
     ASSERT_EQ(r.code, 0) << r.output;
     ExpectSameTracks(ds_run(), out);
   }
@@ -214,9 +133,9 @@ TEST_F(Bags, PointCloud2LayoutsAndCompressedImages) {
   // Each driver's time field; png is lossless, so the same tolerance holds.
   for (const char* layout : {"pc2_livox2", "pc2_offset", "pc2_ouster", "pc2_velodyne", "pc2_hesai"}) {
     SCOPED_TRACE(layout);
-    const fs::path bag = *tmp_ / (std::string(layout) + ".bag"), out = *tmp_ / (std::string(layout) + "_run");
-    ASSERT_EQ(WriteBag(ds(), bag, std::string("--lidar ") + layout + " --image png", *tmp_ / "log").code, 0);
-    const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log");
+    const fs::path bag = *drive_ / (std::string(layout) + ".bag"), out = *drive_ / (std::string(layout) + "_run");
+    ASSERT_EQ(WriteBag(ds(), bag, std::string("--lidar ") + layout + " --image png", *drive_ / "log").code, 0);
+    const Result r = Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *drive_ / "log");
     ASSERT_EQ(r.code, 0) << r.output;
     const std::string name(layout);
     if (name == "pc2_livox2" || name == "pc2_hesai") {
@@ -240,9 +159,9 @@ TEST_F(Bags, JpegImagesAndPlumbBobDistortion) {
   // which moves the camera's velocity within its own uncertainty: the median difference below
   // 0.25 σ, the largest below 2 σ, and the same number of track rows.
   {
-    const fs::path bag = *tmp_ / "jpeg.bag", out = *tmp_ / "jpeg_run";
-    ASSERT_EQ(WriteBag(ds(), bag, "--image jpeg", *tmp_ / "log").code, 0);
-    ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+    const fs::path bag = *drive_ / "jpeg.bag", out = *drive_ / "jpeg_run";
+    ASSERT_EQ(WriteBag(ds(), bag, "--image jpeg", *drive_ / "log").code, 0);
+    ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *drive_ / "log").code, 0);
     EXPECT_EQ(CsvRows(ds_run() / "tracks.csv").size(), CsvRows(out / "tracks.csv").size());
     const Difference d = VelocityDifference(ds_run(), out);
     EXPECT_LT(d.median_sigma, 0.25);
@@ -252,12 +171,12 @@ TEST_F(Bags, JpegImagesAndPlumbBobDistortion) {
   // the images and the camera info. lidvel undistorts the images; that leaves the two bilinear
   // resamplings (distort, undistort), a blur of a fraction of a pixel, so the same statistical
   // bounds hold. Ignoring the distortion (--calib D: zeros) must be clearly worse.
-  const fs::path bag = *tmp_ / "distorted.bag", out = *tmp_ / "distorted_run", ignored = *tmp_ / "ignored_run";
-  ASSERT_EQ(WriteBag(ds(), bag, "--distort -0.2", *tmp_ / "log").code, 0);
-  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
-  lidvel::test::WriteText(*tmp_ / "nodistortion.yaml", "D: [0, 0, 0, 0, 0]\n");
-  ASSERT_EQ(Lidvel("run " + bag.string() + " --calib " + (*tmp_ / "nodistortion.yaml").string() + " -o " + ignored.string() +
-                       " --no-result-bag " + kRunArgs, *tmp_ / "log").code, 0);
+  const fs::path bag = *drive_ / "distorted.bag", out = *drive_ / "distorted_run", ignored = *drive_ / "ignored_run";
+  ASSERT_EQ(WriteBag(ds(), bag, "--distort -0.2", *drive_ / "log").code, 0);
+  ASSERT_EQ(Lidvel("run " + bag.string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *drive_ / "log").code, 0);
+  lidvel::test::WriteText(*drive_ / "nodistortion.yaml", "D: [0, 0, 0, 0, 0]\n");
+  ASSERT_EQ(Lidvel("run " + bag.string() + " --calib " + (*drive_ / "nodistortion.yaml").string() + " -o " + ignored.string() +
+                       " --no-result-bag " + kRunArgs, *drive_ / "log").code, 0);
   EXPECT_NE(lidvel::test::ReadText(out / "run.json").find("undistorted (plumb_bob)"), std::string::npos);
   const Difference undistorted = VelocityDifference(ds_run(), out), ignored_d = VelocityDifference(ds_run(), ignored);
   std::printf("velocity difference / sigma: undistorted median %.3f max %.3f; ignored median %.3f max %.3f\n",
@@ -269,18 +188,18 @@ TEST_F(Bags, JpegImagesAndPlumbBobDistortion) {
 
 TEST_F(Bags, SimulateBagIsALivoxRecordingOtherToolsRead) {
   // The same scenario and seed simulate the same dataset; its drive.bag must give its tracks.
-  const fs::path ds2 = *tmp_ / "ds2", out = *tmp_ / "sim_bag_run";
-  ASSERT_EQ(Lidvel("simulate " + (*tmp_ / "s.yaml").string() + " -o " + ds2.string() + " --bag", *tmp_ / "log").code, 0);
+  const fs::path ds2 = *drive_ / "ds2", out = *drive_ / "sim_bag_run";
+  ASSERT_EQ(Lidvel("simulate " + (*drive_ / "s.yaml").string() + " -o " + ds2.string() + " --bag", *drive_ / "log").code, 0);
   ASSERT_TRUE(fs::exists(ds2 / "drive.bag"));
   // python3-rosbag decodes every Livox message from the definition lidvel recorded with it
   // (genpy builds the class from the connection header and checks it against the MD5).
   const Result py = Shell(std::string(LIDVEL_PYTHON) + " -c \"import rosbag, sys; b = rosbag.Bag(sys.argv[1]); "
                               "m = [x for _, x, _ in b.read_messages(topics=['/livox/lidar'])]; "
                               "print(len(m), m[0]._md5sum, m[0].point_num == len(m[0].points))\" " + (ds2 / "drive.bag").string(),
-                          *tmp_ / "log");
+                          *drive_ / "log");
   ASSERT_EQ(py.code, 0) << py.output;
   EXPECT_NE(py.output.find("15 e4d6829bdfe657cb6c21a746c86b21a6 True"), std::string::npos) << py.output;
-  const Result r = Lidvel("run " + (ds2 / "drive.bag").string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *tmp_ / "log");
+  const Result r = Lidvel("run " + (ds2 / "drive.bag").string() + " -o " + out.string() + " --no-result-bag " + kRunArgs, *drive_ / "log");
   ASSERT_EQ(r.code, 0) << r.output;
   ExpectSameTracks(ds_run(), out);
 }
@@ -290,15 +209,15 @@ TEST_F(Bags, WithoutPosesTheOdometryRunsWithTheLivoxImuInG) {
   // acceleration in g. `run` uses the lidar odometry with the IMU's rotation; the dataset run with
   // --ego odometry and imu.csv is the reference: the same samples (rotated to the body frame and
   // back to m/s²) must give the same ego poses within the bag's time representation (≤ 1 mm).
-  const fs::path bag = *tmp_ / "noins.bag", run = *tmp_ / "noins_run", ref = *tmp_ / "noins_ref";
-  ASSERT_EQ(WriteBag(ds(), bag, "--poses none --imu g", *tmp_ / "log").code, 0);
-  const Result info = Lidvel("info " + bag.string(), *tmp_ / "log");
+  const fs::path bag = *drive_ / "noins.bag", run = *drive_ / "noins_run", ref = *drive_ / "noins_ref";
+  ASSERT_EQ(WriteBag(ds(), bag, "--poses none --imu g", *drive_ / "log").code, 0);
+  const Result info = Lidvel("info " + bag.string(), *drive_ / "log");
   ASSERT_EQ(info.code, 0) << info.output;
   EXPECT_NE(info.output.find("/livox/imu (sensor_msgs/Imu)"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("lidar odometry"), std::string::npos) << info.output;
-  Result r = Lidvel("run " + bag.string() + " -o " + run.string() + " --method lidar --detector cluster --no-result-bag", *tmp_ / "log");
+  Result r = Lidvel("run " + bag.string() + " -o " + run.string() + " --method lidar --detector cluster --no-result-bag", *drive_ / "log");
   ASSERT_EQ(r.code, 0) << r.output;
-  r = Lidvel("run " + ds().string() + " -o " + ref.string() + " --method lidar --detector cluster --ego odometry", *tmp_ / "log");
+  r = Lidvel("run " + ds().string() + " -o " + ref.string() + " --method lidar --detector cluster --ego odometry", *drive_ / "log");
   ASSERT_EQ(r.code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(lidvel::test::ReadText(run / "run.json"));
   EXPECT_EQ(j["ego"]["source"], "odometry");
@@ -314,11 +233,11 @@ TEST_F(Bags, WithoutPosesTheOdometryRunsWithTheLivoxImuInG) {
 }
 
 TEST_F(Bags, BadBagsNameTopicMessageAndFieldAndWriteNothing) {
-  const fs::path good = *tmp_ / "good.bag";
-  ASSERT_EQ(WriteBag(ds(), good, "", *tmp_ / "log").code, 0);
+  const fs::path good = *drive_ / "good.bag";
+  ASSERT_EQ(WriteBag(ds(), good, "", *drive_ / "log").code, 0);
   auto expect_error = [&](const std::string& args, const std::vector<std::string>& words) {
-    const fs::path out = *tmp_ / "bad_run";
-    const Result r = Lidvel("run " + args + " -o " + out.string() + " " + kRunArgs, *tmp_ / "log");
+    const fs::path out = *drive_ / "bad_run";
+    const Result r = Lidvel("run " + args + " -o " + out.string() + " " + kRunArgs, *drive_ / "log");
     EXPECT_NE(r.code, 0) << args;
     for (const auto& w : words) EXPECT_NE(r.output.find(w), std::string::npos) << w << "\n" << r.output;
     EXPECT_FALSE(fs::exists(out));
@@ -326,15 +245,15 @@ TEST_F(Bags, BadBagsNameTopicMessageAndFieldAndWriteNothing) {
   };
   // Truncated (the index at the end is lost).
   std::string bytes = lidvel::test::ReadText(good);
-  lidvel::test::WriteText(*tmp_ / "truncated.bag", bytes.substr(0, bytes.size() * 6 / 10));
-  expect_error((*tmp_ / "truncated.bag").string(), {"truncated.bag", "truncated", "rosbag reindex"});
+  lidvel::test::WriteText(*drive_ / "truncated.bag", bytes.substr(0, bytes.size() * 6 / 10));
+  expect_error((*drive_ / "truncated.bag").string(), {"truncated.bag", "truncated", "rosbag reindex"});
   // Unindexed: a recording killed before it wrote its index leaves index_pos 0 in the bag header.
   {
     const size_t at = bytes.find("index_pos=");
     ASSERT_NE(at, std::string::npos);
     for (size_t k = 0; k < 8; ++k) bytes[at + 10 + k] = '\0';
-    lidvel::test::WriteText(*tmp_ / "unindexed.bag", bytes);
-    expect_error((*tmp_ / "unindexed.bag").string(), {"unindexed.bag", "no index", "rosbag reindex"});
+    lidvel::test::WriteText(*drive_ / "unindexed.bag", bytes);
+    expect_error((*drive_ / "unindexed.bag").string(), {"unindexed.bag", "no index", "rosbag reindex"});
   }
   // Lengths and offsets rosbag_storage would trust (fuzz/fuzz_bag found each): the bag header
   // record claiming a 3 GB header, and an index entry pointing into the middle of a message.
@@ -342,8 +261,8 @@ TEST_F(Bags, BadBagsNameTopicMessageAndFieldAndWriteNothing) {
     std::string b = lidvel::test::ReadText(good);
     const uint32_t huge = 3000000000u;
     std::memcpy(b.data() + 13, &huge, 4);
-    lidvel::test::WriteText(*tmp_ / "huge_header.bag", b);
-    expect_error((*tmp_ / "huge_header.bag").string(), {"huge_header.bag", "byte 13", "header_len", "beyond the end of the file"});
+    lidvel::test::WriteText(*drive_ / "huge_header.bag", b);
+    expect_error((*drive_ / "huge_header.bag").string(), {"huge_header.bag", "byte 13", "header_len", "beyond the end of the file"});
     b = lidvel::test::ReadText(good);
     // The first index record (op=0x04) after a chunk: its first entry's offset (time u64, then offset u32).
     const size_t op = b.find(std::string("op=\x04", 4));
@@ -363,35 +282,35 @@ TEST_F(Bags, BadBagsNameTopicMessageAndFieldAndWriteNothing) {
     std::memcpy(&offset, b.data() + data + 8, 4);
     offset += 3;
     std::memcpy(b.data() + data + 8, &offset, 4);
-    lidvel::test::WriteText(*tmp_ / "bad_offset.bag", b);
-    expect_error((*tmp_ / "bad_offset.bag").string(), {"bad_offset.bag", "offset", "points at no record"});
+    lidvel::test::WriteText(*drive_ / "bad_offset.bag", b);
+    expect_error((*drive_ / "bad_offset.bag").string(), {"bad_offset.bag", "offset", "points at no record"});
   }
   // A topic of the wrong type named as the lidar.
   expect_error(good.string() + " --lidar-topic /camera/image_raw", {"/camera/image_raw", "sensor_msgs/Image", "lidar"});
   // A PointCloud2 without a time field: the first message is named with the fields found.
   {
-    const fs::path b = *tmp_ / "notime.bag";
-    ASSERT_EQ(WriteBag(ds(), b, "--lidar pc2_notime", *tmp_ / "log").code, 0);
+    const fs::path b = *drive_ / "notime.bag";
+    ASSERT_EQ(WriteBag(ds(), b, "--lidar pc2_notime", *drive_ / "log").code, 0);
     expect_error(b.string(), {"notime.bag", "topic /livox/lidar message 0", "no per-point time field", "x:float32", "ring:uint16"});
   }
   // No /tf_static: the missing extrinsic and how to supply it.
   {
-    const fs::path b = *tmp_ / "notf.bag";
-    ASSERT_EQ(WriteBag(ds(), b, "--no-tf-static", *tmp_ / "log").code, 0);
+    const fs::path b = *drive_ / "notf.bag";
+    ASSERT_EQ(WriteBag(ds(), b, "--no-tf-static", *drive_ / "log").code, 0);
     expect_error(b.string(), {"T_B_L", "livox_frame", "--calib"});
     // … which --calib then supplies.
-    lidvel::test::WriteText(*tmp_ / "calib.yaml",
+    lidvel::test::WriteText(*drive_ / "calib.yaml",
                             "T_B_L: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1.8, 0, 0, 0, 1]\n"
                             "T_B_C: [0, 0, 1, 0.1, -1, 0, 0, 0, 0, -1, 0, 1.7, 0, 0, 0, 1]\n");
-    const Result r = Lidvel("run " + b.string() + " --calib " + (*tmp_ / "calib.yaml").string() + " -o " + (*tmp_ / "calib_run").string() +
-                                " " + kRunArgs, *tmp_ / "log");
+    const Result r = Lidvel("run " + b.string() + " --calib " + (*drive_ / "calib.yaml").string() + " -o " + (*drive_ / "calib_run").string() +
+                                " " + kRunArgs, *drive_ / "log");
     EXPECT_EQ(r.code, 0) << r.output;
   }
   // Poses that stop before the lidar: the frames they do not cover are skipped, counted, listed.
   {
-    const fs::path b = *tmp_ / "shortposes.bag", out = *tmp_ / "shortposes_run";
-    ASSERT_EQ(WriteBag(ds(), b, "--poses-until 0.95", *tmp_ / "log").code, 0);
-    const Result r = Lidvel("run " + b.string() + " -o " + out.string() + " " + kRunArgs, *tmp_ / "log");
+    const fs::path b = *drive_ / "shortposes.bag", out = *drive_ / "shortposes_run";
+    ASSERT_EQ(WriteBag(ds(), b, "--poses-until 0.95", *drive_ / "log").code, 0);
+    const Result r = Lidvel("run " + b.string() + " -o " + out.string() + " " + kRunArgs, *drive_ / "log");
     ASSERT_EQ(r.code, 0) << r.output;
     const std::string json = lidvel::test::ReadText(out / "run.json");
     EXPECT_NE(json.find("\"skipped\": 6"), std::string::npos) << json.substr(0, 2000);
@@ -402,8 +321,8 @@ TEST_F(Bags, BadBagsNameTopicMessageAndFieldAndWriteNothing) {
   }
   // An image encoding lidvel does not read: the frames are skipped with the encoding named.
   {
-    const fs::path b = *tmp_ / "yuv.bag", out = *tmp_ / "yuv_run";
-    ASSERT_EQ(WriteBag(ds(), b, "--image yuv422", *tmp_ / "log").code, 0);
+    const fs::path b = *drive_ / "yuv.bag", out = *drive_ / "yuv_run";
+    ASSERT_EQ(WriteBag(ds(), b, "--image yuv422", *drive_ / "log").code, 0);
     expect_error(b.string() + " --strict", {"yuv.bag", "topic /camera/image_raw message 0", "encoding", "yuv422"});
   }
 }

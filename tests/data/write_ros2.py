@@ -67,6 +67,7 @@ def main():
     ap.add_argument("--mcap-compression", default="zstd", choices=["zstd", "lz4", "none"])
     ap.add_argument("--chunk-size", type=int, default=1 << 20, help="MCAP chunk size in bytes")
     ap.add_argument("--single-file", action="store_true", help="write one .mcap file, no rosbag2 directory")
+    ap.add_argument("--bad-schema", default="", help="bad input: this topic's MCAP schema gains a field its messages lack")
     a = ap.parse_args()
     out = a.bag
     epoch_ns = a.epoch * 1000000000
@@ -94,6 +95,8 @@ def main():
     cdr_out = out.rstrip("/") + ".cdr.jsonl" if a.storage == "sqlite3" else ""
     cmd = ["node", os.path.join(NODE_DIR, "write_mcap.mjs"), jsonl, "--compression", a.mcap_compression,
            "--chunk-size", str(a.chunk_size)]
+    if a.bad_schema:
+        cmd += ["--bad-schema", a.bad_schema]
     cmd += ["--cdr-out", cdr_out] if cdr_out else ["--out"] + files
     subprocess.run(cmd, check=True)
     os.remove(jsonl)

@@ -2,7 +2,8 @@
 // @foxglove/rosmsg2-serialization, into MCAP files with @mcap/core (chunked, compressed with zstd
 // from @foxglove/wasm-zstd or lz4 frames from lz4js), or, with --cdr-out, the CDR blobs as JSON
 // lines for an SQLite3 writer.
-//   node write_mcap.mjs IN.jsonl [--compression zstd|lz4|none] [--chunk-size N] (--out F0.mcap [F1.mcap] | --cdr-out F)
+//   node write_mcap.mjs IN.jsonl [--compression zstd|lz4|none] [--chunk-size N] [--bad-schema TOPIC]
+//                      (--out F0.mcap [F1.mcap] | --cdr-out F)
 import fs from "node:fs";
 import readline from "node:readline";
 import { McapWriter } from "@mcap/core";
@@ -14,11 +15,12 @@ import { SchemaText } from "./ros2_msgs.mjs";
 
 const args = process.argv.slice(2);
 const input = args[0];
-let compression = "zstd", chunkSize = 1 << 20, outs = [], cdrOut = "";
+let compression = "zstd", chunkSize = 1 << 20, outs = [], cdrOut = "", badSchema = "";
 for (let i = 1; i < args.length; ++i) {
   if (args[i] === "--compression") compression = args[++i];
   else if (args[i] === "--chunk-size") chunkSize = Number(args[++i]);
   else if (args[i] === "--cdr-out") cdrOut = args[++i];
+  else if (args[i] === "--bad-schema") badSchema = args[++i];
   else if (args[i] === "--out") while (i + 1 < args.length && !args[i + 1].startsWith("--")) outs.push(args[++i]);
 }
 
@@ -81,7 +83,9 @@ for await (const line of lines) {
   }
   const f = writers[r.file];
   if (!f.channels.has(r.topic)) {
-    const schemaId = await f.writer.registerSchema({ name: r.type, encoding: "ros2msg", data: new TextEncoder().encode(SchemaText(r.type)) });
+    // --bad-schema TOPIC (bad input): that channel's schema gains a field its messages do not have.
+    const text = (r.topic === badSchema ? "uint32 extra\n" : "") + SchemaText(r.type);
+    const schemaId = await f.writer.registerSchema({ name: r.type, encoding: "ros2msg", data: new TextEncoder().encode(text) });
     const id = await f.writer.registerChannel({ topic: r.topic, schemaId, messageEncoding: "cdr",
                                                 metadata: new Map([["offered_qos_profiles", r.qos]]) });
     f.channels.set(r.topic, id);
