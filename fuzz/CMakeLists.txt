@@ -46,7 +46,19 @@ endforeach()
 # own code is not instrumented (a system library): findings inside it show as crashes all the same.
 include(${ROOT}/cmake/ros_bag.cmake)
 find_package(Boost REQUIRED)
+# The recording readers both targets share: the frame stream over any recording, the message
+# decoders, the ROS 2 reader (MCAP, SQLite3) and its libraries.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ROS2IO REQUIRED IMPORTED_TARGET libzstd liblz4 sqlite3 zlib)
+add_library(fuzz_recording STATIC ${ROOT}/src/io/recording_source.cpp ${ROOT}/src/io/ros_messages.cpp ${ROOT}/src/io/ros2_reader.cpp
+  ${ROOT}/src/io/mcap.cpp)
+target_compile_options(fuzz_recording PRIVATE -fsanitize=fuzzer-no-link)
+target_compile_definitions(fuzz_recording PRIVATE LIDVEL_VERSION="fuzz")
+target_link_libraries(fuzz_recording PUBLIC fuzz_core PkgConfig::ROS2IO)
+add_executable(fuzz_mcap fuzz_mcap.cpp ${ROOT}/src/io/bag_reader.cpp)
+target_compile_options(fuzz_mcap PRIVATE -fsanitize=fuzzer)
+target_link_libraries(fuzz_mcap PRIVATE fuzz_recording -fsanitize=fuzzer ${SAN} ${ROS_BAG_LIBRARIES} Boost::boost)
 add_executable(fuzz_bag fuzz_bag.cpp ${ROOT}/src/io/bag_reader.cpp)
 set_source_files_properties(${ROOT}/src/io/bag_reader.cpp PROPERTIES INCLUDE_DIRECTORIES "${LIDVEL_ROSBAG_EXTRA_INCLUDES}" COMPILE_OPTIONS "-std=gnu++17")
 target_compile_options(fuzz_bag PRIVATE -fsanitize=fuzzer)
-target_link_libraries(fuzz_bag PRIVATE fuzz_core -fsanitize=fuzzer ${SAN} ${ROS_BAG_LIBRARIES} Boost::boost)
+target_link_libraries(fuzz_bag PRIVATE fuzz_recording -fsanitize=fuzzer ${SAN} ${ROS_BAG_LIBRARIES} Boost::boost)

@@ -6,7 +6,7 @@ set -euo pipefail
 BUILD=${1:?build dir}
 SECONDS_EACH=${2:-20}
 HERE=$(cd "$(dirname "$0")" && pwd)
-TARGETS=${FUZZ_TARGETS:-"pcd csv scenario dataset config detections kitti bag"}
+TARGETS=${FUZZ_TARGETS:-"pcd csv scenario dataset config detections kitti bag mcap"}
 status=0
 for t in $TARGETS; do
   mkdir -p "$BUILD/corpus/$t" "$BUILD/artifacts/$t"
