@@ -1,6 +1,6 @@
 // Every input a fuzz target (fuzz/) found a problem with, replayed through the same reader: the
 // outcome must be a value or an InputError, nothing else. Files in tests/data/fuzz_regressions/
-// are named by their target: config_*, pcd_*, csv_*, scenario_*, dataset_*, detections_*, kitti_*
+// are named by their target: config_*, pcd_*, csv_*, scenario_*, dataset_*, detections_*, kitti_*, mcap_*
 // (csv_, detections_ and kitti_ keep the fuzz input's first byte, which picks the reader).
 #include <gtest/gtest.h>
 
@@ -10,6 +10,7 @@
 #include "io/csv.hpp"
 #include "io/dataset.hpp"
 #include "io/detections_yaml.hpp"
+#include "io/frame_source.hpp"
 #include "io/kitti_raw.hpp"
 #include "io/published_layout.hpp"
 #include "io/options_file.hpp"
@@ -59,6 +60,17 @@ void Replay(const fs::path& file, const fs::path& scratch) {
       case 2: io::ParseKittiTrackingLabels(text, name, Iso3::Identity()); break;
       case 3: io::KittiCalib(rest("calib.txt")).RigidRT("R", "T"); break;
       default: EXPECT_FALSE(io::ParseNameTime(text, &ns) && ns < 0) << name;
+    }
+  } else if (name.starts_with("mcap_")) {
+    // fuzz/fuzz_mcap: the ROS 2 reader on the file, the lidar as either topic of the seeds.
+    for (const char* lidar : {"/livox/lidar", "/points"}) {
+      io::BagOptions o;
+      o.lidar_topic = lidar;
+      try {
+        const auto src = io::OpenBags({file.string()}, o);
+        for (size_t k = 0; k < src->size(); ++k) src->Load(k, true);
+      } catch (const InputError&) {
+      }
     }
   } else {
     ADD_FAILURE() << name << ": no reader for this prefix";

@@ -76,6 +76,10 @@ TEST_F(Ros2, McapRecordingGivesTheDatasetsTracksAndAResultMcapFoxgloveReads) {
   ASSERT_EQ(check.code, 0) << check.output;
   const size_t rows = CsvRows(out / "tracks.csv").size() - 1;
   EXPECT_NE(check.output.find("frames 15 track_rows " + std::to_string(rows) + " "), std::string::npos) << check.output;
+  // The Foxglove layout in the repository shows topics this file has.
+  const auto layout = nlohmann::json::parse(ReadText(fs::path(SourceDir()) / "docs" / "foxglove_layout.json"));
+  for (const auto& [topic, config] : layout["configById"]["3D!lidvel"]["topics"].items())
+    EXPECT_NE(check.output.find(" " + topic + "="), std::string::npos) << topic;
 }
 
 TEST_F(Ros2, SqliteSplitRecordingWithJpegImagesAndTfPoses) {
@@ -89,6 +93,12 @@ TEST_F(Ros2, SqliteSplitRecordingWithJpegImagesAndTfPoses) {
   ASSERT_EQ(r.code, 0) << r.output;
   ExpectSameTracksAsTheRos1Bag(rec, "--image jpeg --poses tf", out);
   EXPECT_EQ(CheckMcap(out / "result.mcap", tmp("log")).code, 0);
+  // A recorder killed before it wrote metadata.yaml: the storage files alone, in split order.
+  fs::remove(rec / "metadata.yaml");
+  const fs::path again = tmp("db3_nometa_run");
+  const Result n = Lidvel("run " + rec.string() + " -o " + again.string() + " --no-result-bag " + kRunArgs, tmp("log"));
+  ASSERT_EQ(n.code, 0) << n.output;
+  EXPECT_EQ(ReadText(again / "tracks.csv"), ReadText(out / "tracks.csv"));
 }
 
 TEST_F(Ros2, SingleMcapFilesLz4OrUncompressedWithPointCloud2AndTheImuWithoutPoses) {

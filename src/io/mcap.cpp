@@ -223,28 +223,44 @@ std::vector<uint8_t> Reader::Decompress(const ChunkRef& c, const std::string& wh
   std::vector<uint8_t> out;
   if (c.compression.empty()) {
     out = src;
-  } else if (c.compression == "zstd") {
-    out.resize(c.uncompressed);
-    const size_t r = ZSTD_decompress(out.data(), out.size(), src.data(), src.size());
-    if (ZSTD_isError(r)) throw InputError(path_, where, "records", std::string("zstd: ") + ZSTD_getErrorName(r));
-    out.resize(r);
-  } else if (c.compression == "lz4") {
-    out.resize(c.uncompressed);
-    LZ4F_dctx* ctx = nullptr;
-    if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) throw InputError(path_, where, "records", "lz4: no context");
-    size_t in_at = 0, out_at = 0, r = 1;
-    while (r != 0 && in_at < src.size()) {
-      size_t in_n = src.size() - in_at, out_n = out.size() - out_at;
-      r = LZ4F_decompress(ctx, out.data() + out_at, &out_n, src.data() + in_at, &in_n, nullptr);
-      if (LZ4F_isError(r)) {
-        LZ4F_freeDecompressionContext(ctx);
-        throw InputError(path_, where, "records", std::string("lz4: ") + LZ4F_getErrorName(r));
+  } else if (c.compression == "zstd" || c.compression == "lz4") {
+    // Streamed into a buffer that grows with what the data actually yields (up to the declared
+    // size): a corrupt uncompressed_size does not allocate its gigabytes (fuzz/fuzz_mcap).
+    const bool zstd = c.compression == "zstd";
+    ZSTD_DCtx* z = zstd ? ZSTD_createDCtx() : nullptr;
+    LZ4F_dctx* l = nullptr;
+    if (!zstd && LZ4F_isError(LZ4F_createDecompressionContext(&l, LZ4F_VERSION))) l = nullptr;
+    std::string error;
+    size_t in_at = 0, out_at = 0;
+    out.resize(static_cast<size_t>(std::min<uint64_t>(c.uncompressed, 1 << 20)));
+    for (bool done = false; !done && error.empty();) {
+      if (out_at == out.size()) {
+        if (out.size() >= c.uncompressed) {
+          if (in_at < src.size()) error = "more data than uncompressed_size";
+          break;
+        }
+        out.resize(static_cast<size_t>(std::min<uint64_t>(c.uncompressed, 2 * out.size())));
       }
-      in_at += in_n;
-      out_at += out_n;
-      if (in_n == 0 && out_n == 0) break;
+      size_t before_in = in_at, before_out = out_at, r = 0;
+      if (zstd) {
+        ZSTD_inBuffer in{src.data(), src.size(), in_at};
+        ZSTD_outBuffer o{out.data(), out.size(), out_at};
+        r = ZSTD_decompressStream(z, &o, &in);
+        if (ZSTD_isError(r)) error = std::string("zstd: ") + ZSTD_getErrorName(r);
+        in_at = in.pos, out_at = o.pos;
+      } else if (l) {
+        size_t in_n = src.size() - in_at, out_n = out.size() - out_at;
+        r = LZ4F_decompress(l, out.data() + out_at, &out_n, src.data() + in_at, &in_n, nullptr);
+        if (LZ4F_isError(r)) error = std::string("lz4: ") + LZ4F_getErrorName(r);
+        in_at += in_n, out_at += out_n;
+      } else {
+        error = "lz4: no decompression context";
+      }
+      done = (r == 0 && in_at == src.size()) || (in_at == before_in && out_at == before_out && out_at < out.size());
     }
-    LZ4F_freeDecompressionContext(ctx);
+    if (z) ZSTD_freeDCtx(z);
+    if (l) LZ4F_freeDecompressionContext(l);
+    if (!error.empty()) throw InputError(path_, where, "records", error);
     out.resize(out_at);
   } else {
     throw InputError(path_, where, "compression", "'" + c.compression + "' is not a known chunk compression (zstd, lz4, or none)");

@@ -6,6 +6,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <cctype>
 #include <fmt/format.h>
 #include <map>
 #include <set>
@@ -23,6 +24,25 @@ namespace lidvel::io {
 namespace {
 
 bool EndsWith(const std::string& s, const std::string& e) { return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0; }
+bool StorageFile(const fs::path& p) { return EndsWith(p.string(), ".mcap") || EndsWith(p.string(), ".db3"); }
+
+// The storage files of a rosbag2 directory without metadata.yaml (a recorder killed before it
+// wrote it), in split order: by the number before the extension (NAME_2 before NAME_10).
+std::vector<std::string> StorageFilesInOrder(const std::string& dir) {
+  std::vector<std::pair<long, std::string>> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file() || !StorageFile(e.path())) continue;
+    const std::string stem = e.path().stem().string();
+    size_t digits = stem.size();
+    while (digits > 0 && std::isdigit(static_cast<unsigned char>(stem[digits - 1]))) --digits;
+    const long n = digits < stem.size() && stem.size() - digits < 10 ? std::stol(stem.substr(digits)) : -1;
+    files.emplace_back(n, e.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  std::vector<std::string> out;
+  for (const auto& [n, p] : files) out.push_back(p);
+  return out;
+}
 
 // The top-level field names lidvel reads each ROS 2 type with (io/ros_messages.cpp): a recording's
 // schema (MCAP's ros2msg text) that names other fields is a different definition.
@@ -130,8 +150,12 @@ class Db3File {
 class Ros2Recording : public Recording {
  public:
   explicit Ros2Recording(const std::string& path) : input_(path) {
-    if (fs::is_directory(path)) ReadMetadata(path);
-    else {
+    if (fs::is_directory(path) && fs::exists(fs::path(path) / "metadata.yaml")) {
+      ReadMetadata(path);
+    } else if (fs::is_directory(path)) {
+      paths_ = StorageFilesInOrder(path);
+      note_ = fmt::format("no metadata.yaml: its {} storage file(s) in split order", paths_.size());
+    } else {
       CheckRegularFile(path, "", "recording");
       paths_.push_back(path);
     }
@@ -147,7 +171,7 @@ class Ros2Recording : public Recording {
   const std::vector<std::string>& paths() const override { return paths_; }
   const std::map<std::string, TopicStat>& stats() const override { return stats_; }
   std::string Describe() const override {
-    std::string s = fs::is_directory(input_) ? fmt::format("rosbag2: {} ({} file(s))\n", input_, paths_.size()) : "";
+    std::string s = fs::is_directory(input_) ? fmt::format("rosbag2: {} ({} file(s){})\n", input_, paths_.size(), note_.empty() ? "" : "; " + note_) : "";
     for (const std::string& p : paths_)
       s += fmt::format("{}: {} ({:.1f} MB)\n", EndsWith(p, ".mcap") ? "mcap" : "sqlite3", p, static_cast<double>(fs::file_size(p)) / 1e6);
     return s;
@@ -257,7 +281,7 @@ class Ros2Recording : public Recording {
     }
   }
 
-  std::string input_;
+  std::string input_, note_;
   std::vector<std::string> paths_;
   std::map<std::string, TopicStat> stats_;
   std::map<std::string, std::vector<size_t>> by_topic_;
@@ -273,6 +297,13 @@ bool IsRos2Path(const std::string& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) {
     const fs::path meta = fs::path(path) / "metadata.yaml";
+    if (!fs::exists(meta, ec)) {
+      // A recording without its metadata: storage files and nothing a dataset or drive has.
+      if (fs::exists(fs::path(path) / "dataset.yaml", ec)) return false;
+      for (const auto& e : fs::directory_iterator(path, ec))
+        if (e.is_regular_file() && StorageFile(e.path())) return true;
+      return false;
+    }
     if (!fs::is_regular_file(meta, ec)) return false;
     std::ifstream in(meta);
     std::string head(4096, '\0');
