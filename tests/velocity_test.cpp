@@ -309,3 +309,99 @@ TEST(PlanarEstimator, ACellAcrossTwoSurfacesIsSplitNotReadAsMotion) {
   EXPECT_GT(med_ratio_only, 0.05) << "the steps read as motion";
   EXPECT_LT(med_thin, 0.01);
 }
+
+// ---------------------------------------------------------------------------------------------
+// The yaw rate (lidar.yaw_rate): the planar cost with ω about the vertical through the centre.
+
+LidarVelocityOptions WithYawRate() {
+  LidarVelocityOptions o;
+  o.yaw_rate = true;
+  o.covariance_inflation = 1.0;   // the model's own covariance
+  o.normal_sigma_rad = 0.0;       // flat faces: no normal model error
+  return o;
+}
+
+TEST(YawRate, ARotatingBoxGivesItsExactYawRateAndCentreVelocity) {
+  // Noise-free returns of a box turning at 0.5 rad/s (29°/s, a junction) about its centre while
+  // the centre moves at (8, 3, 0): over the 0.1 s frame its far corner moves 12 cm off a pure
+  // translation. The rigid correction c + R(−ωΔt)(P − c − Δt v) makes the cloud exactly crisp
+  // at the true (v, ω), so the estimate is the truth up to the patches' linearisation.
+  const Vec3 v(8, 3, 0);
+  const double omega = 0.5;
+  const auto obj = sim::MakeSyntheticObject(1500, v, 4, 0.0, 0.1, omega);
+  const LidarVelocity r = EstimateLidarVelocity(obj.points, obj.dt, WithYawRate(), Vec3(7, 2.5, 0), obj.centre);
+  ASSERT_TRUE(r.valid) << r.reason;
+  ASSERT_TRUE(r.yaw_rate_valid);
+  EXPECT_NEAR(r.yaw_rate, omega, 0.005);
+  EXPECT_LT((r.v - v).norm(), 0.02) << r.v.transpose();
+  // Without ω the translation-only cost cannot make it crisp: the far corner's lever arm (2.4 m)
+  // reads part of the rotation as a velocity of the centre.
+  LidarVelocityOptions plain = WithYawRate();
+  plain.yaw_rate = false;
+  const LidarVelocity t = EstimateLidarVelocity(obj.points, obj.dt, plain, Vec3(7, 2.5, 0));
+  ASSERT_TRUE(t.valid);
+  EXPECT_GT((t.v - v).norm(), 10 * (r.v - v).norm()) << t.v.transpose();
+  // The correction itself, hand-solved: a point 2 m ahead of the centre taken 0.1 s after t0 of a
+  // body turning at π/2 rad/s: back by the translation, then 9° clockwise about the centre.
+  const Vec3 c(1, 1, 0.5);
+  const double a = -M_PI / 2 * 0.1;
+  const Vec3 back = RigidCorrection(c + Vec3(2, 0, 0) + 0.1 * v, 0.1, v, M_PI / 2, c);
+  EXPECT_NEAR((back - (c + Vec3(2 * std::cos(a), 2 * std::sin(a), 0))).norm(), 0.0, 1e-12);
+}
+
+TEST(YawRate, TheCovarianceIsTheEstimatesSensitivityToTheRangeNoise) {
+  // Finite differences: push each return by ±ε along its face normal (the range-noise direction)
+  // and re-estimate; Σ σ² g gᵀ over the returns (g = ∂(v, ω)/∂ε, σ = the 2 cm range noise the
+  // residual floor holds) is the covariance the estimator should report for that noise.
+  // One pass started at the truth: its patches and weights stay put under ±1 µm (the range noise
+  // keeps the returns off the voxel boundaries), so the estimate is linear in the returns and the
+  // differences exact; σ is the pass's own residual σ̂.
+  const Vec3 v(6, -2, 0);
+  const auto obj = sim::MakeSyntheticObject(600, v, 9, 0.02, 0.1, 0.3);
+  LidarVelocityOptions o = WithYawRate();
+  o.passes = 1;
+  const Vec3 guess = v;
+  const LidarVelocity r = EstimateLidarVelocity(obj.points, obj.dt, o, guess, obj.centre);
+  ASSERT_TRUE(r.valid && r.yaw_rate_valid) << r.reason;
+  const double eps = 1e-6, sigma = r.rms_residual_m;
+  Eigen::Matrix4d C_fd = Eigen::Matrix4d::Zero();
+  for (size_t i = 0; i < obj.points.size(); ++i) {
+    std::vector<Vec3> plus = obj.points, minus = obj.points;
+    plus[i] += eps * obj.normals[i];
+    minus[i] -= eps * obj.normals[i];
+    const LidarVelocity a = EstimateLidarVelocity(plus, obj.dt, o, guess, obj.centre);
+    const LidarVelocity b = EstimateLidarVelocity(minus, obj.dt, o, guess, obj.centre);
+    Eigen::Vector4d g;
+    g << (a.v - b.v) / (2 * eps), (a.yaw_rate - b.yaw_rate) / (2 * eps);
+    C_fd += sigma * sigma * g * g.transpose();
+  }
+  std::printf("sigma reported / finite differences: vx %.4f / %.4f, vy %.4f / %.4f, w %.4f / %.4f rad/s\n", std::sqrt(r.covariance(0, 0)),
+              std::sqrt(C_fd(0, 0)), std::sqrt(r.covariance(1, 1)), std::sqrt(C_fd(1, 1)), std::sqrt(r.yaw_rate_variance),
+              std::sqrt(C_fd(3, 3)));
+  // Horizontal velocity and ω (v_z sits on its ground prior), within 5 % (measured: 0.5 %).
+  for (int k : {0, 1}) EXPECT_NEAR(std::sqrt(r.covariance(k, k)), std::sqrt(C_fd(k, k)), 0.05 * std::sqrt(C_fd(k, k))) << k;
+  EXPECT_NEAR(std::sqrt(r.yaw_rate_variance), std::sqrt(C_fd(3, 3)), 0.05 * std::sqrt(C_fd(3, 3)));
+  EXPECT_NEAR(r.velocity_yaw_covariance.x(), C_fd(0, 3), 0.05 * std::sqrt(C_fd(0, 0) * C_fd(3, 3)));
+}
+
+TEST(YawRate, AStraightObjectIsNotGivenARotationAndItsSigmasHold) {
+  // No rotation, 2 cm range noise, 24 seeds: ω consistent with 0 within its σ (mean ω²/σ² of a
+  // χ²(1) variable: [0.39, 1.93], the χ²(24)/24 0.1–99.9 % range), v within the model's noise.
+  double nees_w = 0, nees_v = 0;
+  const int n = 24;
+  for (uint64_t seed = 1; seed <= n; ++seed) {
+    const Vec3 v(7.0 - 0.3 * seed, 0.2 * seed - 2, 0);
+    const auto obj = sim::MakeSyntheticObject(600, v, 100 + seed);
+    const LidarVelocity r = EstimateLidarVelocity(obj.points, obj.dt, WithYawRate(), v + Vec3(0.8, -0.6, 0), obj.centre);
+    ASSERT_TRUE(r.valid && r.yaw_rate_valid) << r.reason;
+    EXPECT_LT(std::abs(r.yaw_rate), 4 * std::sqrt(r.yaw_rate_variance)) << seed;
+    nees_w += r.yaw_rate * r.yaw_rate / r.yaw_rate_variance;
+    const Eigen::Vector2d e = (r.v - v).head<2>();
+    nees_v += e.dot(r.covariance.topLeftCorner<2, 2>().inverse() * e);
+  }
+  EXPECT_GT(nees_w / n, 0.39);
+  EXPECT_LT(nees_w / n, 1.93);
+  // The horizontal velocity's: χ²(2) per object, mean over 24 in [1.1, 3.2] (χ²(48)/24, 0.1–99.9 %).
+  EXPECT_GT(nees_v / n, 1.1);
+  EXPECT_LT(nees_v / n, 3.2);
+}

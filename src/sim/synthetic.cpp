@@ -6,12 +6,13 @@
 
 namespace lidvel::sim {
 
-SyntheticObject MakeSyntheticObject(int n, const Vec3& v, uint64_t seed, double noise, double frame_s) {
+SyntheticObject MakeSyntheticObject(int n, const Vec3& v, uint64_t seed, double noise, double frame_s, double yaw_rate) {
   const CounterRng rng(seed, 99);
   SyntheticObject o;
   // A 4.5 × 1.8 × 1.5 m box 20 m ahead and 6 m to the side: its rear (normal −x), its side
   // (normal −y) and its roof (normal +z) face the sensor.
   const Vec3 c(20, 6, 0.75), half(2.25, 0.9, 0.75);
+  o.centre = c;
   for (int i = 0; i < n; ++i) {
     const uint64_t k = static_cast<uint64_t>(i);
     const double face = rng.Uniform(k, 0);
@@ -29,8 +30,11 @@ SyntheticObject MakeSyntheticObject(int n, const Vec3& v, uint64_t seed, double 
       nrm = Vec3::UnitZ();
     }
     const double t = rng.Uniform(k, 3, 0, frame_s);
-    o.points.push_back(p + t * v + noise * rng.Normal(k, 4) * nrm);
+    const Eigen::AngleAxisd turn(yaw_rate * t, Vec3::UnitZ());
+    const Vec3 n_t = turn * nrm;
+    o.points.push_back((yaw_rate == 0 ? Vec3(p + t * v) : Vec3(c + t * v + turn * (p - c))) + noise * rng.Normal(k, 4) * n_t);
     o.dt.push_back(t);
+    o.normals.push_back(n_t);
   }
   return o;
 }

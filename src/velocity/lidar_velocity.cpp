@@ -244,7 +244,10 @@ namespace {
 struct PlanarSystem {
   Mat3 A = Mat3::Zero();
   Vec3 b = Vec3::Zero();
-  struct Term { int i; double d; Vec3 dP; Vec3 normal; };   // d: the true δt (residuals)
+  // The yaw rate's terms (options.yaw_rate), with h' its regressor (see AddPatch).
+  Vec3 a_w = Vec3::Zero();      // Σ w δt' h' n: the coupling of v and ω
+  double alpha = 0, b_w = 0;    // Σ w h'², Σ w h' (n·δP)
+  struct Term { int i; double d; Vec3 dP; Vec3 normal; double h; };   // d, h: the true δt and δ(Δt ℓ) (residuals)
   std::vector<Term> terms;
   std::vector<std::pair<double, Vec3>> used_sets;   // (Σ w δt'², normal) of each patch used
   int planar = 0;                                   // planar cells found, used or not
@@ -267,27 +270,55 @@ std::vector<PlanarSet> PlanarCells(const std::vector<Vec3>& q, const std::vector
 // estimated normal that sweep would read as motion. Regressing δt on the in-plane coordinates
 // (u, w) and keeping the residual δt' as the regressor removes that leak; the normal motion,
 // independent of (u, w), is measured unbiased: A = Σ w δt'² n nᵀ, b = Σ w δt' n (n·δP).
+// With the yaw rate, a point moves along the normal by Δt (n·v + ω ℓ_i), ℓ_i = ẑ·((q_i − c) × n)
+// its own lever arm: ω's regressor is h = Δt ℓ about the patch's mean, decorrelated from (u, w)
+// the same way (h'). Regressors orthogonal to (u, w) against data that are not give the same
+// normal equations at the truth (Σ δt' δt = Σ δt'², Σ h' h = Σ h'²): no bias from the in-plane
+// part of either.
 void AddPatch(const PlanarSet& ps, const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,
-              const std::vector<double>& w, const LidarVelocityOptions& o, PlanarSystem& sys) {
+              const std::vector<double>& w, const LidarVelocityOptions& o, const Vec3& centre, PlanarSystem& sys) {
   const SetMeans m = Means(ps.idx, P, dt, w);
   const Vec3& nrm = ps.normal;
+  // h_i = Δt_i ℓ_i about its weighted mean (0 without the yaw rate).
+  std::vector<double> h(ps.idx.size(), 0.0);
+  if (o.yaw_rate) {
+    double sh = 0, sw = 0;
+    for (size_t k = 0; k < ps.idx.size(); ++k) {
+      const int i = ps.idx[k];
+      h[k] = dt[i] * (q[i] - centre).cross(nrm).z();
+      sh += w[i] * h[k];
+      sw += w[i];
+    }
+    for (double& x : h) x -= sh / sw;
+  }
   Eigen::Matrix2d UU = Eigen::Matrix2d::Zero();
-  Eigen::Vector2d Ut = Eigen::Vector2d::Zero();
-  for (int i : ps.idx) {
+  Eigen::Vector2d Ut = Eigen::Vector2d::Zero(), Uh = Eigen::Vector2d::Zero();
+  for (size_t k = 0; k < ps.idx.size(); ++k) {
+    const int i = ps.idx[k];
     const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
     UU += w[i] * uw * uw.transpose();
     Ut += w[i] * uw * (dt[i] - m.t);
+    Uh += w[i] * uw * h[k];
   }
-  const Eigen::Vector2d c = o.decorrelate_time ? Eigen::Vector2d(UU.ldlt().solve(Ut)) : Eigen::Vector2d::Zero();
+  const auto ldlt = UU.ldlt();
+  const Eigen::Vector2d c = o.decorrelate_time ? Eigen::Vector2d(ldlt.solve(Ut)) : Eigen::Vector2d::Zero();
+  const Eigen::Vector2d ch = o.decorrelate_time && o.yaw_rate ? Eigen::Vector2d(ldlt.solve(Uh)) : Eigen::Vector2d::Zero();
   double a_set = 0;
-  for (int i : ps.idx) {
+  for (size_t k = 0; k < ps.idx.size(); ++k) {
+    const int i = ps.idx[k];
     const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
     const double d = dt[i] - m.t - c.dot(uw);
     const Vec3 dP = P[i] - m.P;
     a_set += w[i] * d * d;
     sys.A += w[i] * d * d * nrm * nrm.transpose();
     sys.b += w[i] * d * nrm * nrm.dot(dP);
-    sys.terms.push_back({i, dt[i] - m.t, dP, nrm});
+    if (o.yaw_rate) {
+      const double hd = h[k] - ch.dot(uw);
+      sys.a_w += w[i] * d * hd * nrm;
+      sys.alpha += w[i] * hd * hd;
+      sys.b_w += w[i] * hd * nrm.dot(dP);
+    }
+    sys.terms.push_back({i, dt[i] - m.t, dP, nrm, h[k]});
   }
   sys.used_sets.emplace_back(a_set, nrm);
 }
@@ -296,7 +327,7 @@ void AddPatch(const PlanarSet& ps, const std::vector<Vec3>& P, const std::vector
 // wrong start is smeared far beyond the range noise); the thickness test from the third pass,
 // unless it leaves no plane at all. A patch counts only when enough scan passes cross it.
 PlanarSystem BuildPlanarSystem(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q,
-                               const std::vector<double>& w, const LidarVelocityOptions& o, int pass) {
+                               const std::vector<double>& w, const LidarVelocityOptions& o, int pass, const Vec3& centre) {
   const bool thin = o.plane_thickness_sigmas > 0 && pass >= std::min(2, o.passes - 1);
   std::vector<PlanarSet> planes = PlanarCells(q, w, o, thin);
   if (thin && planes.empty()) planes = PlanarCells(q, w, o, false);
@@ -304,24 +335,24 @@ PlanarSystem BuildPlanarSystem(const std::vector<Vec3>& P, const std::vector<dou
   sys.planar = static_cast<int>(planes.size());
   for (const PlanarSet& ps : planes) {
     if (o.min_plane_passes > 1 && ScanPasses(ps.idx, dt, o.pass_gap_s) < o.min_plane_passes) continue;
-    AddPatch(ps, P, dt, q, w, o, sys);
+    AddPatch(ps, P, dt, q, w, o, centre, sys);
   }
   return sys;
 }
 
 // σ̂² of the point-to-plane residuals at `v`, floored by the range noise; with `per_point`, each
 // point's largest absolute residual (for the IRLS weights).
-double ResidualVariance(const PlanarSystem& sys, const std::vector<double>& w, size_t n, const Vec3& v,
+double ResidualVariance(const PlanarSystem& sys, const std::vector<double>& w, size_t n, const Vec3& v, double omega,
                         const LidarVelocityOptions& o, std::vector<double>* per_point) {
   double sq = 0, sw = 0;
   if (per_point) per_point->assign(n, 0.0);
   for (const PlanarSystem::Term& t : sys.terms) {
-    const double r = t.normal.dot(t.dP - t.d * v);
+    const double r = t.normal.dot(t.dP - t.d * v) - t.h * omega;
     sq += w[t.i] * r * r;
     sw += w[t.i];
     if (per_point) (*per_point)[t.i] = std::max((*per_point)[t.i], std::abs(r));
   }
-  const double dof = std::max(1.0, sw - 3.0);
+  const double dof = std::max(1.0, sw - (o.yaw_rate ? 4.0 : 3.0));
   return std::max(sq / dof, o.range_noise_m * o.range_noise_m);
 }
 
@@ -368,32 +399,70 @@ Mat3 SolveByDirection(const Mat3& J, const Vec3& rhs, const Vec3& fallback, Meas
   return C;
 }
 
+// With the yaw rate, ω by block elimination: with M the velocity's returns-only covariance, ω's
+// information once v is solved for is α' = α − aᵀ M a (a, α: the coupling and ω's own terms,
+// over σ̂²), ω = (b_ω − aᵀ M b)/α'. Below 1/yaw_rate_max_sigma² the returns do not constrain ω:
+// it is reported as 0, not measured, and v as without it. Otherwise v solves A v = b − a ω
+// (direction by direction, as above) and the covariance is the block inverse:
+// Cov(v) = M + (M a)(M a)ᵀ/α', Cov(v, ω) = −M a/α', Var(ω) = 1/α'.
 void ReturnsOnlyMeasurement(const PlanarSystem& sys, double s2, const Prior& prior, const Mat3& leak, const LidarVelocityOptions& o,
-                            Vec3& v, LidarVelocity& out) {
+                            Vec3& v, double& omega, LidarVelocity& out) {
   Mat3 vertical = Mat3::Zero();
   if (o.vertical_prior_sigma_mps > 0) vertical(2, 2) = prior.info(2, 2);
   // The vertical prior's mean is 0: it adds nothing to the right-hand side.
   const Vec3 start = v;
-  const Mat3 M = SolveByDirection(sys.A / s2 + vertical, sys.b / s2, start, [](const Vec3&, double) { return true; }, v);
+  const Mat3 J = sys.A / s2 + vertical;
+  const auto all = [](const Vec3&, double) { return true; };
+  Mat3 M = SolveByDirection(J, sys.b / s2, start, all, v);
+  omega = 0;
+  out.yaw_rate_valid = false;
+  if (o.yaw_rate) {
+    const Vec3 a = sys.a_w / s2, Ma = M * a;
+    const double info = sys.alpha / s2 - a.dot(Ma);
+    const double min_info = 1.0 / (o.yaw_rate_max_sigma_radps * o.yaw_rate_max_sigma_radps);
+    if (info > min_info) {
+      omega = (sys.b_w / s2 - Ma.dot(sys.b / s2)) / info;
+      M = SolveByDirection(J, sys.b / s2 - a * omega, start, all, v);
+      const Vec3 Ma2 = M * a;
+      out.yaw_rate_valid = true;
+      out.yaw_rate = omega;
+      out.yaw_rate_variance = o.covariance_inflation / info;
+      out.velocity_yaw_covariance = -o.covariance_inflation * Ma2 / info;
+      M += Ma2 * Ma2.transpose() / info;
+    }
+  }
   out.covariance = o.covariance_inflation * M + M * leak * M;
 }
 
 // One planar pass: the solve with the prior, its covariance (the sandwich of the normals' model
-// error included) and the next pass's IRLS weights. False when no plane was found.
+// error included) and the next pass's IRLS weights. False when no plane was found. With the yaw
+// rate, v and ω are solved together (ω with its weak prior around 0).
 bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q, std::vector<double>& w,
-                const LidarVelocityOptions& o, const Prior& prior, int pass, Vec3& v, LidarVelocity& out) {
+                const LidarVelocityOptions& o, const Prior& prior, int pass, const Vec3& centre, Vec3& v, double& omega,
+                LidarVelocity& out) {
   const bool last = pass + 1 == o.passes;
-  const PlanarSystem sys = BuildPlanarSystem(P, dt, q, w, o, pass);
+  const PlanarSystem sys = BuildPlanarSystem(P, dt, q, w, o, pass, centre);
   out.voxels = sys.planar;
   out.planar_voxels = sys.planar;
   out.planes_used = static_cast<int>(sys.used_sets.size());
   if (sys.planar == 0) return false;
   const size_t n = P.size();
-  const double s2 = ResidualVariance(sys, w, n, v, o, nullptr);
+  const double s2 = ResidualVariance(sys, w, n, v, omega, o, nullptr);
   const Mat3 info = sys.A / s2 + prior.info;
-  v = info.ldlt().solve(sys.b / s2 + prior.info * prior.mean);
+  if (o.yaw_rate) {
+    Eigen::Matrix4d J;
+    J << info, sys.a_w / s2, sys.a_w.transpose() / s2,
+        sys.alpha / s2 + 1.0 / (o.yaw_rate_prior_sigma_radps * o.yaw_rate_prior_sigma_radps);
+    Eigen::Vector4d rhs;
+    rhs << sys.b / s2 + prior.info * prior.mean, sys.b_w / s2;
+    const Eigen::Vector4d x = J.ldlt().solve(rhs);
+    v = x.head<3>();
+    omega = x(3);
+  } else {
+    v = info.ldlt().solve(sys.b / s2 + prior.info * prior.mean);
+  }
   std::vector<double> res;
-  const double s2_new = ResidualVariance(sys, w, n, v, o, &res);
+  const double s2_new = ResidualVariance(sys, w, n, v, omega, o, &res);
   const Mat3 info_new = sys.A / s2_new + prior.info;
   const Mat3 M = info_new.inverse();
   // A surface moving along itself: a normal off by δθ reads δθ·|v_along| of its sliding as
@@ -406,7 +475,7 @@ bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const
   }
   out.covariance = o.covariance_inflation * M + M * leak * M;
   out.rms_residual_m = std::sqrt(s2_new);
-  if (last && !sys.used_sets.empty()) ReturnsOnlyMeasurement(sys, s2_new, prior, leak, o, v, out);
+  if (last && !sys.used_sets.empty()) ReturnsOnlyMeasurement(sys, s2_new, prior, leak, o, v, omega, out);
   if (!last)
     for (size_t i = 0; i < n; ++i) w[i] = res[i] > 0 ? RobustWeight(o.loss, res[i], o.planar_loss_scale_m) : 1.0;
   return true;
@@ -509,7 +578,8 @@ void VarianceCostPass(const std::vector<Vec3>& P, const std::vector<double>& dt,
 }  // namespace
 
 LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt,
-                                    const LidarVelocityOptions& o, const std::optional<Vec3>& guess) {
+                                    const LidarVelocityOptions& o, const std::optional<Vec3>& guess,
+                                    const std::optional<Vec3>& centre_at_t0) {
   LidarVelocity out;
   const size_t n = P.size();
   out.points = static_cast<int>(n);
@@ -528,12 +598,26 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
   if (!guess && o.cost == Cost::kPlanar) v = SearchCrispestVelocity(P, dt, o.search_max_speed_mps, o.search_voxel_m);
   const Prior prior = MakePrior(v, o);
   VarianceSets variance_sets;
+  const bool yaw = o.yaw_rate && o.cost == Cost::kPlanar;
+  double omega = 0;
+  Vec3 centre = centre_at_t0.value_or(Vec3::Zero());
+  std::vector<Vec3> P_lin(yaw ? n : 0);
   for (int pass = 0; pass < o.passes; ++pass) {
-    for (size_t i = 0; i < n; ++i) q[i] = P[i] - dt[i] * v;
+    for (size_t i = 0; i < n; ++i) q[i] = yaw ? RigidCorrection(P[i], dt[i], v, omega, centre) : P[i] - dt[i] * v;
+    if (yaw && !centre_at_t0) {
+      centre = std::accumulate(q.begin(), q.end(), Vec3(Vec3::Zero())) / static_cast<double>(n);
+      if (omega != 0)
+        for (size_t i = 0; i < n; ++i) q[i] = RigidCorrection(P[i], dt[i], v, omega, centre);
+    }
+    // With the yaw rate the solve is linear about the current estimate: the returns re-expanded
+    // from their corrected positions to first order, P̃ = q + Δt v + Δt ω ẑ×(q − c), which the
+    // planar system reads as it reads the raw returns without ω (P̃ = P when ω = 0).
+    if (yaw)
+      for (size_t i = 0; i < n; ++i) P_lin[i] = q[i] + dt[i] * (v + omega * Vec3::UnitZ().cross(q[i] - centre));
     out.passes = pass + 1;
     if (o.cost == Cost::kVariance) {
       VarianceCostPass(P, dt, q, w, o, pass, variance_sets, v, out);
-    } else if (!PlanarPass(P, dt, q, w, o, prior, pass, v, out) && pass + 1 == o.passes) {
+    } else if (!PlanarPass(yaw ? P_lin : P, dt, q, w, o, prior, pass, centre, v, omega, out) && pass + 1 == o.passes) {
       // Coarse voxels may straddle several faces; finer passes may still find planes.
       out.reason = "no planar surface on the object";
       return out;

@@ -18,6 +18,7 @@
 // directions the visible surfaces really constrain. A weak prior around the guess keeps the passes
 // defined; what is reported leaves it out (a direction no surface constrains is reported as
 // unconstrained, not as the guess), and no planar patch at all is no measurement.
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -76,6 +77,14 @@ struct LidarVelocityOptions {
   // velocities for the one that leaves the fewest occupied small voxels (the crispest cloud).
   double search_max_speed_mps = 30.0;
   double search_voxel_m = 0.15;
+  // Beyond the paper: the object's yaw rate ω about the vertical through its centre (the box
+  // centre at t0), estimated with v by the planar cost. A patch S moves along its normal at
+  // n·v + ω ℓ_S, ℓ_S = ẑ·((x̄_S − c) × n) its lever arm about the centre, and the corrected points
+  // follow the rigid motion c + R(−ω Δt)(P − c − Δt v). ω is reported only when the returns
+  // constrain it (σ_ω ≤ yaw_rate_max_sigma_radps); otherwise ω = 0 and v as without it.
+  bool yaw_rate = false;
+  double yaw_rate_prior_sigma_radps = 1.0;   // keeps the passes defined; left out of what is reported
+  double yaw_rate_max_sigma_radps = 0.15;
 };
 
 struct LidarVelocity {
@@ -86,12 +95,29 @@ struct LidarVelocity {
   int points = 0, voxels = 0, planar_voxels = 0, passes = 0;
   int planes_used = 0;               // planar patches that entered the last pass
   double rms_residual_m = 0;
+  // The yaw rate (options.yaw_rate): ω about the vertical through the centre, counter-clockwise
+  // seen from above; v is then the velocity of that centre.
+  bool yaw_rate_valid = false;       // the returns constrain ω
+  double yaw_rate = 0;               // rad/s
+  double yaw_rate_variance = 1e4;    // rad²/s²
+  Vec3 velocity_yaw_covariance = Vec3::Zero();   // Cov(v, ω)
 };
 
 // points_world: ego-undistorted object points; dt_s: t_i − t0 per point; guess: the track's
-// predicted velocity (without one, a coarse search finds the basin).
+// predicted velocity (without one, a coarse search finds the basin); centre: the object's centre
+// at t0, the axis of its yaw rate (options.yaw_rate; without one, the corrected points' centroid).
 LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& points_world, const std::vector<double>& dt_s,
-                                    const LidarVelocityOptions& options, const std::optional<Vec3>& guess = std::nullopt);
+                                    const LidarVelocityOptions& options, const std::optional<Vec3>& guess = std::nullopt,
+                                    const std::optional<Vec3>& centre = std::nullopt);
+
+// A point taken Δt after t0 carried back to t0 under the rigid planar motion (v of the centre c,
+// yaw rate ω): c + R(−ω Δt)(P − c − Δt v); with ω = 0, P − Δt v.
+inline Vec3 RigidCorrection(const Vec3& P, double dt, const Vec3& v, double omega, const Vec3& c) {
+  const Vec3 r = P - c - dt * v;
+  if (omega == 0) return c + r;
+  const double a = -omega * dt, ca = std::cos(a), sa = std::sin(a);
+  return c + Vec3(ca * r.x() - sa * r.y(), sa * r.x() + ca * r.y(), r.z());
+}
 
 // The horizontal velocity (v_z = 0) whose correction leaves the fewest occupied voxels of size
 // `voxel_m`: coarse-to-fine grid over |v_x|, |v_y| ≤ max_speed.
