@@ -22,6 +22,8 @@ struct ObjectFrameRecord {
   double iou = 0;                  // 3D IoU of the tracked box with the truth at t_ref
   double mpe = 0, mpe_raw = 0;     // point correction error, corrected and uncorrected (m)
   double cde = 0;                  // Chamfer distance to the truth-corrected cloud (m)
+  double far_error = 0;            // mean point error of the fifth of its points farthest from the centre (m)
+  double yaw_rate_est = 0, yaw_rate_gt = 0, yaw_rate_variance = 0;   // rad/s (the run's 0, 0 without a turn model)
   int points = 0;
 
   Vec3 error() const { return v_est - v_gt; }

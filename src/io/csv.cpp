@@ -61,6 +61,12 @@ size_t CsvReader::Index(const std::string& column) const {
 
 const std::string& CsvReader::Text(const std::string& column) const { return row_[Index(column)]; }
 
+bool CsvReader::Has(const std::string& column) const {
+  for (const std::string& h : header_)
+    if (h == column) return true;
+  return false;
+}
+
 double CsvReader::Number(const std::string& column) const {
   const std::string& s = Text(column);
   try {

@@ -14,6 +14,7 @@ class CsvReader {
   double Number(const std::string& column) const; // finite double, or InputError
   long Integer(const std::string& column) const;
   const std::string& Text(const std::string& column) const;
+  bool Has(const std::string& column) const;      // an optional column is in the header
   int line() const { return line_no_; }
   const std::string& path() const { return path_; }
   std::string Where() const { return "line " + std::to_string(line_no_); }

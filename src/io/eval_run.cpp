@@ -131,6 +131,7 @@ bool RecordObject(const EvalInputs& in, const FrameRecord& f, int id, const std:
   const Iso3 T_ref_inv = T_ref.inverse();
   const Iso3 T_track_inv = ObjectPose(tr.box).inverse();
   std::vector<Vec3> raw_o, corr_o, truth_o, track_o, corr_w, truth_w;
+  std::vector<std::pair<double, double>> by_reach;   // (distance from the centre, point error)
   double mpe = 0, mpe_raw = 0;
   for (int i : idx) {
     const auto gt_i = in.truth.At(id, f.t0 + c.raw.t[i]);
@@ -138,6 +139,7 @@ bool RecordObject(const EvalInputs& in, const FrameRecord& f, int id, const std:
     // Where this surface point was at t_ref: carried with the object's true rigid motion.
     const Vec3 p_true = T_ref * (ObjectPose(gt_i->box).inverse() * c.raw.xyz[i]);
     mpe += (c.corrected[i] - p_true).norm();
+    by_reach.emplace_back((T_ref_inv * p_true).head<2>().norm(), (c.corrected[i] - p_true).norm());
     mpe_raw += (c.raw.xyz[i] - p_true).norm();
     raw_o.push_back(T_ref_inv * c.raw.xyz[i]);
     corr_o.push_back(T_ref_inv * c.corrected[i]);
@@ -165,6 +167,13 @@ bool RecordObject(const EvalInputs& in, const FrameRecord& f, int id, const std:
   rec.mpe = mpe / corr_w.size();
   rec.mpe_raw = mpe_raw / corr_w.size();
   rec.cde = eval::Chamfer(corr_w, truth_w);
+  // The far corners: where a yaw rate left out shows most.
+  std::sort(by_reach.begin(), by_reach.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  const size_t far = std::max<size_t>(1, by_reach.size() / 5);
+  for (size_t k = 0; k < far; ++k) rec.far_error += by_reach[k].second / static_cast<double>(far);
+  rec.yaw_rate_est = tr.yaw_rate;
+  rec.yaw_rate_variance = tr.yaw_rate_variance;
+  rec.yaw_rate_gt = gt_v ? gt_v->yaw_rate : gt_ref.yaw_rate;
   ev.records.push_back(rec);
   const double frame_dt = 1.0 / in.ds.info().frame_rate_hz;
   po.summary.distance_est_m += tr.velocity.norm() * frame_dt;
@@ -322,13 +331,13 @@ nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, cons
 }
 
 std::string RecordsCsv(const std::vector<RunEvaluation>& evals) {
-  std::string s = "scenario,method,frame,gt_id,class,track_id,range_m,vx,vy,vz,gt_vx,gt_vy,gt_vz,err,err_radial,err_tangential,nees,iou,mpe,mpe_raw,cde,points\n";
+  std::string s = "scenario,method,frame,gt_id,class,track_id,range_m,vx,vy,vz,gt_vx,gt_vy,gt_vz,err,err_radial,err_tangential,nees,iou,mpe,mpe_raw,cde,points,far_error,yaw_rate,gt_yaw_rate,cww\n";
   for (const auto& e : evals)
     for (const auto& r : e.records)
-      s += fmt::format("{},{},{},{},{},{},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.4f},{:.4f},{:.4f},{}\n",
+      s += fmt::format("{},{},{},{},{},{},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.4f},{:.4f},{:.4f},{},{:.4f},{:.5f},{:.5f},{:.6e}\n",
                        r.scenario, e.method, r.frame, r.gt_id, r.cls, r.track_id, r.range_m, r.v_est.x(), r.v_est.y(), r.v_est.z(),
                        r.v_gt.x(), r.v_gt.y(), r.v_gt.z(), r.error().norm(), r.radial_error(), r.tangential_error(), r.nees(),
-                       r.iou, r.mpe, r.mpe_raw, r.cde, r.points);
+                       r.iou, r.mpe, r.mpe_raw, r.cde, r.points, r.far_error, r.yaw_rate_est, r.yaw_rate_gt, r.yaw_rate_variance);
   return s;
 }
 

@@ -19,7 +19,7 @@ std::string AbsoluteTimeText(int64_t origin_ns, double t_rel_s) {
 
 std::string TracksCsvHeader() {
   return "frame,t,track_id,class,x,y,z,yaw,l,w,h,vx,vy,vz,cxx,cxy,cxz,cyy,cyz,czz,"
-         "refit_x,refit_y,refit_z,refit_l,refit_w,refit_h,corrected\n";
+         "refit_x,refit_y,refit_z,refit_l,refit_w,refit_h,corrected,yaw_rate,cww\n";
 }
 
 std::string TracksCsvRows(const pipeline::FrameResult& r, int64_t origin_ns) {
@@ -31,10 +31,10 @@ std::string TracksCsvRows(const pipeline::FrameResult& r, int64_t origin_ns) {
     const Vec3& q = t.refit.bottom_center;
     s += fmt::format(
         "{},{},{},{},{:.4f},{:.4f},{:.4f},{:.6f},{:.3f},{:.3f},{:.3f},{:.5f},{:.5f},{:.5f},{:.6e},{:.6e},{:.6e},{:.6e},"
-        "{:.6e},{:.6e},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.3f},{}\n",
+        "{:.6e},{:.6e},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.3f},{},{:.5f},{:.6e}\n",
         r.frame, t_text, t.track_id, t.cls, p.x(), p.y(), p.z(), t.box.yaw, t.box.l, t.box.w, t.box.h, t.velocity.x(),
         t.velocity.y(), t.velocity.z(), C(0, 0), C(0, 1), C(0, 2), C(1, 1), C(1, 2), C(2, 2), q.x(), q.y(), q.z(), t.refit.l,
-        t.refit.w, t.refit.h, t.corrected ? 1 : 0);
+        t.refit.w, t.refit.h, t.corrected ? 1 : 0, t.yaw_rate, t.yaw_rate_variance);
   }
   return s;
 }
@@ -63,6 +63,10 @@ std::vector<TrackRow> ReadTracksCsv(const std::string& path) {
     } catch (const InputError&) {
       // Files of other tools without lidvel's extra columns.
       r.corrected = r.velocity.head<2>().norm() > 0;
+    }
+    if (csv.Has("yaw_rate") && csv.Has("cww")) {
+      r.yaw_rate = csv.Number("yaw_rate");
+      r.yaw_rate_variance = csv.Number("cww");
     }
     out.push_back(r);
   }

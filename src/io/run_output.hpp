@@ -18,6 +18,7 @@ struct TrackRow {
   Mat3 covariance = Mat3::Zero();
   Box3 refit;
   bool corrected = false;
+  double yaw_rate = 0, yaw_rate_variance = 0;   // optional columns yaw_rate, cww (0 when absent)
 };
 
 std::string TracksCsvHeader();

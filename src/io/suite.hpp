@@ -22,7 +22,7 @@ struct SuiteSettings {
 };
 
 // Scenarios of NAME (an embedded one, "library" for the library but the demo, "rotating" for the
-// HDL-64 set of scenarios/rotating/) or of a directory of YAMLs.
+// HDL-64 set of scenarios/rotating/, "turning" for scenarios/turning/) or of a directory of YAMLs.
 std::vector<sim::Scenario> ResolveSuite(const std::string& name_or_dir);
 // The embedded scenario NAME only, whatever directories the working directory holds.
 sim::Scenario EmbeddedScenario(const std::string& name);

@@ -259,6 +259,9 @@ void DeclareLidar(PipelineOptions& o, Declare d) {
   d.Num("lidar.covariance_speed_fraction", l.covariance_speed_fraction, In(0, 10));
   d.Num("lidar.search_max_speed_mps", l.search_max_speed_mps, Positive(100));
   d.Num("lidar.search_voxel_m", l.search_voxel_m, In(0.01, 10));
+  d.Flag("lidar.yaw_rate", l.yaw_rate);
+  d.Num("lidar.yaw_rate_prior_sigma_radps", l.yaw_rate_prior_sigma_radps, Positive(100));
+  d.Num("lidar.yaw_rate_max_sigma_radps", l.yaw_rate_max_sigma_radps, Positive(100));
 }
 
 void DeclareHeld(PipelineOptions& o, Declare d) {
@@ -339,6 +342,9 @@ void DeclareKalman(PipelineOptions& o, Declare d) {
   d.Num("tracker.kalman.score_sigma", k.score_sigma, Positive(10));
   d.Num("tracker.kalman.init_velocity_sigma_mps", k.init_velocity_sigma_mps, Positive(1000));
   d.Num("tracker.kalman.velocity_gate_chi2", k.velocity_gate_chi2, In(0, 1e6));
+  d.Flag("tracker.kalman.turn_model", k.turn_model);
+  d.Num("tracker.kalman.turn_rate_sigma_radps2", k.turn_rate_sigma_radps2, In(0, 100));
+  d.Num("tracker.kalman.init_turn_rate_sigma_radps", k.init_turn_rate_sigma_radps, Positive(100));
 }
 
 void DeclareUndistort(PipelineOptions& o, Declare d) {

@@ -36,6 +36,10 @@ struct CameraPending {
   Vec3 radial;          // sensor → corrected centroid: the camera's tangential plane is across it
   size_t track;         // index in the tracker's tracks
   double t_camera;      // the camera velocity's time: midway between its two images
+  // The features' motion is their surface's: v + ω ẑ×(x̄ − c). This lever arm (the returns'
+  // centroid from the box centre) and ω (the lidar's) take it back to the centre's velocity.
+  Vec3 lever = Vec3::Zero();
+  double yaw_rate = 0;
 };
 
 }  // namespace
@@ -247,7 +251,10 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   }
   const std::vector<Vec3>& Pe = window_used > 0 ? P_est : P;
   const std::vector<double>& dte = window_used > 0 ? dt_est : dt;
-  velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(Pe, dte, options_.lidar, q.velocity);
+  // The yaw rate's axis: the box centre at t0 (the track's prediction when it has one).
+  const Box3& axis_box = q.track_box ? *q.track_box : q.box;
+  const Vec3 centre_t0 = axis_box.center() - (q.t_box - s.in.t0) * q.velocity.value_or(Vec3::Zero());
+  velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(Pe, dte, options_.lidar, q.velocity, centre_t0);
   if (q.velocity_rough && options_.second_sighting_search) {
     const double span = std::max(1e-3, s.t_meas - tr.last_update_t);
     const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(s.meas[d], options_.tracker.kalman.box_center_sigma_m) / (span * span);
@@ -267,11 +274,16 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   }
   s.meas[d].velocity = lv.v;
   s.meas[d].velocity_covariance = lv.covariance;
+  if (lv.yaw_rate_valid) {
+    s.meas[d].yaw_rate = lv.yaw_rate;
+    s.meas[d].yaw_rate_variance = lv.yaw_rate_variance;
+    ++r.counters["lidar_yaw_rate_measured"];
+  }
   // This frame's points corrected to t0 with the lidar velocity, and their centroid.
   std::vector<Vec3> pts_t0(P.size());
   Vec3 c_now = Vec3::Zero();
   for (size_t k = 0; k < P.size(); ++k) {
-    pts_t0[k] = P[k] - dt[k] * lv.v;
+    pts_t0[k] = velocity::RigidCorrection(P[k], dt[k], lv.v, lv.yaw_rate_valid ? lv.yaw_rate : 0.0, centre_t0);
     c_now += pts_t0[k];
   }
   c_now /= static_cast<double>(P.size());
@@ -283,7 +295,13 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   s.centroids[d] = c_now;
   s.centroid_t[d] = s.in.t0;
   if (options_.refine.enabled && !s.dets[d].fitted_to_points) RefineCentre(s, d, pts_t0, lv.v, r);
-  if (camera_) QueueCamera(s, d, std::move(pts_t0), c_now, lv.v, r);
+  if (camera_) {
+    QueueCamera(s, d, std::move(pts_t0), c_now, lv.v, r);
+    if (lv.yaw_rate_valid && !s.camera_pending.empty() && s.camera_pending.back().detection == d) {
+      s.camera_pending.back().lever = c_now - centre_t0;
+      s.camera_pending.back().yaw_rate = lv.yaw_rate;
+    }
+  }
 }
 
 void Pipeline::MeasureBaseline(FrameState& s, size_t d) const {
@@ -343,7 +361,8 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
   const std::vector<fusion::CameraVelocity> results = fusion::EstimateCameraVelocities(s.camera_requests, *rig_.camera, options_.camera);
   for (size_t q = 0; q < s.camera_pending.size(); ++q) {
     const CameraPending& pend = s.camera_pending[q];
-    const fusion::CameraVelocity& cam = results[q];
+    fusion::CameraVelocity cam = results[q];
+    cam.v -= pend.yaw_rate * Vec3::UnitZ().cross(Vec3(pend.lever.x(), pend.lever.y(), 0));
     track::Track& tr = tracker_.tracks()[pend.track];
     track::BoxMeasurement& m = s.meas[pend.detection];
     const auto B = fusion::TangentBasis(pend.radial);
@@ -443,6 +462,8 @@ TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& 
   rep.cls = tr.cls;
   rep.velocity = method_ == Method::kNone ? Vec3::Zero() : tr.kf.velocity();
   rep.velocity_covariance = tr.kf.velocity_covariance();
+  rep.yaw_rate = method_ == Method::kNone ? 0.0 : tr.kf.yaw_rate();
+  rep.yaw_rate_variance = tr.kf.yaw_rate_variance();
   rep.box = tr.kf.box();
   rep.box.bottom_center -= (s.t_meas - r.t_ref) * rep.velocity;
   const std::vector<int>& points = s.corrected_points[d];
@@ -452,7 +473,8 @@ TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& 
   const double significance = vh.dot(rep.velocity_covariance.topLeftCorner<2, 2>().ldlt().solve(vh));
   rep.corrected = method_ != Method::kNone && vh.norm() >= options_.undistort.moving_speed_mps &&
                   significance >= options_.undistort.moving_significance_chi2;
-  if (rep.corrected) undistort::UndistortPoints(r.corrected_world, points, s.in.t0, r.t_ref, rep.velocity);
+  if (rep.corrected)
+    undistort::UndistortPoints(r.corrected_world, points, s.in.t0, r.t_ref, rep.velocity, rep.yaw_rate, rep.box.center());
   std::vector<Vec3> pts;
   for (int i : points) {
     r.point_track[static_cast<size_t>(i)] = rep.track_id;

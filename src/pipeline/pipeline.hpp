@@ -26,6 +26,7 @@ struct TrackReport {
   Box3 refit;                     // re-fitted on the corrected points
   Vec3 velocity = Vec3::Zero();
   Mat3 velocity_covariance = Mat3::Zero();
+  double yaw_rate = 0, yaw_rate_variance = 0;   // rad/s (tracker.kalman.turn_model; else 0, 0)
   int points = 0;
   bool corrected = false;         // moving: its points were undistorted
 };

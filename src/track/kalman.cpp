@@ -20,6 +20,14 @@ KalmanBox::KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& o) 
   P_(3, 3) = std::pow(o.box_yaw_sigma_deg * std::numbers::pi / 180, 2);
   P_.diagonal().segment<3>(4).setConstant(o.box_size_sigma_m * o.box_size_sigma_m);
   P_(7, 7) = o.score_sigma * o.score_sigma;
+  if (o.turn_model) {
+    omega_var_ = o.init_turn_rate_sigma_radps * o.init_turn_rate_sigma_radps;
+    if (m.yaw_rate) {
+      const double k = omega_var_ / (omega_var_ + m.yaw_rate_variance);
+      omega_ = k * *m.yaw_rate;
+      omega_var_ *= 1 - k;
+    }
+  }
   if (m.velocity) {
     x_.segment<3>(8) = *m.velocity;
     P_.block<3, 3>(8, 8) = m.velocity_covariance;
@@ -34,7 +42,17 @@ void KalmanBox::Predict(double t) {
   if (dt == 0) return;
   StateCov F = StateCov::Identity();
   F.block<3, 3>(0, 8) = Mat3::Identity() * dt;
+  if (o_.turn_model && omega_ != 0) {
+    // Along the arc: the centre moves by the velocity turned halfway (the chord), the velocity and
+    // the heading turn by ω dt.
+    const Eigen::Matrix2d R = Eigen::Rotation2Dd(omega_ * dt).toRotationMatrix();
+    const Eigen::Matrix2d Rh = Eigen::Rotation2Dd(0.5 * omega_ * dt).toRotationMatrix();
+    F.block<2, 2>(0, 8) = Rh * dt;
+    F.block<2, 2>(8, 8) = R;
+    F(3, 3) = 1;
+  }
   x_ = F * x_;
+  if (o_.turn_model) x_(3) += omega_ * dt;
   x_(3) = WrapAngle(x_(3));
   // Discrete white-acceleration noise, per axis [dt⁴/4 dt³/2; dt³/2 dt²] σ_a².
   const double adt = std::abs(dt), qa = o_.accel_sigma_mps2 * o_.accel_sigma_mps2;
@@ -46,6 +64,14 @@ void KalmanBox::Predict(double t) {
   }
   Q(3, 3) = o_.yaw_rate_sigma_radps * o_.yaw_rate_sigma_radps * adt;
   for (int k = 4; k < 7; ++k) Q(k, k) = o_.size_sigma_mps * o_.size_sigma_mps * adt;
+  if (o_.turn_model) {
+    // ω's uncertainty: the heading by σ_ω dt, the velocity across itself by σ_ω dt |v|.
+    const Eigen::Vector2d across(-x_(9), x_(8));
+    Q(3, 3) += omega_var_ * dt * dt;
+    Q.block<2, 2>(8, 8) += omega_var_ * dt * dt * across * across.transpose();
+    Q.block<2, 2>(0, 0) += 0.25 * omega_var_ * dt * dt * dt * dt * across * across.transpose();
+    omega_var_ += o_.turn_rate_sigma_radps2 * o_.turn_rate_sigma_radps2 * adt;
+  }
   P_ = F * P_ * F.transpose() + Q;
 }
 
@@ -67,6 +93,11 @@ Mat3 HuberVelocityCovariance(const Vec3& e, const Mat3& P_v, const Mat3& R_v, do
 }
 
 void KalmanBox::Update(BoxMeasurement m) {
+  if (o_.turn_model && m.yaw_rate) {
+    const double k = omega_var_ / (omega_var_ + m.yaw_rate_variance);
+    omega_ += k * (*m.yaw_rate - omega_);
+    omega_var_ *= 1 - k;
+  }
   // Heading flip: a box reported facing backwards is the same box; keep within ±90° of the state.
   double dyaw = WrapAngle(m.box.yaw - x_(3));
   if (std::abs(dyaw) > std::numbers::pi / 2) dyaw = WrapAngle(dyaw + std::numbers::pi);

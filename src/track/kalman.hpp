@@ -22,6 +22,13 @@ struct KalmanOptions {
   double score_sigma = 0.2;
   double init_velocity_sigma_mps = 10.0; // a new track without a velocity measurement
   double velocity_gate_chi2 = 11.34;    // Huber velocity update beyond this d² (χ²₃ 99 %); 0: plain KF
+  // The turning motion model (beyond AB3DMOT): a yaw rate ω beside the state, a random walk fed
+  // by the lidar's ω measurements; the prediction follows the arc — the heading turns by ω dt,
+  // the velocity rotates with it, the centre moves along the chord — and ω's own uncertainty
+  // enters the velocity across its direction. Off: constant velocity, ω = 0.
+  bool turn_model = false;
+  double turn_rate_sigma_radps2 = 0.5;  // ω random walk (rad/s per √s)
+  double init_turn_rate_sigma_radps = 0.5;
 };
 
 struct BoxMeasurement {
@@ -33,6 +40,8 @@ struct BoxMeasurement {
   double refined_sigma_across_m = -1;   // > 0: ... across the length
   std::optional<Vec3> velocity;         // world frame
   Mat3 velocity_covariance = Mat3::Identity();
+  std::optional<double> yaw_rate;       // rad/s (the lidar's, when it constrains it)
+  double yaw_rate_variance = 0;
 };
 
 // A measured box centre's horizontal covariance in the box's axes: σ (the measurement's own
@@ -60,10 +69,14 @@ class KalmanBox {
   Box3 box() const;
   Vec3 velocity() const { return x_.segment<3>(8); }
   Mat3 velocity_covariance() const { return P_.block<3, 3>(8, 8); }
+  // The turn rate (KalmanOptions::turn_model; 0 with variance 0 without it).
+  double yaw_rate() const { return omega_; }
+  double yaw_rate_variance() const { return omega_var_; }
 
  private:
   State x_;
   StateCov P_;
+  double omega_ = 0, omega_var_ = 0;
   double t_;
   KalmanOptions o_;
 };

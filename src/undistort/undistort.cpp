@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "velocity/lidar_velocity.hpp"
+
 namespace lidvel::undistort {
 
 double ReferenceTime(const UndistortOptions& o, double t0, double t1) {
@@ -14,8 +16,13 @@ double ReferenceTime(const UndistortOptions& o, double t0, double t1) {
   return t0;
 }
 
-void UndistortPoints(PointCloud& c, const std::vector<int>& idx, double t0, double t_ref, const Vec3& v) {
-  for (int i : idx) c.xyz[i] -= (t0 + c.t[i] - t_ref) * v;
+void UndistortPoints(PointCloud& c, const std::vector<int>& idx, double t0, double t_ref, const Vec3& v, double yaw_rate,
+                     const Vec3& centre) {
+  if (yaw_rate == 0) {
+    for (int i : idx) c.xyz[i] -= (t0 + c.t[i] - t_ref) * v;
+    return;
+  }
+  for (int i : idx) c.xyz[i] = velocity::RigidCorrection(c.xyz[i], t0 + c.t[i] - t_ref, v, yaw_rate, centre);
 }
 
 Box3 RefitBox(const Box3& prior, const std::vector<Vec3>& points) {

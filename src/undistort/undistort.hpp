@@ -1,6 +1,8 @@
 #pragma once
 // Object undistortion (SPEC §3.7): P_is = P_i − (t_i − t_ref) v for each point of a tracked moving
-// object (translation only, as in the paper), then the box re-fitted on the crisp points.
+// object (translation only, as in the paper), then the box re-fitted on the crisp points. With a
+// yaw rate ω (beyond the paper), each point is also turned back about the vertical through the
+// box centre c at t_ref: P_is = c + R(−ω Δt_i)(P_i − c − Δt_i v).
 #include <vector>
 
 #include "geometry/box.hpp"
@@ -20,7 +22,8 @@ struct UndistortOptions {
 double ReferenceTime(const UndistortOptions& o, double t0, double t1);
 
 // Moves the points `indices` of `cloud_world` (t relative to t0) to the reference time.
-void UndistortPoints(PointCloud& cloud_world, const std::vector<int>& indices, double t0, double t_ref, const Vec3& v);
+void UndistortPoints(PointCloud& cloud_world, const std::vector<int>& indices, double t0, double t_ref, const Vec3& v,
+                     double yaw_rate = 0, const Vec3& centre_at_t_ref = Vec3::Zero());
 
 // The box of `prior` (heading, size) slid so that it holds the corrected points: along each axis,
 // the smallest shift that puts the points' extent inside the box (a visible face stays on its face).
