@@ -318,6 +318,7 @@ LidarVelocityOptions WithYawRate() {
   o.yaw_rate = true;
   o.covariance_inflation = 1.0;   // the model's own covariance
   o.normal_sigma_rad = 0.0;       // flat faces: no normal model error
+  o.yaw_rate_significance_chi2 = 0;   // the estimate itself, kept whatever its significance
   return o;
 }
 
@@ -389,6 +390,7 @@ TEST(YawRate, AStraightObjectIsNotGivenARotationAndItsSigmasHold) {
   // χ²(1) variable: [0.39, 1.93], the χ²(24)/24 0.1–99.9 % range), v within the model's noise.
   double nees_w = 0, nees_v = 0;
   const int n = 24;
+  int kept = 0;
   for (uint64_t seed = 1; seed <= n; ++seed) {
     const Vec3 v(7.0 - 0.3 * seed, 0.2 * seed - 2, 0);
     const auto obj = sim::MakeSyntheticObject(600, v, 100 + seed);
@@ -396,11 +398,17 @@ TEST(YawRate, AStraightObjectIsNotGivenARotationAndItsSigmasHold) {
     ASSERT_TRUE(r.valid && r.yaw_rate_valid) << r.reason;
     EXPECT_LT(std::abs(r.yaw_rate), 4 * std::sqrt(r.yaw_rate_variance)) << seed;
     nees_w += r.yaw_rate * r.yaw_rate / r.yaw_rate_variance;
+    LidarVelocityOptions gated = WithYawRate();
+    gated.yaw_rate_significance_chi2 = LidarVelocityOptions().yaw_rate_significance_chi2;
+    kept += EstimateLidarVelocity(obj.points, obj.dt, gated, v + Vec3(0.8, -0.6, 0), obj.centre).yaw_rate_valid ? 1 : 0;
     const Eigen::Vector2d e = (r.v - v).head<2>();
     nees_v += e.dot(r.covariance.topLeftCorner<2, 2>().inverse() * e);
   }
   EXPECT_GT(nees_w / n, 0.39);
   EXPECT_LT(nees_w / n, 1.93);
+  // With the significance test (the default χ²₁ 9, 0.27 % for an honest σ) a straight object keeps
+  // the translation-only estimate: three or more of the 24 keeping an ω by chance has P ≈ 4·10⁻⁵.
+  EXPECT_LE(kept, 2);
   // The horizontal velocity's: χ²(2) per object, mean over 24 in [1.1, 3.2] (χ²(48)/24, 0.1–99.9 %).
   EXPECT_GT(nees_v / n, 1.1);
   EXPECT_LT(nees_v / n, 3.2);

@@ -262,6 +262,7 @@ void DeclareLidar(PipelineOptions& o, Declare d) {
   d.Flag("lidar.yaw_rate", l.yaw_rate);
   d.Num("lidar.yaw_rate_prior_sigma_radps", l.yaw_rate_prior_sigma_radps, Positive(100));
   d.Num("lidar.yaw_rate_max_sigma_radps", l.yaw_rate_max_sigma_radps, Positive(100));
+  d.Num("lidar.yaw_rate_significance_chi2", l.yaw_rate_significance_chi2, In(0, 1e6));
 }
 
 void DeclareHeld(PipelineOptions& o, Declare d) {

@@ -70,7 +70,8 @@ void KalmanBox::Predict(double t) {
     Q(3, 3) += omega_var_ * dt * dt;
     Q.block<2, 2>(8, 8) += omega_var_ * dt * dt * across * across.transpose();
     Q.block<2, 2>(0, 0) += 0.25 * omega_var_ * dt * dt * dt * dt * across * across.transpose();
-    omega_var_ += o_.turn_rate_sigma_radps2 * o_.turn_rate_sigma_radps2 * adt;
+    omega_var_ = std::min(omega_var_ + o_.turn_rate_sigma_radps2 * o_.turn_rate_sigma_radps2 * adt,
+                          o_.init_turn_rate_sigma_radps * o_.init_turn_rate_sigma_radps);
   }
   P_ = F * P_ * F.transpose() + Q;
 }

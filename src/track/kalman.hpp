@@ -27,8 +27,8 @@ struct KalmanOptions {
   // the velocity rotates with it, the centre moves along the chord — and ω's own uncertainty
   // enters the velocity across its direction. Off: constant velocity, ω = 0.
   bool turn_model = false;
-  double turn_rate_sigma_radps2 = 0.5;  // ω random walk (rad/s per √s)
-  double init_turn_rate_sigma_radps = 0.5;
+  double turn_rate_sigma_radps2 = 0.1;  // ω random walk (rad/s per √s) ...
+  double init_turn_rate_sigma_radps = 0.2;   // ... never beyond this σ (road users turn at ≲ 0.5 rad/s)
 };
 
 struct BoxMeasurement {

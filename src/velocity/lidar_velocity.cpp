@@ -280,8 +280,9 @@ void AddPatch(const PlanarSet& ps, const std::vector<Vec3>& P, const std::vector
   const SetMeans m = Means(ps.idx, P, dt, w);
   const Vec3& nrm = ps.normal;
   // h_i = Δt_i ℓ_i about its weighted mean (0 without the yaw rate).
-  std::vector<double> h(ps.idx.size(), 0.0);
+  std::vector<double> h;
   if (o.yaw_rate) {
+    h.assign(ps.idx.size(), 0.0);
     double sh = 0, sw = 0;
     for (size_t k = 0; k < ps.idx.size(); ++k) {
       const int i = ps.idx[k];
@@ -298,7 +299,7 @@ void AddPatch(const PlanarSet& ps, const std::vector<Vec3>& P, const std::vector
     const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
     UU += w[i] * uw * uw.transpose();
     Ut += w[i] * uw * (dt[i] - m.t);
-    Uh += w[i] * uw * h[k];
+    if (!h.empty()) Uh += w[i] * uw * h[k];
   }
   const auto ldlt = UU.ldlt();
   const Eigen::Vector2d c = o.decorrelate_time ? Eigen::Vector2d(ldlt.solve(Ut)) : Eigen::Vector2d::Zero();
@@ -318,7 +319,7 @@ void AddPatch(const PlanarSet& ps, const std::vector<Vec3>& P, const std::vector
       sys.alpha += w[i] * hd * hd;
       sys.b_w += w[i] * hd * nrm.dot(dP);
     }
-    sys.terms.push_back({i, dt[i] - m.t, dP, nrm, h[k]});
+    sys.terms.push_back({i, dt[i] - m.t, dP, nrm, h.empty() ? 0.0 : h[k]});
   }
   sys.used_sets.emplace_back(a_set, nrm);
 }
@@ -420,8 +421,10 @@ void ReturnsOnlyMeasurement(const PlanarSystem& sys, double s2, const Prior& pri
     const Vec3 a = sys.a_w / s2, Ma = M * a;
     const double info = sys.alpha / s2 - a.dot(Ma);
     const double min_info = 1.0 / (o.yaw_rate_max_sigma_radps * o.yaw_rate_max_sigma_radps);
-    if (info > min_info) {
-      omega = (sys.b_w / s2 - Ma.dot(sys.b / s2)) / info;
+    const double w_hat = info > min_info ? (sys.b_w / s2 - Ma.dot(sys.b / s2)) / info : 0.0;
+    // Significance in the reported (inflated) σ.
+    if (info > min_info && w_hat * w_hat * info / o.covariance_inflation >= o.yaw_rate_significance_chi2) {
+      omega = w_hat;
       M = SolveByDirection(J, sys.b / s2 - a * omega, start, all, v);
       const Vec3 Ma2 = M * a;
       out.yaw_rate_valid = true;

@@ -82,9 +82,13 @@ struct LidarVelocityOptions {
   // n·v + ω ℓ_S, ℓ_S = ẑ·((x̄_S − c) × n) its lever arm about the centre, and the corrected points
   // follow the rigid motion c + R(−ω Δt)(P − c − Δt v). ω is reported only when the returns
   // constrain it (σ_ω ≤ yaw_rate_max_sigma_radps); otherwise ω = 0 and v as without it.
+  // A model choice as well: ω is kept only when it is significant, ω²/σ_ω² above
+  // yaw_rate_significance_chi2 (χ²₁; 0: always) — a straight object keeps the translation-only
+  // estimate instead of one whose extra unknown it cannot constrain beyond its noise.
   bool yaw_rate = false;
   double yaw_rate_prior_sigma_radps = 1.0;   // keeps the passes defined; left out of what is reported
   double yaw_rate_max_sigma_radps = 0.15;
+  double yaw_rate_significance_chi2 = 9.0;
 };
 
 struct LidarVelocity {
