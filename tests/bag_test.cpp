@@ -40,22 +40,10 @@ Difference VelocityDifference(const fs::path& ds_run, const fs::path& bag_run) {
   return {d[d.size() / 2], d.back()};
 }
 
-class Bags : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    drive_ = new RecordingDrive("bags");
-    ASSERT_TRUE(drive_->ok());
-  }
-  static void TearDownTestSuite() {
-    delete drive_;
-    drive_ = nullptr;
-  }
-  static fs::path ds() { return drive_->ds(); }
-  static fs::path ds_run() { return drive_->ds_run(); }
-  static constexpr const char* kRunArgs = RecordingDrive::kRunArgs;
-  static RecordingDrive* drive_;
+struct BagsDrive {
+  static constexpr const char* kName = "bags";
 };
-RecordingDrive* Bags::drive_ = nullptr;
+class Bags : public DriveTest<BagsDrive> {};
 
 TEST_F(Bags, LivoxDefinitionHashesToTheMd5TheReaderChecks) {
   // genpy generates the classes from src/io/livox_msg/*.msg and genmsg hashes the definition:

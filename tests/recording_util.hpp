@@ -115,4 +115,24 @@ class RecordingDrive {
   bool ok_ = false;
 };
 
+// A test suite over one RecordingDrive (Tag::kName names its temp directory): the drive is
+// simulated and run once for all the suite's tests.
+template <class Tag>
+class DriveTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    drive_ = new RecordingDrive(Tag::kName);
+    ASSERT_TRUE(drive_->ok());
+  }
+  static void TearDownTestSuite() {
+    delete drive_;
+    drive_ = nullptr;
+  }
+  static fs::path ds() { return drive_->ds(); }
+  static fs::path ds_run() { return drive_->ds_run(); }
+  static fs::path tmp(const std::string& s) { return *drive_ / s; }
+  static constexpr const char* kRunArgs = RecordingDrive::kRunArgs;
+  static inline RecordingDrive* drive_ = nullptr;
+};
+
 }  // namespace lidvel::test

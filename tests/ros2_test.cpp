@@ -24,20 +24,11 @@ Result CheckMcap(const fs::path& mcap, const fs::path& log) {
   return Shell(std::string(LIDVEL_NODE) + " " + SourceDir() + "/tests/node/check_mcap.mjs " + mcap.string(), log);
 }
 
-class Ros2 : public ::testing::Test {
+struct Ros2Drive {
+  static constexpr const char* kName = "ros2";
+};
+class Ros2 : public DriveTest<Ros2Drive> {
  protected:
-  static void SetUpTestSuite() {
-    drive_ = new RecordingDrive("ros2");
-    ASSERT_TRUE(drive_->ok());
-  }
-  static void TearDownTestSuite() {
-    delete drive_;
-    drive_ = nullptr;
-  }
-  static fs::path ds() { return drive_->ds(); }
-  static fs::path ds_run() { return drive_->ds_run(); }
-  static fs::path tmp(const std::string& s) { return *drive_ / s; }
-  static constexpr const char* kRunArgs = RecordingDrive::kRunArgs;
   // Runs the ROS 1 bag of the same messages as the recording (write_bag.py, same options, one
   // file): both wire formats carry the same integers, so the tracks must be the same bytes.
   static void ExpectSameTracksAsTheRos1Bag(const fs::path& recording, const std::string& writer_args, const fs::path& out) {
@@ -47,9 +38,7 @@ class Ros2 : public ::testing::Test {
     EXPECT_EQ(ReadText(out / "tracks.csv"), ReadText(bag_run / "tracks.csv")) << recording;
     EXPECT_EQ(ReadText(out / "ego.csv"), ReadText(bag_run / "ego.csv")) << recording;
   }
-  static RecordingDrive* drive_;
 };
-RecordingDrive* Ros2::drive_ = nullptr;
 
 TEST_F(Ros2, McapRecordingGivesTheDatasetsTracksAndAResultMcapFoxgloveReads) {
   const fs::path rec = tmp("drive_mcap"), out = tmp("mcap_run");

@@ -354,9 +354,10 @@ TEST(YawRate, TheCovarianceIsTheEstimatesSensitivityToTheRangeNoise) {
   // Finite differences: push each return by ±ε along its face normal (the range-noise direction)
   // and re-estimate; Σ σ² g gᵀ over the returns (g = ∂(v, ω)/∂ε, σ = the 2 cm range noise the
   // residual floor holds) is the covariance the estimator should report for that noise.
-  // One pass started at the truth: its patches and weights stay put under ±1 µm (the range noise
-  // keeps the returns off the voxel boundaries), so the estimate is linear in the returns and the
-  // differences exact; σ is the pass's own residual σ̂.
+  // One translation pass started at the truth, then the joint passes its ω calls for: their
+  // patches and weights stay put under ±1 µm (the range noise keeps the returns off the voxel
+  // boundaries), so the estimate is linear in the returns and the differences exact; σ is the
+  // last pass's own residual σ̂.
   const Vec3 v(6, -2, 0);
   const auto obj = sim::MakeSyntheticObject(600, v, 9, 0.02, 0.1, 0.3);
   LidarVelocityOptions o = WithYawRate();
@@ -406,9 +407,17 @@ TEST(YawRate, AStraightObjectIsNotGivenARotationAndItsSigmasHold) {
   }
   EXPECT_GT(nees_w / n, 0.39);
   EXPECT_LT(nees_w / n, 1.93);
-  // With the significance test (the default χ²₁ 9, 0.27 % for an honest σ) a straight object keeps
-  // the translation-only estimate: three or more of the 24 keeping an ω by chance has P ≈ 4·10⁻⁵.
-  EXPECT_LE(kept, 2);
+  // With the significance test (the default threshold k: an honest σ passes it with
+  // p = P(χ²₁ > k) = erfc(√(k/2))) a straight object keeps ω only by chance: the number kept is
+  // Binomial(24, p), bounded by its 99.9 % quantile.
+  const double p = std::erfc(std::sqrt(LidarVelocityOptions().yaw_rate_significance_chi2 / 2));
+  int bound = 0;
+  for (double cdf = 0, term = std::pow(1 - p, n); bound <= n; ++bound) {
+    cdf += term;
+    if (cdf >= 0.999) break;
+    term *= p / (1 - p) * (n - bound) / (bound + 1);
+  }
+  EXPECT_LE(kept, bound) << "p " << p;
   // The horizontal velocity's: χ²(2) per object, mean over 24 in [1.1, 3.2] (χ²(48)/24, 0.1–99.9 %).
   EXPECT_GT(nees_v / n, 1.1);
   EXPECT_LT(nees_v / n, 3.2);

@@ -26,6 +26,7 @@ KalmanBox::KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& o) 
       const double k = omega_var_ / (omega_var_ + m.yaw_rate_variance);
       omega_ = k * *m.yaw_rate;
       omega_var_ *= 1 - k;
+      omega_measured_ = true;
     }
   }
   if (m.velocity) {
@@ -64,8 +65,10 @@ void KalmanBox::Predict(double t) {
   }
   Q(3, 3) = o_.yaw_rate_sigma_radps * o_.yaw_rate_sigma_radps * adt;
   for (int k = 4; k < 7; ++k) Q(k, k) = o_.size_sigma_mps * o_.size_sigma_mps * adt;
-  if (o_.turn_model) {
-    // ω's uncertainty: the heading by σ_ω dt, the velocity across itself by σ_ω dt |v|.
+  if (o_.turn_model && omega_measured_) {
+    // ω's uncertainty: the heading by σ_ω dt, the velocity across itself by σ_ω dt |v| — once ω
+    // is measured; before, the white acceleration's noise stands for an unknown turn, as without
+    // the turn model.
     const Eigen::Vector2d across(-x_(9), x_(8));
     Q(3, 3) += omega_var_ * dt * dt;
     Q.block<2, 2>(8, 8) += omega_var_ * dt * dt * across * across.transpose();
@@ -98,6 +101,7 @@ void KalmanBox::Update(BoxMeasurement m) {
     const double k = omega_var_ / (omega_var_ + m.yaw_rate_variance);
     omega_ += k * (*m.yaw_rate - omega_);
     omega_var_ *= 1 - k;
+    omega_measured_ = true;
   }
   // Heading flip: a box reported facing backwards is the same box; keep within ±90° of the state.
   double dyaw = WrapAngle(m.box.yaw - x_(3));

@@ -25,7 +25,7 @@ struct KalmanOptions {
   // The turning motion model (beyond AB3DMOT): a yaw rate ω beside the state, a random walk fed
   // by the lidar's ω measurements; the prediction follows the arc — the heading turns by ω dt,
   // the velocity rotates with it, the centre moves along the chord — and ω's own uncertainty
-  // enters the velocity across its direction. Off: constant velocity, ω = 0.
+  // enters the velocity across its direction once ω has been measured. Off: constant velocity, ω = 0.
   bool turn_model = false;
   double turn_rate_sigma_radps2 = 0.1;  // ω random walk (rad/s per √s) ...
   double init_turn_rate_sigma_radps = 0.2;   // ... never beyond this σ (road users turn at ≲ 0.5 rad/s)
@@ -77,6 +77,7 @@ class KalmanBox {
   State x_;
   StateCov P_;
   double omega_ = 0, omega_var_ = 0;
+  bool omega_measured_ = false;   // until the lidar measures ω the constant-velocity noise covers turns
   double t_;
   KalmanOptions o_;
 };

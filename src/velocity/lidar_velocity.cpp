@@ -250,6 +250,7 @@ struct PlanarSystem {
   struct Term { int i; double d; Vec3 dP; Vec3 normal; double h; };   // d, h: the true δt and δ(Δt ℓ) (residuals)
   std::vector<Term> terms;
   std::vector<std::pair<double, Vec3>> used_sets;   // (Σ w δt'², normal) of each patch used
+  std::vector<double> used_coupling;                // Σ w δt' h' of each (the yaw rate's share)
   int planar = 0;                                   // planar cells found, used or not
 };
 
@@ -304,7 +305,7 @@ void AddPatch(const PlanarSet& ps, const std::vector<Vec3>& P, const std::vector
   const auto ldlt = UU.ldlt();
   const Eigen::Vector2d c = o.decorrelate_time ? Eigen::Vector2d(ldlt.solve(Ut)) : Eigen::Vector2d::Zero();
   const Eigen::Vector2d ch = o.decorrelate_time && o.yaw_rate ? Eigen::Vector2d(ldlt.solve(Uh)) : Eigen::Vector2d::Zero();
-  double a_set = 0;
+  double a_set = 0, c_set = 0;
   for (size_t k = 0; k < ps.idx.size(); ++k) {
     const int i = ps.idx[k];
     const Eigen::Vector2d uw(ps.axis_u.dot(q[i] - ps.mean), ps.axis_w.dot(q[i] - ps.mean));
@@ -316,12 +317,14 @@ void AddPatch(const PlanarSet& ps, const std::vector<Vec3>& P, const std::vector
     if (o.yaw_rate) {
       const double hd = h[k] - ch.dot(uw);
       sys.a_w += w[i] * d * hd * nrm;
+      c_set += w[i] * d * hd;
       sys.alpha += w[i] * hd * hd;
       sys.b_w += w[i] * hd * nrm.dot(dP);
     }
     sys.terms.push_back({i, dt[i] - m.t, dP, nrm, h.empty() ? 0.0 : h[k]});
   }
   sys.used_sets.emplace_back(a_set, nrm);
+  sys.used_coupling.push_back(c_set);
 }
 
 // The first passes bring the velocity in with the ratio test alone (a cloud corrected with a
@@ -344,7 +347,7 @@ PlanarSystem BuildPlanarSystem(const std::vector<Vec3>& P, const std::vector<dou
 // σ̂² of the point-to-plane residuals at `v`, floored by the range noise; with `per_point`, each
 // point's largest absolute residual (for the IRLS weights).
 double ResidualVariance(const PlanarSystem& sys, const std::vector<double>& w, size_t n, const Vec3& v, double omega,
-                        const LidarVelocityOptions& o, std::vector<double>* per_point) {
+                        const LidarVelocityOptions& o, std::vector<double>* per_point, bool joint = false) {
   double sq = 0, sw = 0;
   if (per_point) per_point->assign(n, 0.0);
   for (const PlanarSystem::Term& t : sys.terms) {
@@ -353,7 +356,7 @@ double ResidualVariance(const PlanarSystem& sys, const std::vector<double>& w, s
     sw += w[t.i];
     if (per_point) (*per_point)[t.i] = std::max((*per_point)[t.i], std::abs(r));
   }
-  const double dof = std::max(1.0, sw - (o.yaw_rate ? 4.0 : 3.0));
+  const double dof = std::max(1.0, sw - (joint ? 4.0 : 3.0));
   return std::max(sq / dof, o.range_noise_m * o.range_noise_m);
 }
 
@@ -400,6 +403,20 @@ Mat3 SolveByDirection(const Mat3& J, const Vec3& rhs, const Vec3& fallback, Meas
   return C;
 }
 
+// Var ω of the block elimination below: the returns' noise, o.covariance_inflation/α', plus the
+// normals' model error (see PlanarPass): it moves each patch's apparent normal velocity by
+// e_s = σ_θ u_s, which through ω = (b_ω − aᵀ M b)/α' is (c_s − a_s (M a)·n_s) e_s/(σ̂² α') a patch.
+double YawVariance(const PlanarSystem& sys, double s2, double info, const Vec3& Ma, const Vec3& v, const LidarVelocityOptions& o) {
+  double leak = 0;
+  for (size_t k = 0; k < sys.used_sets.size(); ++k) {
+    const auto& [a_set, nrm] = sys.used_sets[k];
+    const double e = o.normal_sigma_rad * (v - nrm.dot(v) * nrm).norm();
+    const double g = (sys.used_coupling[k] - a_set * Ma.dot(nrm)) * e / s2 / info;
+    leak += g * g;
+  }
+  return o.covariance_inflation / info + leak;
+}
+
 // With the yaw rate, ω by block elimination: with M the velocity's returns-only covariance, ω's
 // information once v is solved for is α' = α − aᵀ M a (a, α: the coupling and ω's own terms,
 // over σ̂²), ω = (b_ω − aᵀ M b)/α'. Below 1/yaw_rate_max_sigma² the returns do not constrain ω:
@@ -421,38 +438,43 @@ void ReturnsOnlyMeasurement(const PlanarSystem& sys, double s2, const Prior& pri
     const Vec3 a = sys.a_w / s2, Ma = M * a;
     const double info = sys.alpha / s2 - a.dot(Ma);
     const double min_info = 1.0 / (o.yaw_rate_max_sigma_radps * o.yaw_rate_max_sigma_radps);
-    const double w_hat = info > min_info ? (sys.b_w / s2 - Ma.dot(sys.b / s2)) / info : 0.0;
-    // Significance in the reported (inflated) σ.
-    if (info > min_info && w_hat * w_hat * info / o.covariance_inflation >= o.yaw_rate_significance_chi2) {
-      omega = w_hat;
-      M = SolveByDirection(J, sys.b / s2 - a * omega, start, all, v);
-      const Vec3 Ma2 = M * a;
-      out.yaw_rate_valid = true;
-      out.yaw_rate = omega;
-      out.yaw_rate_variance = o.covariance_inflation / info;
-      out.velocity_yaw_covariance = -o.covariance_inflation * Ma2 / info;
-      M += Ma2 * Ma2.transpose() / info;
+    if (info > min_info) {
+      const double w_hat = (sys.b_w / s2 - Ma.dot(sys.b / s2)) / info;
+      const double var_w = YawVariance(sys, s2, info, Ma, v, o);
+      if (w_hat * w_hat >= o.yaw_rate_significance_chi2 * var_w) {
+        omega = w_hat;
+        M = SolveByDirection(J, sys.b / s2 - a * omega, start, all, v);
+        const Vec3 Ma2 = M * a;
+        out.yaw_rate_valid = true;
+        out.yaw_rate = omega;
+        out.yaw_rate_variance = var_w;
+        out.velocity_yaw_covariance = -o.covariance_inflation * Ma2 / info;
+        M += Ma2 * Ma2.transpose() / info;
+      }
     }
   }
   out.covariance = o.covariance_inflation * M + M * leak * M;
 }
 
 // One planar pass: the solve with the prior, its covariance (the sandwich of the normals' model
-// error included) and the next pass's IRLS weights. False when no plane was found. With the yaw
-// rate, v and ω are solved together (ω with its weak prior around 0).
+// error included) and the next pass's IRLS weights. False when no plane was found. `joint`: v and
+// ω solved together (ω with its weak prior around 0); `last`: the returns-only measurement.
+struct PassKind {
+  bool last = false, joint = false;
+};
 bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const std::vector<Vec3>& q, std::vector<double>& w,
-                const LidarVelocityOptions& o, const Prior& prior, int pass, const Vec3& centre, Vec3& v, double& omega,
-                LidarVelocity& out) {
-  const bool last = pass + 1 == o.passes;
+                const LidarVelocityOptions& o, const Prior& prior, int pass, PassKind kind, const Vec3& centre, Vec3& v,
+                double& omega, LidarVelocity& out) {
+  const bool last = kind.last;
   const PlanarSystem sys = BuildPlanarSystem(P, dt, q, w, o, pass, centre);
   out.voxels = sys.planar;
   out.planar_voxels = sys.planar;
   out.planes_used = static_cast<int>(sys.used_sets.size());
   if (sys.planar == 0) return false;
   const size_t n = P.size();
-  const double s2 = ResidualVariance(sys, w, n, v, omega, o, nullptr);
+  const double s2 = ResidualVariance(sys, w, n, v, omega, o, nullptr, kind.joint);
   const Mat3 info = sys.A / s2 + prior.info;
-  if (o.yaw_rate) {
+  if (kind.joint) {
     Eigen::Matrix4d J;
     J << info, sys.a_w / s2, sys.a_w.transpose() / s2,
         sys.alpha / s2 + 1.0 / (o.yaw_rate_prior_sigma_radps * o.yaw_rate_prior_sigma_radps);
@@ -465,7 +487,7 @@ bool PlanarPass(const std::vector<Vec3>& P, const std::vector<double>& dt, const
     v = info.ldlt().solve(sys.b / s2 + prior.info * prior.mean);
   }
   std::vector<double> res;
-  const double s2_new = ResidualVariance(sys, w, n, v, omega, o, &res);
+  const double s2_new = ResidualVariance(sys, w, n, v, omega, o, &res, kind.joint);
   const Mat3 info_new = sys.A / s2_new + prior.info;
   const Mat3 M = info_new.inverse();
   // A surface moving along itself: a normal off by δθ reads δθ·|v_along| of its sliding as
@@ -601,30 +623,35 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
   if (!guess && o.cost == Cost::kPlanar) v = SearchCrispestVelocity(P, dt, o.search_max_speed_mps, o.search_voxel_m);
   const Prior prior = MakePrior(v, o);
   VarianceSets variance_sets;
+  // With the yaw rate every pass solves (v, ω) together; the last keeps ω only where the returns
+  // constrain it and it is significant, else reports the translation-only v of its patches.
   const bool yaw = o.yaw_rate && o.cost == Cost::kPlanar;
+  const bool joint = yaw;
+  const int total = o.passes;
   double omega = 0;
   Vec3 centre = centre_at_t0.value_or(Vec3::Zero());
   std::vector<Vec3> P_lin(yaw ? n : 0);
-  for (int pass = 0; pass < o.passes; ++pass) {
-    for (size_t i = 0; i < n; ++i) q[i] = yaw ? RigidCorrection(P[i], dt[i], v, omega, centre) : P[i] - dt[i] * v;
+  for (int pass = 0; pass < total; ++pass) {
+    for (size_t i = 0; i < n; ++i) q[i] = joint ? RigidCorrection(P[i], dt[i], v, omega, centre) : P[i] - dt[i] * v;
     if (yaw && !centre_at_t0) {
       centre = std::accumulate(q.begin(), q.end(), Vec3(Vec3::Zero())) / static_cast<double>(n);
-      if (omega != 0)
+      if (joint)
         for (size_t i = 0; i < n; ++i) q[i] = RigidCorrection(P[i], dt[i], v, omega, centre);
     }
-    // With the yaw rate the solve is linear about the current estimate: the returns re-expanded
+    // In the joint passes the solve is linear about the current estimate: the returns re-expanded
     // from their corrected positions to first order, P̃ = q + Δt v + Δt ω ẑ×(q − c), which the
-    // planar system reads as it reads the raw returns without ω (P̃ = P when ω = 0).
-    if (yaw)
+    // planar system reads as it reads the raw returns without ω.
+    if (joint)
       for (size_t i = 0; i < n; ++i) P_lin[i] = q[i] + dt[i] * (v + omega * Vec3::UnitZ().cross(q[i] - centre));
     out.passes = pass + 1;
+    const PassKind kind{pass + 1 == total, joint};
     if (o.cost == Cost::kVariance) {
       VarianceCostPass(P, dt, q, w, o, pass, variance_sets, v, out);
-    } else if (!PlanarPass(yaw ? P_lin : P, dt, q, w, o, prior, pass, centre, v, omega, out) && pass + 1 == o.passes) {
+    } else if (!PlanarPass(joint ? P_lin : P, dt, q, w, o, prior, pass, kind, centre, v, omega, out) && kind.last) {
       // Coarse voxels may straddle several faces; finer passes may still find planes.
       out.reason = "no planar surface on the object";
       return out;
-    } else if (pass + 1 == o.passes && out.planes_used == 0) {
+    } else if (kind.last && out.planes_used == 0) {
       // Planar cells, but none crossed by enough scan passes: the returns carry no velocity.
       out.reason = "no planar patch crossed by enough scan passes";
       return out;

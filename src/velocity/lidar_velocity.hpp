@@ -84,11 +84,14 @@ struct LidarVelocityOptions {
   // constrain it (σ_ω ≤ yaw_rate_max_sigma_radps); otherwise ω = 0 and v as without it.
   // A model choice as well: ω is kept only when it is significant, ω²/σ_ω² above
   // yaw_rate_significance_chi2 (χ²₁; 0: always) — a straight object keeps the translation-only
-  // estimate instead of one whose extra unknown it cannot constrain beyond its noise.
+  // estimate of the last pass instead of one with an extra unknown it cannot constrain beyond its
+  // noise. σ_ω includes the normals' model error (normal_sigma_rad) through the lever arms.
   bool yaw_rate = false;
   double yaw_rate_prior_sigma_radps = 1.0;   // keeps the passes defined; left out of what is reported
   double yaw_rate_max_sigma_radps = 0.15;
-  double yaw_rate_significance_chi2 = 9.0;
+  // Fitted on scenarios/calibration/cal_turns.yaml (0, 4, 9, 16: fused v RMSE 0.251, 0.251, 0.298,
+  // 0.376 m/s; lidar 0.287, 0.284, 0.320, 0.370), docs/turning.md.
+  double yaw_rate_significance_chi2 = 4.0;
 };
 
 struct LidarVelocity {
