@@ -1,10 +1,12 @@
 // The wire formats and the MCAP container against hand-solved bytes (io/wire.hpp, io/mcap.hpp):
 // CDR alignment relative to the payload after the encapsulation header, strings with their NUL,
 // the Livox point stride CDR pads to, ROS 1's packed header; CRC-32's check value; a minimal MCAP
-// file built by hand; and the writer read back through every compression.
+// file built by hand (with an empty compressed chunk); and the writer read back through every
+// compression.
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <zstd.h>
 
 #include "common/error.hpp"
 #include "io/mcap.hpp"
@@ -117,7 +119,7 @@ TEST(Mcap, Crc32IsZlibsIsoHdlcCheckValue) {
 TEST(Mcap, AHandBuiltMinimalFileHasNoMessagesAndAWrongDataCrcIsNamed) {
   // magic, Header("ros2", "x"), DataEnd(crc), Footer(0, 0, 0), magic.
   const uint8_t magic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
-  auto build = [&](bool right_crc) {
+  auto build = [&](bool right_crc, bool empty_chunk = false) {
     std::vector<uint8_t> f(magic, magic + 8);
     f.push_back(0x01);
     Append<uint64_t>(f, 4 + 4 + 4 + 1);
@@ -125,6 +127,21 @@ TEST(Mcap, AHandBuiltMinimalFileHasNoMessagesAndAWrongDataCrcIsNamed) {
     f.insert(f.end(), {'r', 'o', 's', '2'});
     Append<uint32_t>(f, 1);
     f.push_back('x');
+    if (empty_chunk) {
+      // A chunk without records, compressed: a zstd frame of nothing (not 0 bytes long).
+      std::vector<uint8_t> z(ZSTD_compressBound(0));
+      z.resize(ZSTD_compress(z.data(), z.size(), nullptr, 0, 3));
+      f.push_back(0x06);
+      Append<uint64_t>(f, 8 + 8 + 8 + 4 + 4 + 4 + 8 + z.size());
+      Append<uint64_t>(f, 0);
+      Append<uint64_t>(f, 0);
+      Append<uint64_t>(f, 0);   // uncompressed_size
+      Append<uint32_t>(f, 0);   // uncompressed_crc: none
+      Append<uint32_t>(f, 4);
+      f.insert(f.end(), {'z', 's', 't', 'd'});
+      Append<uint64_t>(f, z.size());
+      f.insert(f.end(), z.begin(), z.end());
+    }
     const uint32_t crc = mcap::Crc32(0, f.data(), f.size());
     f.push_back(0x0F);
     Append<uint64_t>(f, 4);
@@ -142,6 +159,8 @@ TEST(Mcap, AHandBuiltMinimalFileHasNoMessagesAndAWrongDataCrcIsNamed) {
   const mcap::Reader r((tmp / "min.mcap").string());
   EXPECT_EQ(r.profile(), "ros2");
   EXPECT_TRUE(r.messages().empty());
+  test::WriteText(tmp / "empty_chunk.mcap", build(true, true));
+  EXPECT_TRUE(mcap::Reader((tmp / "empty_chunk.mcap").string()).messages().empty());
   test::WriteText(tmp / "crc.mcap", build(false));
   try {
     mcap::Reader bad((tmp / "crc.mcap").string());

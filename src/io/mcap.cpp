@@ -223,6 +223,8 @@ std::vector<uint8_t> Reader::Decompress(const ChunkRef& c, const std::string& wh
   std::vector<uint8_t> out;
   if (c.compression.empty()) {
     out = src;
+  } else if ((c.compression == "zstd" || c.compression == "lz4") && c.uncompressed == 0) {
+    // A chunk without records: its (non-empty) compressed frame holds nothing to read.
   } else if (c.compression == "zstd" || c.compression == "lz4") {
     // Streamed into a buffer that grows with what the data actually yields (up to the declared
     // size): a corrupt uncompressed_size does not allocate its gigabytes (fuzz/fuzz_mcap).
@@ -230,7 +232,7 @@ std::vector<uint8_t> Reader::Decompress(const ChunkRef& c, const std::string& wh
     ZSTD_DCtx* z = zstd ? ZSTD_createDCtx() : nullptr;
     LZ4F_dctx* l = nullptr;
     if (!zstd && LZ4F_isError(LZ4F_createDecompressionContext(&l, LZ4F_VERSION))) l = nullptr;
-    std::string error;
+    std::string error = zstd && !z ? "zstd: no decompression context" : "";
     size_t in_at = 0, out_at = 0;
     out.resize(static_cast<size_t>(std::min<uint64_t>(c.uncompressed, 1 << 20)));
     for (bool done = false; !done && error.empty();) {

@@ -32,10 +32,11 @@ struct MessageLocation {
   uint64_t offset = 0, length = 0;
 };
 
-// Reads the data section from start to Data End, record by record, so that a file without a
-// summary (a recording whose writer did not close it cleanly but wrote whole chunks) is indexed
-// the same way. Every length is checked against the bytes there and every CRC that is not 0;
-// errors are InputErrors naming the file and the byte where the record starts.
+// Reads the data section from start to Data End, record by record (the summary, when there is one,
+// is only checked, not relied on). A file without Data End, footer and closing magic — a recorder
+// killed before it closed the file — is an error saying so (`mcap recover` rewrites its whole
+// chunks). Every length is checked against the bytes there and every CRC that is not 0; errors
+// are InputErrors naming the file and the byte where the record starts.
 class Reader {
  public:
   explicit Reader(std::string path);

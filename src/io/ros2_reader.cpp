@@ -84,8 +84,14 @@ std::vector<std::string> SchemaFields(const std::string& text) {
 class Db3File {
  public:
   explicit Db3File(const std::string& path) : path_(path) {
-    if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) Fail("cannot open");
-    Prepare("SELECT data FROM messages WHERE id = ?", &data_);
+    const bool opened = sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK &&
+                        sqlite3_prepare_v2(db_, "SELECT data FROM messages WHERE id = ?", -1, &data_, nullptr) == SQLITE_OK;
+    if (!opened) {   // the destructor does not run for a constructor that throws
+      const std::string why = db_ ? sqlite3_errmsg(db_) : "?";
+      sqlite3_finalize(data_);
+      sqlite3_close(db_);
+      throw InputError(path_, "", "", "not a readable rosbag2 SQLite3 file (cannot open): " + why);
+    }
   }
   ~Db3File() {
     sqlite3_finalize(data_);
@@ -121,7 +127,9 @@ class Db3File {
     if (rc != SQLITE_ROW) Fail(fmt::format("message id {} cannot be read", id));
     const auto* p = static_cast<const uint8_t*>(sqlite3_column_blob(data_, 0));
     const int n = sqlite3_column_bytes(data_, 0);
-    return std::vector<uint8_t>(p, p + n);
+    std::vector<uint8_t> out(p, p + n);
+    sqlite3_reset(data_);   // no read transaction left open between frames
+    return out;
   }
 
  private:
@@ -189,8 +197,12 @@ class Ros2Recording : public Recording {
 
   std::vector<uint8_t> Raw(const MessageRef& r, const std::string& topic) const override {
     const Slot& s = slots_[r.slot];
-    if (mcap_[s.file]) return mcap_[s.file]->Data(mcap_[s.file]->messages()[s.index]);
-    return db3_[s.file]->Data(static_cast<int64_t>(s.index));
+    try {
+      if (mcap_[s.file]) return mcap_[s.file]->Data(mcap_[s.file]->messages()[s.index]);
+      return db3_[s.file]->Data(static_cast<int64_t>(s.index));
+    } catch (const InputError& e) {
+      throw InputError(path(r), Where(r, topic), e.field(), std::string("cannot read the message: ") + e.what());
+    }
   }
 
  private:
@@ -214,7 +226,13 @@ class Ros2Recording : public Recording {
                                              info["compression_format"] ? info["compression_format"].as<std::string>() : ""));
     const YAML::Node files = info["relative_file_paths"];
     if (!files.IsSequence() || files.size() == 0) y.Fail("relative_file_paths", "no files listed");
-    for (const auto& f : files) paths_.push_back((fs::path(dir) / f.as<std::string>()).string());
+    // Relative to the directory; rosbag2 before Galactic wrote them with the directory's own name
+    // in front (relative to its parent): then the file name alone.
+    for (const auto& f : files) {
+      const fs::path rel = f.as<std::string>();
+      const fs::path p = fs::path(dir) / rel;
+      paths_.push_back((fs::exists(p) || fs::exists(fs::path(dir) / rel.filename()) == false ? p : fs::path(dir) / rel.filename()).string());
+    }
   }
 
   void AddTopic(size_t file, const std::string& topic, const std::string& type, const std::string& encoding) {

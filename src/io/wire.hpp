@@ -140,9 +140,11 @@ class CdrWriter {
     Put<uint32_t>(static_cast<uint32_t>(n));
     b_.insert(b_.end(), data, data + n);
   }
-  void Time(int64_t ns) {
-    Put<int32_t>(static_cast<int32_t>(ns / 1000000000));
-    Put<uint32_t>(static_cast<uint32_t>(ns % 1000000000));
+  void Time(int64_t ns) {   // floor division: a negative time keeps nanosec in [0, 10⁹)
+    int64_t sec = ns / 1000000000, nsec = ns % 1000000000;
+    if (nsec < 0) --sec, nsec += 1000000000;
+    Put<int32_t>(static_cast<int32_t>(sec));
+    Put<uint32_t>(static_cast<uint32_t>(nsec));
   }
   void Header(int64_t stamp_ns, const std::string& frame_id) {
     Time(stamp_ns);
