@@ -8,16 +8,6 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = lidvel::fuzz::WriteScratch("fuzz.bag", data, size);
-  try {
-    lidvel::io::BagOptions o;
-    const auto src = lidvel::io::OpenBags({path}, o);
-    for (size_t k = 0; k < src->size(); ++k) {
-      try {
-        src->Load(k, true);
-      } catch (const lidvel::InputError&) {
-      }
-    }
-  } catch (const lidvel::InputError&) {
-  }
+  lidvel::fuzz::ReadEveryFrame([&] { return lidvel::io::OpenBags({path}, lidvel::io::BagOptions{}); });
   return 0;
 }

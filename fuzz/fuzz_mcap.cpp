@@ -10,18 +10,9 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = lidvel::fuzz::WriteScratch("fuzz.mcap", data, size);
   for (const char* lidar : {"/livox/lidar", "/points"}) {
-    try {
-      lidvel::io::BagOptions o;
-      o.lidar_topic = lidar;
-      const auto src = lidvel::io::OpenBags({path}, o);
-      for (size_t k = 0; k < src->size(); ++k) {
-        try {
-          src->Load(k, true);
-        } catch (const lidvel::InputError&) {
-        }
-      }
-    } catch (const lidvel::InputError&) {
-    }
+    lidvel::io::BagOptions o;
+    o.lidar_topic = lidar;
+    lidvel::fuzz::ReadEveryFrame([&] { return lidvel::io::OpenBags({path}, o); });
   }
   return 0;
 }

@@ -10,6 +10,8 @@
 #include <string>
 #include <unistd.h>
 
+#include "common/error.hpp"
+
 namespace lidvel::fuzz {
 
 inline std::filesystem::path Scratch(const std::string& name) {
@@ -24,6 +26,22 @@ inline std::string WriteScratch(const std::string& name, const uint8_t* data, si
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   return p.string();
+}
+
+// A recording (ROS 1 bag, ROS 2 MCAP) opened as `run` opens it, then every frame decoded with its
+// image; the InputErrors of bad input caught, frame by frame as `run` skips them.
+template <class Open>
+void ReadEveryFrame(Open open) {
+  try {
+    const auto src = open();
+    for (size_t k = 0; k < src->size(); ++k) {
+      try {
+        src->Load(k, true);
+      } catch (const lidvel::InputError&) {
+      }
+    }
+  } catch (const lidvel::InputError&) {
+  }
 }
 
 }  // namespace lidvel::fuzz
