@@ -142,11 +142,9 @@ void Reader::Scan() {
       ch.start = at + 9 + c.pos();
       chunks_.push_back(ch);
       const std::vector<uint8_t> records = Decompress(ch, where);
-      ScanRecords(records.data(), records.size(), static_cast<int64_t>(chunks_.size() - 1), 0, where + " (chunk)");
+      ScanRecords(records.data(), records.size(), static_cast<int64_t>(chunks_.size() - 1), where + " (chunk)");
     } else {
-      std::vector<uint8_t> whole(head);
-      whole.insert(whole.end(), body.begin(), body.end());
-      ScanRecords(whole.data(), whole.size(), -1, at, where);
+      ReadRecord(op, body.data(), body.size(), -1, at + 9, where);
     }
     at += 9 + len;
   }
@@ -169,51 +167,55 @@ void Reader::Scan() {
       throw InputError(path_, fmt::format("message {}", i), "channel_id", fmt::format("channel {} has no Channel record", messages_[i].channel));
 }
 
-// Records at p (n bytes): the data section's one record (chunk < 0; base: its file offset) or a
-// chunk's uncompressed records (offsets relative to them).
-void Reader::ScanRecords(const uint8_t* p, uint64_t n, int64_t chunk, uint64_t base, const std::string& where) {
+// A chunk's uncompressed records (n bytes at p), one by one.
+void Reader::ScanRecords(const uint8_t* p, uint64_t n, int64_t chunk, const std::string& where) {
   for (uint64_t at = 0; at < n;) {
-    const std::string w = chunk < 0 ? where : fmt::format("{}, inner record at byte {}", where, at);
+    const std::string w = fmt::format("{}, inner record at byte {}", where, at);
     if (n - at < 9) throw InputError(path_, w, "length", "a record's opcode and length run past the chunk");
     uint64_t len;
     std::memcpy(&len, p + at + 1, 8);
     if (len > n - at - 9) throw InputError(path_, w, "length", fmt::format("{} bytes: beyond the end of the chunk", len));
-    const uint8_t op = p[at];
-    Cursor c(p + at + 9, len, path_, w);
-    if (op == kHeader) {
-      profile_ = c.String("profile");
-    } else if (op == kSchema) {
-      Schema s;
-      s.id = c.Get<uint16_t>("schema.id");
-      s.name = c.String("schema.name");
-      s.encoding = c.String("schema.encoding");
-      s.data = c.String("schema.data");
-      if (s.id == 0) throw InputError(path_, w, "schema.id", "0 is reserved (no schema)");
-      schemas_[s.id] = s;
-    } else if (op == kChannel) {
-      Channel ch;
-      ch.id = c.Get<uint16_t>("channel.id");
-      ch.schema_id = c.Get<uint16_t>("channel.schema_id");
-      ch.topic = c.String("channel.topic");
-      ch.message_encoding = c.String("channel.message_encoding");
-      ch.metadata = c.StringMap("channel.metadata");
-      if (ch.schema_id != 0 && !schemas_.count(ch.schema_id))
-        throw InputError(path_, w, "channel.schema_id", fmt::format("schema {} of topic {} has no Schema record before it", ch.schema_id, ch.topic));
-      channels_[ch.id] = ch;
-    } else if (op == kMessage) {
-      MessageLocation m;
-      m.channel = c.Get<uint16_t>("message.channel_id");
-      c.Get<uint32_t>("message.sequence");
-      m.log_time = c.Get<uint64_t>("message.log_time");
-      c.Get<uint64_t>("message.publish_time");
-      m.chunk = chunk;
-      m.offset = base + at + 9 + c.pos();
-      m.length = c.left();
-      messages_.push_back(m);
-    } else if (chunk >= 0 && (op == kChunk || op == kChunkIndex || op == kFooter || op == kDataEnd)) {
-      throw InputError(path_, w, "opcode", fmt::format("record 0x{:02x} inside a chunk", op));
-    }
+    ReadRecord(p[at], p + at + 9, len, chunk, at + 9, w);
     at += 9 + len;
+  }
+}
+
+// One record's content (len bytes at p): in the data section (chunk < 0; offset: the content's
+// file offset) or in chunk `chunk` (offset: within its uncompressed records).
+void Reader::ReadRecord(uint8_t op, const uint8_t* p, uint64_t len, int64_t chunk, uint64_t offset, const std::string& w) {
+  Cursor c(p, len, path_, w);
+  if (op == kHeader) {
+    profile_ = c.String("profile");
+  } else if (op == kSchema) {
+    Schema s;
+    s.id = c.Get<uint16_t>("schema.id");
+    s.name = c.String("schema.name");
+    s.encoding = c.String("schema.encoding");
+    s.data = c.String("schema.data");
+    if (s.id == 0) throw InputError(path_, w, "schema.id", "0 is reserved (no schema)");
+    schemas_[s.id] = s;
+  } else if (op == kChannel) {
+    Channel ch;
+    ch.id = c.Get<uint16_t>("channel.id");
+    ch.schema_id = c.Get<uint16_t>("channel.schema_id");
+    ch.topic = c.String("channel.topic");
+    ch.message_encoding = c.String("channel.message_encoding");
+    ch.metadata = c.StringMap("channel.metadata");
+    if (ch.schema_id != 0 && !schemas_.count(ch.schema_id))
+      throw InputError(path_, w, "channel.schema_id", fmt::format("schema {} of topic {} has no Schema record before it", ch.schema_id, ch.topic));
+    channels_[ch.id] = ch;
+  } else if (op == kMessage) {
+    MessageLocation m;
+    m.channel = c.Get<uint16_t>("message.channel_id");
+    c.Get<uint32_t>("message.sequence");
+    m.log_time = c.Get<uint64_t>("message.log_time");
+    c.Get<uint64_t>("message.publish_time");
+    m.chunk = chunk;
+    m.offset = offset + c.pos();
+    m.length = c.left();
+    messages_.push_back(m);
+  } else if (chunk >= 0 && (op == kChunk || op == kChunkIndex || op == kFooter || op == kDataEnd)) {
+    throw InputError(path_, w, "opcode", fmt::format("record 0x{:02x} inside a chunk", op));
   }
 }
 

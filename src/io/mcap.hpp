@@ -56,7 +56,8 @@ class Reader {
     std::string compression;
   };
   void Scan();
-  void ScanRecords(const uint8_t* p, uint64_t n, int64_t chunk, uint64_t base, const std::string& where);
+  void ScanRecords(const uint8_t* p, uint64_t n, int64_t chunk, const std::string& where);
+  void ReadRecord(uint8_t op, const uint8_t* p, uint64_t len, int64_t chunk, uint64_t offset, const std::string& where);
   std::vector<uint8_t> ReadAt(uint64_t offset, uint64_t n, const std::string& what) const;
   std::vector<uint8_t> Decompress(const ChunkRef& c, const std::string& where) const;
 
