@@ -55,6 +55,39 @@ TEST(Fusion, HandSolvedScalarCase) {
   EXPECT_NEAR(f.covariance(1, 1), (1 - 0.8) * 4, 1e-12);  // (I − K) Σ_l⊥, the sign the published code gets wrong
 }
 
+TEST(Fusion, WithoutALeverArmTheYawRateFusionIsTheVelocityFusion) {
+  Gaussian3 l{Vec3(5, 1, 0.1), Mat3::Identity() * 0.3}, c{Vec3(5.4, 0.6, -0.2), Mat3::Identity() * 0.05};
+  l.covariance(0, 1) = l.covariance(1, 0) = 0.1;
+  const Vec3 radial(10, 3, 1);
+  Gaussian4 l4;
+  l4.mean << l.mean, 0.2;
+  l4.covariance.setZero();
+  l4.covariance.topLeftCorner<3, 3>() = l.covariance;
+  l4.covariance(3, 3) = 0.04;
+  const Gaussian4 f4 = FuseWithYawRate(l4, c, radial, Vec3::Zero());
+  const Gaussian3 f3 = FuseInformation(l, c, radial);
+  EXPECT_LT((f4.mean.head<3>() - f3.mean).norm(), 1e-12);
+  EXPECT_LT((f4.covariance.topLeftCorner<3, 3>() - f3.covariance).norm(), 1e-12);
+  EXPECT_NEAR(f4.mean(3), 0.2, 1e-12);
+  EXPECT_NEAR(f4.covariance(3, 3), 0.04, 1e-12);
+}
+
+TEST(Fusion, TheCamerasSurfaceVelocityMeasuresTheYawRateAgainstTheLidarsCentre) {
+  // Hand-solved: the lidar knows the centre's velocity (5, 0, 0) almost exactly and ω only from a
+  // prior σ 1 rad/s; the camera looks along x at a surface 1 m nearer than the centre, r = (−1, 0, 0),
+  // which moves at v + ω ẑ×r = (5, −ω, 0): seen at vy = −0.5 with σ² 0.01, the scalar posterior
+  // is ω = (0.5/0.01)/(1 + 1/0.01) = 50/101, variance 1/101.
+  Gaussian4 l4;
+  l4.mean << 5, 0, 0, 0;
+  l4.covariance = Eigen::Matrix4d::Identity() * 1e-10;
+  l4.covariance(3, 3) = 1;
+  const Gaussian3 c{Vec3(5, -0.5, 0), Mat3::Identity() * 0.01};
+  const Gaussian4 f = FuseWithYawRate(l4, c, Vec3(1, 0, 0), Vec3(-1, 0, 0));
+  EXPECT_NEAR(f.mean(3), 50.0 / 101, 1e-6);
+  EXPECT_NEAR(f.covariance(3, 3), 1.0 / 101, 1e-6);
+  EXPECT_NEAR(f.mean(1), 0, 1e-6);
+}
+
 TEST(CameraVelocity, RemovesATurningEgosRotation) {
   // A car crossing 20 m ahead while the ego turns at 20°/s: the image flow is dominated by the
   // rotation, which back-projection with each image's camera pose must remove exactly.

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
+#include <random>
 
 #include "geometry/assignment.hpp"
 #include "track/kalman.hpp"
@@ -152,6 +154,167 @@ TEST(Kalman, ProcessNoiseIsTheDiscreteWhiteAccelerationModel) {
   back.Predict(-dt);
   EXPECT_NEAR(back.P()(0, 0), sc2 + dt * dt * sv2 + qa * std::pow(dt, 4) / 4, 1e-12);
   EXPECT_NEAR(back.P()(0, 8), -dt * sv2 - qa * std::pow(dt, 3) / 2, 1e-12);
+}
+
+namespace {
+
+// A turn-model filter whose prediction is exact arithmetic: no process noise.
+KalmanOptions NoiselessTurnModel() {
+  KalmanOptions o;
+  o.turn_model = true;
+  o.accel_sigma_mps2 = 0;
+  o.yaw_rate_sigma_radps = 0;
+  o.size_sigma_mps = 0;
+  o.turn_rate_sigma_radps2 = 0;
+  o.init_turn_rate_sigma_radps = 1.0;
+  return o;
+}
+
+// A new track from a box at (x, y, yaw) with velocity v (σ 0.5) and turn rate w (σ 0.1).
+KalmanBox TurningTrack(const Eigen::Matrix<double, 8, 1>& s, const KalmanOptions& o) {
+  BoxMeasurement m;
+  m.box.bottom_center = s.head<3>();
+  m.box.yaw = s(3);
+  m.box.l = 4.5;
+  m.box.w = 1.8;
+  m.box.h = 1.5;
+  m.turn_velocity = m.velocity = s.segment<3>(4);
+  m.turn_velocity_covariance = Mat3::Identity() * 0.25;
+  m.turn_velocity_covariance(0, 1) = m.turn_velocity_covariance(1, 0) = 0.05;
+  m.velocity_covariance = m.turn_velocity_covariance;
+  m.yaw_rate = s(7);
+  m.yaw_rate_variance = 0.01;
+  m.velocity_yaw_covariance = Vec3(0.01, -0.02, 0);
+  return KalmanBox(m, 0.0, o);
+}
+
+}  // namespace
+
+TEST(TurnModel, TheJointMeasurementMeetsTheTurnRatesPriorAsAHandSolvedGaussian) {
+  // (v, ω) measured together with the prior ω ~ N(0, σ₀²): conditioning on "ω = 0 with variance
+  // σ₀²" gives k = C[:, ω]/(C_ωω + σ₀²), x = x_m − k ω_m, C = C_m − k C[ω, :].
+  const KalmanOptions o = NoiselessTurnModel();
+  Eigen::Matrix<double, 8, 1> s;
+  s << 2, 1, 0, 0.3, 6, 2, 0.1, 0.4;
+  const KalmanBox kf = TurningTrack(s, o);
+  ASSERT_TRUE(kf.turning());   // ω²/σ² = 0.396²/0.0099 ≈ 16: the turning filter speaks
+  const double denom = 0.01 + 1.0;
+  EXPECT_NEAR(kf.yaw_rate(), 0.4 - 0.01 / denom * 0.4, 1e-12);
+  EXPECT_NEAR(kf.yaw_rate_variance(), 0.01 - 0.01 * 0.01 / denom, 1e-12);
+  EXPECT_NEAR(kf.x()(8), 6 - 0.01 / denom * 0.4, 1e-12);
+  EXPECT_NEAR(kf.x()(9), 2 + 0.02 / denom * 0.4, 1e-12);
+  EXPECT_NEAR(kf.P()(8, 9), 0.05 - 0.01 * -0.02 / denom, 1e-12);
+  EXPECT_NEAR(kf.P()(9, kYawRateIndex), -0.02 - 0.01 * -0.02 / denom, 1e-12);
+}
+
+TEST(TurnModel, ThePredictedCovarianceIsTheArcsJacobianSandwich) {
+  // Without process noise the prediction is P' = F P Fᵀ with F the arc's Jacobian; F here by
+  // central differences of the predicted mean over (x, y, z, θ, vx, vy, vz, ω).
+  const KalmanOptions o = NoiselessTurnModel();
+  Eigen::Matrix<double, 8, 1> s;
+  s << 2, 1, 0, 0.3, 6, 2, 0.1, 0.4;
+  const int idx[8] = {0, 1, 2, 3, 8, 9, 10, kYawRateIndex};
+  const double dt = 0.3, eps = 1e-6;
+  KalmanBox kf = TurningTrack(s, o);
+  // The inputs set the state through the prior (ω shrunk, v moved with it): with D = ∂state₀/∂input
+  // and G = ∂state₁/∂input, both by central differences, the arc's Jacobian is G D⁻¹.
+  Eigen::Matrix<double, 8, 8> G, D;
+  for (int j = 0; j < 8; ++j) {
+    Eigen::Matrix<double, 8, 1> sp = s, sm = s;
+    sp(j) += eps;
+    sm(j) -= eps;
+    KalmanBox a = TurningTrack(sp, o), b = TurningTrack(sm, o);
+    for (int i = 0; i < 8; ++i) D(i, j) = (a.x()(idx[i]) - b.x()(idx[i])) / (2 * eps);
+    a.Predict(dt);
+    b.Predict(dt);
+    for (int i = 0; i < 8; ++i) G(i, j) = (a.x()(idx[i]) - b.x()(idx[i])) / (2 * eps);
+  }
+  const Eigen::Matrix<double, 8, 8> J = G * D.inverse();
+  Eigen::Matrix<double, 8, 8> P0, P1;
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 8; ++j) P0(i, j) = kf.P()(idx[i], idx[j]);
+  kf.Predict(dt);
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 8; ++j) P1(i, j) = kf.P()(idx[i], idx[j]);
+  const Eigen::Matrix<double, 8, 8> expected = J * P0 * J.transpose();
+  EXPECT_LT((P1 - expected).cwiseAbs().maxCoeff(), 1e-6 * expected.cwiseAbs().maxCoeff()) << P1 << "\n\n" << expected;
+  // The mean follows the arc: heading +ω dt, the velocity turned by ω dt.
+  const double w = kf.yaw_rate(), phi = w * dt;
+  EXPECT_NEAR(kf.x()(3), 0.3 + phi, 1e-12);
+  EXPECT_NEAR(std::atan2(kf.x()(9), kf.x()(8)) - std::atan2(TurningTrack(s, o).x()(9), TurningTrack(s, o).x()(8)), phi, 1e-12);
+}
+
+TEST(TurnModel, TheVelocitySequenceMeasuresTheTurnRateAndAStraightCarKeepsNone) {
+  // A car on a circle at ω (8 m/s), measured every 0.1 s for 4 s — box centre σ 0.1 m, heading σ
+  // 2°, velocity σ 0.15 m/s per axis — and never the turn rate itself: the filter's ω comes from
+  // the headings and the velocity's turning. 30 seeds each of ω = 0.3 and ω = 0: the final ω is
+  // unbiased, its NEES is not overconfident (mean below 1.99, χ²(30)/30's 99.9 %; the random walk on a constant ω
+  // makes it conservative), and the turning car's velocity is closer with the turn model than
+  // without (the constant-velocity filter lags the turn).
+  for (const double omega : {0.3, 0.0}) {
+    double nees = 0, sq_turn = 0, sq_cv = 0, mean_w = 0, sigma_w = 0;
+    int turning = 0;
+    const int seeds = 30;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      std::mt19937_64 rng(static_cast<uint64_t>(seed));
+      std::normal_distribution<double> n01(0, 1);
+      const double speed = 8, radius = omega != 0 ? speed / omega : 0;
+      const auto truth = [&](double t, Vec3& p, double& yaw, Vec3& v) {
+        yaw = omega * t;
+        v = Vec3(speed * std::cos(yaw), speed * std::sin(yaw), 0);
+        p = omega != 0 ? Vec3(radius * std::sin(yaw), radius * (1 - std::cos(yaw)), 0) : Vec3(speed * t, 0, 0);
+      };
+      const auto measure = [&](double t) {
+        Vec3 p, v;
+        double yaw;
+        truth(t, p, yaw, v);
+        BoxMeasurement m = Box(p.x() + 0.1 * n01(rng), p.y() + 0.1 * n01(rng), yaw + 2 * std::numbers::pi / 180 * n01(rng));
+        m.center_sigma_m = 0.1;
+        m.velocity = v + 0.15 * Vec3(n01(rng), n01(rng), n01(rng));
+        m.velocity_covariance = Mat3::Identity() * 0.15 * 0.15;
+        return m;
+      };
+      KalmanOptions o;
+      o.box_yaw_sigma_deg = 2;
+      o.turn_model = true;
+      KalmanOptions cv = o;
+      cv.turn_model = false;
+      const BoxMeasurement first = measure(0);
+      KalmanBox kf(first, 0, o), kf_cv(first, 0, cv);
+      for (int k = 1; k <= 40; ++k) {
+        const double t = 0.1 * k;
+        const BoxMeasurement m = measure(t);
+        kf.Predict(t);
+        kf_cv.Predict(t);
+        if (k > 10) {
+          Vec3 p, v;
+          double yaw;
+          truth(t, p, yaw, v);
+          sq_turn += (kf.velocity() - v).squaredNorm();
+          sq_cv += (kf_cv.velocity() - v).squaredNorm();
+        }
+        kf.Update(m);
+        kf_cv.Update(m);
+      }
+      nees += std::pow(kf.turn_filter_yaw_rate() - omega, 2) / kf.turn_filter_yaw_rate_variance();
+      mean_w += kf.turn_filter_yaw_rate() / seeds;
+      sigma_w = std::sqrt(kf.turn_filter_yaw_rate_variance());
+      turning += kf.turning() ? 1 : 0;
+      EXPECT_EQ(kf_cv.yaw_rate(), 0.0);
+    }
+    EXPECT_LT(nees / seeds, 1.99) << "ω " << omega;
+    // Unbiased: the mean over the seeds within 4 standard errors of the truth.
+    EXPECT_LT(std::abs(mean_w - omega), 4 * sigma_w / std::sqrt(seeds)) << "mean ω " << mean_w << " σ " << sigma_w;
+    std::printf("omega %.2f: mean %.4f sigma %.4f NEES %.2f, predicted velocity RMSE turn / constant %.3f / %.3f m/s\n", omega, mean_w,
+                sigma_w, nees / seeds, std::sqrt(sq_turn / (30 * seeds)), std::sqrt(sq_cv / (30 * seeds)));
+    if (omega != 0) {
+      EXPECT_LT(sq_turn, 0.8 * sq_cv) << "predicted velocity error with / without the turn model";
+      EXPECT_EQ(turning, seeds);   // a 17°/s turn is significant in every seed
+    } else {
+      // The straight car: the constant-velocity filter speaks unless ω is significant by chance.
+      EXPECT_LT(sq_turn, 1.1 * sq_cv);
+    }
+  }
 }
 
 TEST(Kalman, HeadingFlipIsCorrected) {

@@ -401,7 +401,14 @@ TEST(YawRate, AStraightObjectIsNotGivenARotationAndItsSigmasHold) {
     nees_w += r.yaw_rate * r.yaw_rate / r.yaw_rate_variance;
     LidarVelocityOptions gated = WithYawRate();
     gated.yaw_rate_significance_chi2 = LidarVelocityOptions().yaw_rate_significance_chi2;
-    kept += EstimateLidarVelocity(obj.points, obj.dt, gated, v + Vec3(0.8, -0.6, 0), obj.centre).yaw_rate_valid ? 1 : 0;
+    const LidarVelocity g = EstimateLidarVelocity(obj.points, obj.dt, gated, v + Vec3(0.8, -0.6, 0), obj.centre);
+    kept += g.yaw_rate_valid ? 1 : 0;
+    // The joint (v, ω) a turning filter takes is the ungated estimate whether or not ω was kept:
+    // no selection by significance, no bias away from 0.
+    ASSERT_TRUE(g.joint.valid);
+    EXPECT_NEAR(g.joint.yaw_rate, r.yaw_rate, 1e-9);
+    EXPECT_NEAR(g.joint.yaw_rate_variance, r.yaw_rate_variance, 1e-12);
+    EXPECT_LT((g.joint.v - r.v).norm(), 1e-9);
     const Eigen::Vector2d e = (r.v - v).head<2>();
     nees_v += e.dot(r.covariance.topLeftCorner<2, 2>().inverse() * e);
   }

@@ -28,6 +28,20 @@ Gaussian3 FuseInformation(const Gaussian3& l, const Gaussian3& c, const Vec3& ra
   return f;
 }
 
+Gaussian4 FuseWithYawRate(const Gaussian4& l, const Gaussian3& c, const Vec3& radial, const Vec3& lever) {
+  const Eigen::Matrix<double, 2, 3> B = TangentBasis(radial);
+  Eigen::Matrix<double, 2, 4> H;
+  H.leftCols<3>() = B;
+  H.col(3) = B * Vec3::UnitZ().cross(Vec3(lever.x(), lever.y(), 0));
+  const Eigen::Matrix2d Sc_inv = (B * c.covariance * B.transpose()).inverse();
+  const Eigen::Matrix4d info_l = l.covariance.inverse();
+  Gaussian4 f;
+  f.covariance = (info_l + H.transpose() * Sc_inv * H).inverse();
+  f.covariance = 0.5 * (f.covariance + f.covariance.transpose());
+  f.mean = f.covariance * (info_l * l.mean + H.transpose() * Sc_inv * (B * c.mean));
+  return f;
+}
+
 Gaussian3 FusePaper(const Gaussian3& l, const Gaussian3& c, const Vec3& radial) {
   const Vec3 r = radial.normalized();
   const Eigen::Matrix<double, 2, 3> B = TangentBasis(r);

@@ -20,6 +20,15 @@ struct Gaussian3 {
 Eigen::Matrix<double, 2, 3> TangentBasis(const Vec3& r);
 
 Gaussian3 FuseInformation(const Gaussian3& lidar, const Gaussian3& camera, const Vec3& radial);
+// The lidar's joint (v, ω) — ω the turn rate about the vertical through the box centre — with the
+// camera's velocity of the surface its features lie on, r (horizontal) from the centre: the camera
+// sees B (v + ω ẑ×r). Information form as above with H = [B, B ẑ×r]; with r = 0 it is the above
+// for v. The camera's surface velocity then informs ω against the lidar's centre velocity.
+struct Gaussian4 {
+  Eigen::Vector4d mean = Eigen::Vector4d::Zero();      // vx, vy, vz, ω
+  Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
+};
+Gaussian4 FuseWithYawRate(const Gaussian4& lidar, const Gaussian3& camera_surface, const Vec3& radial, const Vec3& lever);
 // The paper's formulation, for comparison: radial from the lidar, tangential by the gain K.
 Gaussian3 FusePaper(const Gaussian3& lidar, const Gaussian3& camera, const Vec3& radial);
 

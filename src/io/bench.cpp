@@ -44,25 +44,28 @@ std::string RunBench(const fs::path& dataset_in, const fs::path& work, bool prog
   out += fmt::format("| method | detector | ego source | odometry | ego | detect | associate | camera ego-motion | velocity (+ camera) | track | undistort | frame mean | frame p95 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   struct Config {
     std::string method, detector, ego;
+    bool turn_model = false;   // tracker.kalman.turn_model (a second, joint planar solve per object)
   };
   for (const Config& c : std::vector<Config>{{"lidar", "oracle", "ins"}, {"fusion", "oracle", "ins"}, {"lidar", "cluster", "ins"},
-                                             {"fusion", "oracle", "odometry"}}) {
+                                             {"fusion", "oracle", "odometry"}, {"fusion", "oracle", "ins", true}}) {
     const std::string& method = c.method;
     const std::string& det = c.detector;
     pipeline::PipelineOptions o;
     o.method = method;
     o.detector = det;
     if (c.ego == "odometry") o.ego.source = ego::EgoOptions::Source::kOdometry;
+    o.tracker.kalman.turn_model = c.turn_model;
     RunSettings rs;
     rs.overwrite = true;
     rs.progress = progress;
-    const fs::path run = work / ("run_" + method + "_" + det + "_" + c.ego);
+    const fs::path run = work / ("run_" + method + "_" + det + "_" + c.ego + (c.turn_model ? "_turn" : ""));
     RunDataset(dataset, run, o, rs);
     std::ifstream in(run / "run.json");
     const nlohmann::json j = nlohmann::json::parse(in);
     const auto& t = j["time_per_stage"];
     auto ms = [&](const char* k) { return t.contains(k) ? t[k]["mean_ms"].get<double>() : 0.0; };
-    out += fmt::format("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", method, det, c.ego, ms("odometry"), ms("ego"),
+    const std::string label = method + (c.turn_model ? " (turn model)" : "");
+    out += fmt::format("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", label, det, c.ego, ms("odometry"), ms("ego"),
                        ms("detect"), ms("associate"), ms("camera_ego"), ms("velocity"), ms("track"), ms("undistort"), ms("frame"),
                        t["frame"]["p95_ms"].get<double>());
   }

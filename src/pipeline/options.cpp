@@ -346,6 +346,7 @@ void DeclareKalman(PipelineOptions& o, Declare d) {
   d.Flag("tracker.kalman.turn_model", k.turn_model);
   d.Num("tracker.kalman.turn_rate_sigma_radps2", k.turn_rate_sigma_radps2, In(0, 100));
   d.Num("tracker.kalman.init_turn_rate_sigma_radps", k.init_turn_rate_sigma_radps, Positive(100));
+  d.Num("tracker.kalman.turn_significance_chi2", k.turn_significance_chi2, In(0, 1e6));
 }
 
 void DeclareUndistort(PipelineOptions& o, Declare d) {

@@ -274,11 +274,8 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   }
   s.meas[d].velocity = lv.v;
   s.meas[d].velocity_covariance = lv.covariance;
-  if (lv.yaw_rate_valid) {
-    s.meas[d].yaw_rate = lv.yaw_rate;
-    s.meas[d].yaw_rate_variance = lv.yaw_rate_variance;
-    ++r.counters["lidar_yaw_rate_measured"];
-  }
+  if (lv.yaw_rate_valid) ++r.counters["lidar_yaw_rate_significant"];
+  if (options_.tracker.kalman.turn_model) MeasureTurn(s.meas[d], lv, Pe, dte, centre_t0, window_used, r);
   // This frame's points corrected to t0 with the lidar velocity, and their centroid.
   std::vector<Vec3> pts_t0(P.size());
   Vec3 c_now = Vec3::Zero();
@@ -297,11 +294,40 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   if (options_.refine.enabled && !s.dets[d].fitted_to_points) RefineCentre(s, d, pts_t0, lv.v, r);
   if (camera_) {
     QueueCamera(s, d, std::move(pts_t0), c_now, lv.v, r);
-    if (lv.yaw_rate_valid && !s.camera_pending.empty() && s.camera_pending.back().detection == d) {
-      s.camera_pending.back().lever = c_now - centre_t0;
-      s.camera_pending.back().yaw_rate = lv.yaw_rate;
+    if (!s.camera_pending.empty() && s.camera_pending.back().detection == d) {
+      CameraPending& pend = s.camera_pending.back();
+      pend.lever = c_now - centre_t0;
+      pend.lever.z() = 0;
+      // The turn rate that takes the features' surface velocity back to the centre for the check
+      // and the 3-D fusion: with the turn model the track's (0 while it is not turning; the turning
+      // filter reads the surface through the lever arm itself), else the lidar's when significant.
+      if (options_.tracker.kalman.turn_model) pend.yaw_rate = tr.kf.yaw_rate();
+      else if (lv.yaw_rate_valid) pend.yaw_rate = lv.yaw_rate;
     }
   }
+}
+
+// The turning filter's measurement: (v, ω) of the centre together whenever the returns constrain
+// ω — the lidar's own joint solve when lidar.yaw_rate is on, else a second solve with it, seeded
+// by the first's velocity (the constant-velocity filter keeps the first, translation-only).
+void Pipeline::MeasureTurn(track::BoxMeasurement& m, const velocity::LidarVelocity& lv, const std::vector<Vec3>& P,
+                           const std::vector<double>& dt, const Vec3& centre_t0, int window_used, FrameResult& r) const {
+  velocity::LidarVelocity joint_run;
+  if (!options_.lidar.yaw_rate) {
+    velocity::LidarVelocityOptions o = options_.lidar;
+    o.yaw_rate = true;
+    joint_run = velocity::EstimateLidarVelocity(P, dt, o, lv.v, centre_t0);
+  }
+  const velocity::LidarVelocity::Joint& j = options_.lidar.yaw_rate ? lv.joint : joint_run.joint;
+  if (!j.valid) return;
+  // Overlapping windows: the covariance scaled by the frames used, as the first's.
+  const double scale = static_cast<double>(window_used + 1);
+  m.turn_velocity = j.v;
+  m.turn_velocity_covariance = scale * j.covariance;
+  m.yaw_rate = j.yaw_rate;
+  m.yaw_rate_variance = scale * j.yaw_rate_variance;
+  m.velocity_yaw_covariance = scale * j.velocity_yaw_covariance;
+  ++r.counters["lidar_yaw_rate_measured"];
 }
 
 void Pipeline::MeasureBaseline(FrameState& s, size_t d) const {
@@ -362,7 +388,10 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
   for (size_t q = 0; q < s.camera_pending.size(); ++q) {
     const CameraPending& pend = s.camera_pending[q];
     fusion::CameraVelocity cam = results[q];
-    cam.v -= pend.yaw_rate * Vec3::UnitZ().cross(Vec3(pend.lever.x(), pend.lever.y(), 0));
+    // The features' velocity is their surface's: without the turn model the lidar's significant ω
+    // takes it to the centre for the check and the fusion (pend.yaw_rate, else 0).
+    const Vec3 surface = cam.v;
+    cam.v -= pend.yaw_rate * Vec3::UnitZ().cross(pend.lever);
     track::Track& tr = tracker_.tracks()[pend.track];
     track::BoxMeasurement& m = s.meas[pend.detection];
     const auto B = fusion::TangentBasis(pend.radial);
@@ -375,14 +404,28 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
       continue;
     }
     ++r.counters["camera_used"];
+    const bool turn_model = options_.tracker.kalman.turn_model;
     if (options_.camera.update_at_image_time && tr.kf_before_predict) {
       // The track updated at the camera velocity's own time, then carried to mid-frame, where the
-      // box and the lidar velocity update it as usual.
-      tr.kf = track::UpdatedInPlaneAt(*tr.kf_before_predict, pend.t_camera, B, cam.v, cam.covariance, s.t_meas);
-    } else {
-      const fusion::Gaussian3 f = fusion::FuseInformation({lidar.v, lidar.covariance}, {cam.v, cam.covariance}, pend.radial);
-      m.velocity = f.mean;
-      m.velocity_covariance = f.covariance;
+      // box and the lidar velocity update it as usual. The turning filter reads the surface's
+      // velocity through the lever arm with its own ω (and learns ω from it).
+      tr.kf = track::UpdatedInPlaneAt(*tr.kf_before_predict, pend.t_camera, B, cam.v, cam.covariance, s.t_meas, pend.lever);
+      continue;
+    }
+    const fusion::Gaussian3 f = fusion::FuseInformation({lidar.v, lidar.covariance}, {cam.v, cam.covariance}, pend.radial);
+    m.velocity = f.mean;
+    m.velocity_covariance = f.covariance;
+    if (turn_model && m.turn_velocity && m.yaw_rate) {
+      // The turning filter's (v, ω) with the camera's surface velocity, which informs ω too.
+      fusion::Gaussian4 l4;
+      l4.mean << *m.turn_velocity, *m.yaw_rate;
+      l4.covariance << m.turn_velocity_covariance, m.velocity_yaw_covariance, m.velocity_yaw_covariance.transpose(), m.yaw_rate_variance;
+      const fusion::Gaussian4 f4 = fusion::FuseWithYawRate(l4, {surface, cam.covariance}, pend.radial, pend.lever);
+      m.turn_velocity = f4.mean.head<3>();
+      m.turn_velocity_covariance = f4.covariance.topLeftCorner<3, 3>();
+      m.yaw_rate = f4.mean(3);
+      m.yaw_rate_variance = f4.covariance(3, 3);
+      m.velocity_yaw_covariance = f4.covariance.block<3, 1>(0, 3);
     }
   }
 }

@@ -1,7 +1,9 @@
 #pragma once
 // The per-object Kalman filter in the style of AB3DMOT (SPEC §3.6): state
-// (x, y, z, θ, l, w, h, s, vx, vy, vz) — box bottom centre, heading, size, detection score,
-// velocity — constant velocity over the real dt between measurement times.
+// (x, y, z, θ, l, w, h, s, vx, vy, vz, ω) — box bottom centre, heading, size, detection score,
+// velocity, turn rate — constant velocity over the real dt between measurement times (ω ≡ 0); with
+// the turn model a constant-turn filter runs beside it and speaks for the track while its turn
+// rate is significant.
 #include <Eigen/Core>
 #include <optional>
 
@@ -9,8 +11,9 @@
 
 namespace lidvel::track {
 
-using State = Eigen::Matrix<double, 11, 1>;
-using StateCov = Eigen::Matrix<double, 11, 11>;
+using State = Eigen::Matrix<double, 12, 1>;
+using StateCov = Eigen::Matrix<double, 12, 12>;
+inline constexpr int kYawRateIndex = 11;   // ω, the turn rate (tracker.kalman.turn_model; else 0 with variance 0)
 
 struct KalmanOptions {
   double accel_sigma_mps2 = 1.5;        // white acceleration (process noise of the velocity)
@@ -22,13 +25,19 @@ struct KalmanOptions {
   double score_sigma = 0.2;
   double init_velocity_sigma_mps = 10.0; // a new track without a velocity measurement
   double velocity_gate_chi2 = 11.34;    // Huber velocity update beyond this d² (χ²₃ 99 %); 0: plain KF
-  // The turning motion model (beyond AB3DMOT): a yaw rate ω beside the state, a random walk fed
-  // by the lidar's ω measurements; the prediction follows the arc — the heading turns by ω dt,
-  // the velocity rotates with it, the centre moves along the chord — and ω's own uncertainty
-  // enters the velocity across its direction once ω has been measured. Off: constant velocity, ω = 0.
+  // The turning motion model (beyond AB3DMOT): a second filter with the turn rate ω in its state
+  // (the 12th entry), a random walk; its prediction follows the arc — the heading turns by ω dt,
+  // the velocity rotates with it, the centre moves along the chord — linearised about the estimate
+  // (an EKF), so the headings and the velocity's turning measure ω beside the lidar's own ω (and
+  // the camera's surface velocity through its lever arm). Both filters take every measurement;
+  // the track is the turning filter's while its ω is significant (ω²/σ_ω² ≥ turn_significance_chi2),
+  // else the constant-velocity one's: a straight object's ω is noise, and its unknown, coupled into
+  // the velocity across its direction, would cost the straight objects precision (docs/turning.md).
+  // Off: the constant-velocity filter alone, ω = 0 exactly.
   bool turn_model = false;
   double turn_rate_sigma_radps2 = 0.1;  // ω random walk (rad/s per √s) ...
-  double init_turn_rate_sigma_radps = 0.2;   // ... never beyond this σ (road users turn at ≲ 0.5 rad/s)
+  double init_turn_rate_sigma_radps = 0.2;   // ... from this σ, never beyond it (road users turn at ≲ 0.5 rad/s)
+  double turn_significance_chi2 = 4.0;
 };
 
 struct BoxMeasurement {
@@ -40,8 +49,13 @@ struct BoxMeasurement {
   double refined_sigma_across_m = -1;   // > 0: ... across the length
   std::optional<Vec3> velocity;         // world frame
   Mat3 velocity_covariance = Mat3::Identity();
-  std::optional<double> yaw_rate;       // rad/s (the lidar's, when it constrains it)
+  // The turning filter's measurement (turn_model): (v, ω) together, v of the centre, when the
+  // lidar constrains ω; without one it takes `velocity`.
+  std::optional<Vec3> turn_velocity;
+  Mat3 turn_velocity_covariance = Mat3::Identity();
+  std::optional<double> yaw_rate;       // rad/s
   double yaw_rate_variance = 0;
+  Vec3 velocity_yaw_covariance = Vec3::Zero();   // Cov(v, ω)
 };
 
 // A measured box centre's horizontal covariance in the box's axes: σ (the measurement's own
@@ -61,23 +75,37 @@ class KalmanBox {
   void Predict(double t);                        // to absolute time t (dt = t − time())
   void Update(BoxMeasurement m);                 // heading flip corrected against the state
   // A velocity measured only in the plane spanned by B's rows (the camera's tangential plane):
-  // z = B v with covariance B C Bᵀ.
-  void UpdateVelocityInPlane(const Eigen::Matrix<double, 2, 3>& B, const Vec3& v, const Mat3& covariance);
+  // z = B v with covariance B C Bᵀ; with a lever arm r (the measured surface from the box centre)
+  // it is the surface's velocity, z = B (v + ω ẑ×r) for the turning filter.
+  void UpdateVelocityInPlane(const Eigen::Matrix<double, 2, 3>& B, const Vec3& v, const Mat3& covariance,
+                             const Vec3& lever = Vec3::Zero());
   double time() const { return t_; }
-  const State& x() const { return x_; }
-  const StateCov& P() const { return P_; }
+  // The track's state: the turning filter's while its ω is significant, else the constant-velocity one's.
+  const State& x() const { return Active().x; }
+  const StateCov& P() const { return Active().P; }
   Box3 box() const;
-  Vec3 velocity() const { return x_.segment<3>(8); }
-  Mat3 velocity_covariance() const { return P_.block<3, 3>(8, 8); }
-  // The turn rate (KalmanOptions::turn_model; 0 with variance 0 without it).
-  double yaw_rate() const { return omega_; }
-  double yaw_rate_variance() const { return omega_var_; }
+  Vec3 velocity() const { return x().segment<3>(8); }
+  Mat3 velocity_covariance() const { return P().block<3, 3>(8, 8); }
+  // The turn rate (0 with variance 0 while the constant-velocity filter speaks).
+  double yaw_rate() const { return x()(kYawRateIndex); }
+  double yaw_rate_variance() const { return P()(kYawRateIndex, kYawRateIndex); }
+  bool turning() const { return turning_; }
+  // The turning filter's own turn rate, significant or not (turn_model; else 0, 0).
+  double turn_filter_yaw_rate() const { return ct_ ? ct_->x(kYawRateIndex) : 0.0; }
+  double turn_filter_yaw_rate_variance() const { return ct_ ? ct_->P(kYawRateIndex, kYawRateIndex) : 0.0; }
+
+  struct Model {
+    State x;
+    StateCov P;
+    bool turn = false;
+  };
 
  private:
-  State x_;
-  StateCov P_;
-  double omega_ = 0, omega_var_ = 0;
-  bool omega_measured_ = false;   // until the lidar measures ω the constant-velocity noise covers turns
+  const Model& Active() const { return turning_ ? *ct_ : cv_; }
+  void Select();
+  Model cv_;
+  std::optional<Model> ct_;
+  bool turning_ = false;
   double t_;
   KalmanOptions o_;
 };
@@ -86,6 +114,6 @@ class KalmanBox {
 // in the plane of B's rows at its own time t_measurement (the camera's, midway between its images),
 // then carried on to t_now: the measurement's age enters through the process noise.
 KalmanBox UpdatedInPlaneAt(KalmanBox before, double t_measurement, const Eigen::Matrix<double, 2, 3>& B, const Vec3& v,
-                           const Mat3& covariance, double t_now);
+                           const Mat3& covariance, double t_now, const Vec3& lever = Vec3::Zero());
 
 }  // namespace lidvel::track

@@ -441,15 +441,24 @@ void ReturnsOnlyMeasurement(const PlanarSystem& sys, double s2, const Prior& pri
     if (info > min_info) {
       const double w_hat = (sys.b_w / s2 - Ma.dot(sys.b / s2)) / info;
       const double var_w = YawVariance(sys, s2, info, Ma, v, o);
+      LidarVelocity::Joint& j = out.joint;
+      j.v = start;
+      Mat3 Mj = SolveByDirection(J, sys.b / s2 - a * w_hat, start, all, j.v);
+      const Vec3 Ma2 = Mj * a;
+      Mj += Ma2 * Ma2.transpose() / info;
+      j.valid = true;
+      j.yaw_rate = w_hat;
+      j.yaw_rate_variance = var_w;
+      j.velocity_yaw_covariance = -o.covariance_inflation * Ma2 / info;
+      j.covariance = o.covariance_inflation * Mj + Mj * leak * Mj;
       if (w_hat * w_hat >= o.yaw_rate_significance_chi2 * var_w) {
         omega = w_hat;
-        M = SolveByDirection(J, sys.b / s2 - a * omega, start, all, v);
-        const Vec3 Ma2 = M * a;
+        v = j.v;
+        M = Mj;
         out.yaw_rate_valid = true;
         out.yaw_rate = omega;
         out.yaw_rate_variance = var_w;
-        out.velocity_yaw_covariance = -o.covariance_inflation * Ma2 / info;
-        M += Ma2 * Ma2.transpose() / info;
+        out.velocity_yaw_covariance = j.velocity_yaw_covariance;
       }
     }
   }
@@ -659,6 +668,12 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
   }
   const double floor_mps = std::hypot(o.covariance_floor_mps, o.covariance_speed_fraction * v.head<2>().norm());
   out.covariance = 0.5 * (out.covariance + out.covariance.transpose()) + Mat3::Identity() * floor_mps * floor_mps;
+  if (out.joint.valid) {
+    Mat3& C = out.joint.covariance;
+    const double floor_j = std::hypot(o.covariance_floor_mps, o.covariance_speed_fraction * out.joint.v.head<2>().norm());
+    C = 0.5 * (C + C.transpose()) + Mat3::Identity() * floor_j * floor_j;
+    out.joint.valid = out.joint.v.allFinite() && C.allFinite() && std::isfinite(out.joint.yaw_rate_variance);
+  }
   out.v = v;
   out.valid = v.allFinite() && out.covariance.allFinite();
   if (!out.valid) out.reason = "non-finite solution";

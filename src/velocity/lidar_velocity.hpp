@@ -108,6 +108,16 @@ struct LidarVelocity {
   double yaw_rate = 0;               // rad/s
   double yaw_rate_variance = 1e4;    // rad²/s²
   Vec3 velocity_yaw_covariance = Vec3::Zero();   // Cov(v, ω)
+  // (v, ω) solved together whenever the returns constrain ω, significant or not, with their 4×4
+  // covariance: what a filter that carries ω takes (tracker.kalman.turn_model) — feeding it only
+  // the significant ω would bias it away from 0. Equal to the above when ω was kept.
+  struct Joint {
+    bool valid = false;
+    Vec3 v = Vec3::Zero();
+    Mat3 covariance = Mat3::Identity() * 1e4;
+    Vec3 velocity_yaw_covariance = Vec3::Zero();
+    double yaw_rate = 0, yaw_rate_variance = 1e4;
+  } joint;
 };
 
 // points_world: ego-undistorted object points; dt_s: t_i − t0 per point; guess: the track's
