@@ -46,7 +46,7 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS
 # directory: scenarios/*.yaml become strings in a generated source.
 # scenarios/rotating/*.yaml (the KITTI-like HDL-64 drives) are embedded as rotating/NAME: the
 # `rotating` suite, not part of the library; scenarios/turning/*.yaml (junction turns, a roundabout:
-# issue 19) likewise as turning/NAME, the `turning` suite.
+# issue 19) as turning/NAME, part of the library and the `turning` suite on their own.
 file(GLOB SCENARIO_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/scenarios/*.yaml ${CMAKE_SOURCE_DIR}/scenarios/rotating/*.yaml
   ${CMAKE_SOURCE_DIR}/scenarios/turning/*.yaml)
 # Editing a scenario re-runs the configure step, which regenerates the embedded copy.

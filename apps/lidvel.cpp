@@ -213,7 +213,7 @@ int main(int argc, char** argv) {
   std::string suite_detector = "oracle";
   bool suite_overwrite = false;
   auto* suite = app.add_subcommand("suite", "simulate a scenario set, run every method, print the paper-style tables");
-  suite->add_option("suite", suite_name, "'library' (the embedded scenario library), 'rotating' (the embedded HDL-64 drives), 'turning' (junction turns and a roundabout), one embedded scenario's name, or a directory of scenario YAMLs")->required();
+  suite->add_option("suite", suite_name, "'library' (the embedded scenario library), 'rotating' (the embedded HDL-64 drives), 'turning' (the library's junction turns and roundabout), one embedded scenario's name, or a directory of scenario YAMLs")->required();
   suite->add_option("-o,--output", suite_out, "output directory")->required();
   suite->add_option("--config", suite_config, "YAML file of options shared by every run");
   suite->add_option("--detector", suite_detector, "detector of every run")->check(CLI::IsMember({"oracle", "cluster"}));

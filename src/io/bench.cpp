@@ -44,10 +44,10 @@ std::string RunBench(const fs::path& dataset_in, const fs::path& work, bool prog
   out += fmt::format("| method | detector | ego source | odometry | ego | detect | associate | camera ego-motion | velocity (+ camera) | track | undistort | frame mean | frame p95 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   struct Config {
     std::string method, detector, ego;
-    bool turn_model = false;   // tracker.kalman.turn_model (a second, joint planar solve per object)
+    bool turn_model = true;   // tracker.kalman.turn_model (a second, joint planar solve per object)
   };
   for (const Config& c : std::vector<Config>{{"lidar", "oracle", "ins"}, {"fusion", "oracle", "ins"}, {"lidar", "cluster", "ins"},
-                                             {"fusion", "oracle", "odometry"}, {"fusion", "oracle", "ins", true}}) {
+                                             {"fusion", "oracle", "odometry"}, {"fusion", "oracle", "ins", false}}) {
     const std::string& method = c.method;
     const std::string& det = c.detector;
     pipeline::PipelineOptions o;
@@ -58,13 +58,13 @@ std::string RunBench(const fs::path& dataset_in, const fs::path& work, bool prog
     RunSettings rs;
     rs.overwrite = true;
     rs.progress = progress;
-    const fs::path run = work / ("run_" + method + "_" + det + "_" + c.ego + (c.turn_model ? "_turn" : ""));
+    const fs::path run = work / ("run_" + method + "_" + det + "_" + c.ego + (c.turn_model ? "" : "_cv"));
     RunDataset(dataset, run, o, rs);
     std::ifstream in(run / "run.json");
     const nlohmann::json j = nlohmann::json::parse(in);
     const auto& t = j["time_per_stage"];
     auto ms = [&](const char* k) { return t.contains(k) ? t[k]["mean_ms"].get<double>() : 0.0; };
-    const std::string label = method + (c.turn_model ? " (turn model)" : "");
+    const std::string label = method + (c.turn_model ? "" : " (turn model off)");
     out += fmt::format("| {} | {} | {} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} | {:.2f} |\n", label, det, c.ego, ms("odometry"), ms("ego"),
                        ms("detect"), ms("associate"), ms("camera_ego"), ms("velocity"), ms("track"), ms("undistort"), ms("frame"),
                        t["frame"]["p95_ms"].get<double>());

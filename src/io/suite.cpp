@@ -28,7 +28,7 @@ std::vector<sim::Scenario> ResolveSuite(const std::string& name) {
   for (const auto& [n, text] : sim::EmbeddedScenarios()) {
     known += (known.empty() ? "" : ", ") + n;
     const bool rotating = n.rfind("rotating/", 0) == 0, turning = n.rfind("turning/", 0) == 0;
-    if ((name == "library" && n != "demo" && !rotating && !turning) || (name == "rotating" && rotating) ||
+    if ((name == "library" && n != "demo" && !rotating) || (name == "rotating" && rotating) ||
         (name == "turning" && turning) || n == name)
       out.push_back(ParseScenario(text, "<embedded " + n + ".yaml>"));
   }

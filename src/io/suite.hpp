@@ -21,8 +21,9 @@ struct SuiteSettings {
   pipeline::PipelineOptions base;   // options shared by every run (--config)
 };
 
-// Scenarios of NAME (an embedded one, "library" for the library but the demo, "rotating" for the
-// HDL-64 set of scenarios/rotating/, "turning" for scenarios/turning/) or of a directory of YAMLs.
+// Scenarios of NAME (an embedded one, "library" for the library but the demo — scenarios/*.yaml and
+// scenarios/turning/ —, "rotating" for the HDL-64 set of scenarios/rotating/, "turning" for
+// scenarios/turning/ alone) or of a directory of YAMLs.
 std::vector<sim::Scenario> ResolveSuite(const std::string& name_or_dir);
 // The embedded scenario NAME only, whatever directories the working directory holds.
 sim::Scenario EmbeddedScenario(const std::string& name);

@@ -33,8 +33,8 @@ struct KalmanOptions {
   // the track is the turning filter's while its ω is significant (ω²/σ_ω² ≥ turn_significance_chi2),
   // else the constant-velocity one's: a straight object's ω is noise, and its unknown, coupled into
   // the velocity across its direction, would cost the straight objects precision (docs/turning.md).
-  // Off: the constant-velocity filter alone, ω = 0 exactly.
-  bool turn_model = false;
+  // On by default; off: the constant-velocity filter alone, ω = 0 exactly (AB3DMOT).
+  bool turn_model = true;
   double turn_rate_sigma_radps2 = 0.1;  // ω random walk (rad/s per √s) ...
   double init_turn_rate_sigma_radps = 0.2;   // ... from this σ, never beyond it (road users turn at ≲ 0.5 rad/s)
   double turn_significance_chi2 = 4.0;
