@@ -253,7 +253,7 @@ TEST(TurnModel, TheVelocitySequenceMeasuresTheTurnRateAndAStraightCarKeepsNone) 
   // without (the constant-velocity filter lags the turn).
   for (const double omega : {0.3, 0.0}) {
     double nees = 0, sq_turn = 0, sq_cv = 0, mean_w = 0, sigma_w = 0;
-    int turning = 0;
+    int turning = 0, turning_frames = 0;
     const int seeds = 30;
     for (int seed = 1; seed <= seeds; ++seed) {
       std::mt19937_64 rng(static_cast<uint64_t>(seed));
@@ -295,12 +295,17 @@ TEST(TurnModel, TheVelocitySequenceMeasuresTheTurnRateAndAStraightCarKeepsNone) 
         }
         kf.Update(m);
         kf_cv.Update(m);
+        // While the turning filter does not speak the track is the constant-velocity filter's.
+        if (!kf.turning()) {
+          EXPECT_EQ(kf.velocity(), kf_cv.velocity());
+          EXPECT_EQ(kf.yaw_rate_variance(), 0.0);
+        }
+        turning_frames += kf.turning() ? 1 : 0;
       }
       nees += std::pow(kf.turn_filter_yaw_rate() - omega, 2) / kf.turn_filter_yaw_rate_variance();
       mean_w += kf.turn_filter_yaw_rate() / seeds;
       sigma_w = std::sqrt(kf.turn_filter_yaw_rate_variance());
       turning += kf.turning() ? 1 : 0;
-      EXPECT_EQ(kf_cv.yaw_rate(), 0.0);
     }
     EXPECT_LT(nees / seeds, 1.99) << "ω " << omega;
     // Unbiased: the mean over the seeds within 4 standard errors of the truth.
@@ -311,10 +316,38 @@ TEST(TurnModel, TheVelocitySequenceMeasuresTheTurnRateAndAStraightCarKeepsNone) 
       EXPECT_LT(sq_turn, 0.8 * sq_cv) << "predicted velocity error with / without the turn model";
       EXPECT_EQ(turning, seeds);   // a 17°/s turn is significant in every seed
     } else {
-      // The straight car: the constant-velocity filter speaks unless ω is significant by chance.
-      EXPECT_LT(sq_turn, 1.1 * sq_cv);
+      // The straight car: the constant-velocity filter speaks unless ω is significant by chance —
+      // P(χ²₁ > 4) = 4.6 % of the frames with an honest σ, fewer with this conservative one.
+      EXPECT_LE(turning_frames, 0.046 * 40 * seeds) << turning_frames;
+      EXPECT_LT(sq_turn, 1.05 * sq_cv);
     }
   }
+}
+
+TEST(TurnModel, TheCamerasSurfaceVelocityMovesTheTurningFiltersYawRate) {
+  // A turning-filter track at ω = 0 (σ_ω 1 rad/s) moving at (5, 0, 0); the camera looks along x at
+  // a surface 1 m nearer than the centre (r = (−1, 0, 0)) and sees it move at (5, −0.5, 0): for the
+  // turning filter that is v + ω ẑ×r = (5, −ω, 0), so ω moves towards 0.5 (and v_y stays near 0
+  // in proportion to its variance); the constant-velocity filter, given the centre's velocity
+  // (5, 0, 0), does not move at all.
+  KalmanOptions o = NoiselessTurnModel();
+  BoxMeasurement m = Box(10, 0);
+  m.velocity = m.turn_velocity = Vec3(5, 0, 0);
+  m.velocity_covariance = m.turn_velocity_covariance = Mat3::Identity() * 1e-8;
+  KalmanBox kf(m, 0.0, o);
+  ASSERT_NEAR(kf.turn_filter_yaw_rate_variance(), 1.0, 1e-12);
+  const Eigen::Matrix<double, 2, 3> B = (Eigen::Matrix<double, 2, 3>() << 0, 1, 0, 0, 0, 1).finished();
+  kf.UpdateVelocityInPlane(B, Vec3(5, 0, 0), Mat3::Identity() * 0.01, SurfaceVelocity{Vec3(5, -0.5, 0), Vec3(-1, 0, 0)});
+  // Scalar: y = −ω + noise (σ² 0.01), prior ω ~ N(0, 1): ω = 50/101, variance 1/101.
+  EXPECT_NEAR(kf.turn_filter_yaw_rate(), 50.0 / 101, 1e-6);
+  EXPECT_NEAR(kf.turn_filter_yaw_rate_variance(), 1.0 / 101, 1e-6);
+  ASSERT_TRUE(kf.turning());   // 0.495² / (1/101) ≈ 25
+  // The constant-velocity filter took (5, 0, 0) against its own (5, 0, 0): nothing moved.
+  KalmanOptions cv = o;
+  cv.turn_model = false;
+  KalmanBox ref(m, 0.0, cv);
+  ref.UpdateVelocityInPlane(B, Vec3(5, 0, 0), Mat3::Identity() * 0.01);
+  EXPECT_NEAR(ref.velocity().y(), 0, 1e-9);
 }
 
 TEST(Kalman, HeadingFlipIsCorrected) {

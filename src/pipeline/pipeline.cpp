@@ -255,6 +255,7 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   const Box3& axis_box = q.track_box ? *q.track_box : q.box;
   const Vec3 centre_t0 = axis_box.center() - (q.t_box - s.in.t0) * q.velocity.value_or(Vec3::Zero());
   velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(Pe, dte, options_.lidar, q.velocity, centre_t0);
+  const Vec3 v_first = lv.v;   // a search's result is solved about the points' centroid, not centre_t0
   if (q.velocity_rough && options_.second_sighting_search) {
     const double span = std::max(1e-3, s.t_meas - tr.last_update_t);
     const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(s.meas[d], options_.tracker.kalman.box_center_sigma_m) / (span * span);
@@ -275,7 +276,7 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   s.meas[d].velocity = lv.v;
   s.meas[d].velocity_covariance = lv.covariance;
   if (lv.yaw_rate_valid) ++r.counters["lidar_yaw_rate_significant"];
-  if (options_.tracker.kalman.turn_model) MeasureTurn(s.meas[d], lv, Pe, dte, centre_t0, window_used, r);
+  if (options_.tracker.kalman.turn_model) MeasureTurn(s.meas[d], lv, lv.v == v_first, Pe, dte, centre_t0, window_used, r);
   // This frame's points corrected to t0 with the lidar velocity, and their centroid.
   std::vector<Vec3> pts_t0(P.size());
   Vec3 c_now = Vec3::Zero();
@@ -298,9 +299,12 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
       CameraPending& pend = s.camera_pending.back();
       pend.lever = c_now - centre_t0;
       pend.lever.z() = 0;
-      // The turn rate that takes the features' surface velocity back to the centre for the check
-      // and the 3-D fusion: with the turn model the track's (0 while it is not turning; the turning
-      // filter reads the surface through the lever arm itself), else the lidar's when significant.
+      // The turn rate that takes the features' surface velocity to the centre for the consistency
+      // check and the constant-velocity filter's fusion: with the turn model the track's (0 while
+      // it is not turning), else the lidar's when significant. The turning filter reads the
+      // surface's velocity itself, through the lever arm. (Checking the surface's velocity against
+      // the translation-only lidar velocity instead, as like with like, measured worse on the
+      // turning drives: docs/turning.md.)
       if (options_.tracker.kalman.turn_model) pend.yaw_rate = tr.kf.yaw_rate();
       else if (lv.yaw_rate_valid) pend.yaw_rate = lv.yaw_rate;
     }
@@ -308,17 +312,20 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
 }
 
 // The turning filter's measurement: (v, ω) of the centre together whenever the returns constrain
-// ω — the lidar's own joint solve when lidar.yaw_rate is on, else a second solve with it, seeded
-// by the first's velocity (the constant-velocity filter keeps the first, translation-only).
-void Pipeline::MeasureTurn(track::BoxMeasurement& m, const velocity::LidarVelocity& lv, const std::vector<Vec3>& P,
-                           const std::vector<double>& dt, const Vec3& centre_t0, int window_used, FrameResult& r) const {
+// ω — the lidar's own joint solve when lidar.yaw_rate is on and it is about centre_t0 (not a
+// search's), else a second solve with it, seeded by the first's velocity (the constant-velocity
+// filter keeps the first, translation-only).
+void Pipeline::MeasureTurn(track::BoxMeasurement& m, const velocity::LidarVelocity& lv, bool about_centre,
+                           const std::vector<Vec3>& P, const std::vector<double>& dt, const Vec3& centre_t0, int window_used,
+                           FrameResult& r) const {
+  const bool reuse = options_.lidar.yaw_rate && about_centre;
   velocity::LidarVelocity joint_run;
-  if (!options_.lidar.yaw_rate) {
+  if (!reuse) {
     velocity::LidarVelocityOptions o = options_.lidar;
     o.yaw_rate = true;
     joint_run = velocity::EstimateLidarVelocity(P, dt, o, lv.v, centre_t0);
   }
-  const velocity::LidarVelocity::Joint& j = options_.lidar.yaw_rate ? lv.joint : joint_run.joint;
+  const velocity::LidarVelocity::Joint& j = reuse ? lv.joint : joint_run.joint;
   if (!j.valid) return;
   // Overlapping windows: the covariance scaled by the frames used, as the first's.
   const double scale = static_cast<double>(window_used + 1);
@@ -409,7 +416,8 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
       // The track updated at the camera velocity's own time, then carried to mid-frame, where the
       // box and the lidar velocity update it as usual. The turning filter reads the surface's
       // velocity through the lever arm with its own ω (and learns ω from it).
-      tr.kf = track::UpdatedInPlaneAt(*tr.kf_before_predict, pend.t_camera, B, cam.v, cam.covariance, s.t_meas, pend.lever);
+      tr.kf = track::UpdatedInPlaneAt(*tr.kf_before_predict, pend.t_camera, B, cam.v, cam.covariance, s.t_meas,
+                                      track::SurfaceVelocity{surface, pend.lever});
       continue;
     }
     const fusion::Gaussian3 f = fusion::FuseInformation({lidar.v, lidar.covariance}, {cam.v, cam.covariance}, pend.radial);

@@ -87,8 +87,8 @@ class Pipeline {
   // Parts of the stages.
   std::vector<detect::ObjectQuery> MakeQueries(const FrameState& s) const;
   void MeasureLidar(FrameState& s, size_t d, FrameResult& r);
-  void MeasureTurn(track::BoxMeasurement& m, const velocity::LidarVelocity& lv, const std::vector<Vec3>& P, const std::vector<double>& dt,
-                   const Vec3& centre_t0, int window_used, FrameResult& r) const;
+  void MeasureTurn(track::BoxMeasurement& m, const velocity::LidarVelocity& lv, bool about_centre, const std::vector<Vec3>& P,
+                   const std::vector<double>& dt, const Vec3& centre_t0, int window_used, FrameResult& r) const;
   void MeasureBaseline(FrameState& s, size_t d) const;
   void RefineCentre(FrameState& s, size_t d, const std::vector<Vec3>& points_t0, const Vec3& v, FrameResult& r);
   void QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& v_lidar,

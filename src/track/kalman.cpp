@@ -211,9 +211,9 @@ void KalmanBox::Update(BoxMeasurement m) {
 }
 
 void KalmanBox::UpdateVelocityInPlane(const Eigen::Matrix<double, 2, 3>& B, const Vec3& v, const Mat3& covariance,
-                                      const Vec3& lever) {
-  UpdateInPlane(cv_, B, v, covariance, lever);
-  if (ct_) UpdateInPlane(*ct_, B, v, covariance, lever);
+                                      const std::optional<SurfaceVelocity>& surface) {
+  UpdateInPlane(cv_, B, v, covariance, Vec3::Zero());
+  if (ct_) UpdateInPlane(*ct_, B, surface ? surface->v : v, covariance, surface ? surface->lever : Vec3::Zero());
   Select();
 }
 
@@ -243,9 +243,9 @@ Box3 KalmanBox::box() const {
 }
 
 KalmanBox UpdatedInPlaneAt(KalmanBox k, double t_measurement, const Eigen::Matrix<double, 2, 3>& B, const Vec3& v,
-                           const Mat3& covariance, double t_now, const Vec3& lever) {
+                           const Mat3& covariance, double t_now, const std::optional<SurfaceVelocity>& surface) {
   k.Predict(t_measurement);
-  k.UpdateVelocityInPlane(B, v, covariance, lever);
+  k.UpdateVelocityInPlane(B, v, covariance, surface);
   k.Predict(t_now);
   return k;
 }

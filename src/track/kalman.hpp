@@ -69,16 +69,23 @@ Eigen::Matrix2d CenterCovarianceXY(const BoxMeasurement& m, double default_sigma
 // so that the innovation covariance grows by d/k and the correction shrinks by k/d.
 Mat3 HuberVelocityCovariance(const Vec3& e, const Mat3& P_v, const Mat3& R_v, double gate_chi2);
 
+// The velocity of a surface of the object, r (horizontal) from its box centre: v + ω ẑ×r.
+struct SurfaceVelocity {
+  Vec3 v = Vec3::Zero();
+  Vec3 lever = Vec3::Zero();
+};
+
 class KalmanBox {
  public:
   KalmanBox(const BoxMeasurement& m, double t, const KalmanOptions& options);
   void Predict(double t);                        // to absolute time t (dt = t − time())
   void Update(BoxMeasurement m);                 // heading flip corrected against the state
   // A velocity measured only in the plane spanned by B's rows (the camera's tangential plane):
-  // z = B v with covariance B C Bᵀ; with a lever arm r (the measured surface from the box centre)
-  // it is the surface's velocity, z = B (v + ω ẑ×r) for the turning filter.
+  // z = B v with covariance B C Bᵀ for the constant-velocity filter; the turning filter takes the
+  // surface's velocity with its lever arm r from the box centre when given, z = B (v + ω ẑ×r),
+  // else v as the centre's.
   void UpdateVelocityInPlane(const Eigen::Matrix<double, 2, 3>& B, const Vec3& v, const Mat3& covariance,
-                             const Vec3& lever = Vec3::Zero());
+                             const std::optional<SurfaceVelocity>& surface = std::nullopt);
   double time() const { return t_; }
   // The track's state: the turning filter's while its ω is significant, else the constant-velocity one's.
   const State& x() const { return Active().x; }
@@ -114,6 +121,6 @@ class KalmanBox {
 // in the plane of B's rows at its own time t_measurement (the camera's, midway between its images),
 // then carried on to t_now: the measurement's age enters through the process noise.
 KalmanBox UpdatedInPlaneAt(KalmanBox before, double t_measurement, const Eigen::Matrix<double, 2, 3>& B, const Vec3& v,
-                           const Mat3& covariance, double t_now, const Vec3& lever = Vec3::Zero());
+                           const Mat3& covariance, double t_now, const std::optional<SurfaceVelocity>& surface = std::nullopt);
 
 }  // namespace lidvel::track
