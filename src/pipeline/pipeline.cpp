@@ -395,8 +395,8 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
   for (size_t q = 0; q < s.camera_pending.size(); ++q) {
     const CameraPending& pend = s.camera_pending[q];
     fusion::CameraVelocity cam = results[q];
-    // The features' velocity is their surface's: without the turn model the lidar's significant ω
-    // takes it to the centre for the check and the fusion (pend.yaw_rate, else 0).
+    // The features' velocity is their surface's: pend.yaw_rate (the track's ω with the turn model,
+    // else the lidar's significant one, else 0) takes it to the centre for the check and the 3-D fusion.
     const Vec3 surface = cam.v;
     cam.v -= pend.yaw_rate * Vec3::UnitZ().cross(pend.lever);
     track::Track& tr = tracker_.tracks()[pend.track];
