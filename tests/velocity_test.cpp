@@ -383,7 +383,7 @@ TEST(YawRate, TheCovarianceIsTheEstimatesSensitivityToTheRangeNoise) {
   // Horizontal velocity and ω (v_z sits on its ground prior), within 5 % (measured: 0.5 %).
   for (int k : {0, 1}) EXPECT_NEAR(std::sqrt(r.covariance(k, k)), std::sqrt(C_fd(k, k)), 0.05 * std::sqrt(C_fd(k, k))) << k;
   EXPECT_NEAR(std::sqrt(r.yaw_rate_variance), std::sqrt(C_fd(3, 3)), 0.05 * std::sqrt(C_fd(3, 3)));
-  EXPECT_NEAR(r.velocity_yaw_covariance.x(), C_fd(0, 3), 0.05 * std::sqrt(C_fd(0, 0) * C_fd(3, 3)));
+  EXPECT_NEAR(r.joint.velocity_yaw_covariance.x(), C_fd(0, 3), 0.05 * std::sqrt(C_fd(0, 0) * C_fd(3, 3)));
 }
 
 TEST(YawRate, AStraightObjectIsNotGivenARotationAndItsSigmasHold) {

@@ -425,15 +425,9 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
     m.velocity_covariance = f.covariance;
     if (turn_model && m.turn_velocity && m.yaw_rate) {
       // The turning filter's (v, ω) with the camera's surface velocity, which informs ω too.
-      fusion::Gaussian4 l4;
-      l4.mean << *m.turn_velocity, *m.yaw_rate;
-      l4.covariance << m.turn_velocity_covariance, m.velocity_yaw_covariance, m.velocity_yaw_covariance.transpose(), m.yaw_rate_variance;
-      const fusion::Gaussian4 f4 = fusion::FuseWithYawRate(l4, {surface, cam.covariance}, pend.radial, pend.lever);
-      m.turn_velocity = f4.mean.head<3>();
-      m.turn_velocity_covariance = f4.covariance.topLeftCorner<3, 3>();
-      m.yaw_rate = f4.mean(3);
-      m.yaw_rate_variance = f4.covariance(3, 3);
-      m.velocity_yaw_covariance = f4.covariance.block<3, 1>(0, 3);
+      const track::JointTurn l = track::JointTurnOf(m);
+      const fusion::Gaussian4 f4 = fusion::FuseWithYawRate({l.mean, l.covariance}, {surface, cam.covariance}, pend.radial, pend.lever);
+      track::SetJointTurn(m, {f4.mean, f4.covariance});
     }
   }
 }

@@ -3,7 +3,6 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <numbers>
-#include <vector>
 
 namespace lidvel::track {
 
@@ -49,10 +48,9 @@ Model Initial(const BoxMeasurement& m, const KalmanOptions& o, bool turn) {
   P(kYawRateIndex, kYawRateIndex) = prior;
   if (!m.yaw_rate || !m.turn_velocity) return f;
   // A joint (v, ω) measurement with ω's prior N(0, σ₀²) — the prior taken as a measurement of ω = 0.
-  Eigen::Vector4d xv;
-  xv << *m.turn_velocity, *m.yaw_rate;
-  Eigen::Matrix4d C;
-  C << m.turn_velocity_covariance, m.velocity_yaw_covariance, m.velocity_yaw_covariance.transpose(), m.yaw_rate_variance;
+  const JointTurn j = JointTurnOf(m);
+  Eigen::Vector4d xv = j.mean;
+  Eigen::Matrix4d C = j.covariance;
   const Eigen::Vector4d k = C.col(3) / (C(3, 3) + prior);
   xv -= k * xv(3);
   C -= k * C.row(3);
@@ -119,6 +117,7 @@ void Update(Model& f, const BoxMeasurement& m, const KalmanOptions& o) {
   const bool joint = f.turn && m.turn_velocity && m.yaw_rate;
   const std::optional<Vec3>& velocity = joint ? m.turn_velocity : m.velocity;
   const Mat3& velocity_covariance = joint ? m.turn_velocity_covariance : m.velocity_covariance;
+  static_assert(kYawRateIndex == 11, "(v, ω) is the state's block 8…11");
   const int dim = (velocity ? 11 : 8) + (joint ? 1 : 0);
   Eigen::VectorXd z(dim), h(dim);
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, State::RowsAtCompileTime), R = Eigen::MatrixXd::Zero(dim, dim);
@@ -136,22 +135,19 @@ void Update(Model& f, const BoxMeasurement& m, const KalmanOptions& o) {
   R.diagonal().segment<3>(4).setConstant(o.box_size_sigma_m * o.box_size_sigma_m);
   R(7, 7) = o.score_sigma * o.score_sigma;
   if (velocity) {
-    // The velocity in rows 8…10, and ω with it in row 11 (one joint measurement).
+    // The velocity in rows 8…10, and ω with it in row 11 (one joint measurement): state rows 8…8+n.
     const int n = joint ? 4 : 3;
-    const std::vector<int> idx = joint ? std::vector<int>{8, 9, 10, kYawRateIndex} : std::vector<int>{8, 9, 10};
-    Eigen::MatrixXd Rv(n, n), Pv(n, n);
-    z.segment<3>(8) = *velocity;
-    Rv.topLeftCorner<3, 3>() = velocity_covariance;
+    Eigen::MatrixXd Rv(n, n);
     if (joint) {
-      z(11) = *m.yaw_rate;
-      Rv.block<3, 1>(0, 3) = m.velocity_yaw_covariance;
-      Rv.block<1, 3>(3, 0) = m.velocity_yaw_covariance.transpose();
-      Rv(3, 3) = m.yaw_rate_variance;
+      const JointTurn j = JointTurnOf(m);
+      z.segment<4>(8) = j.mean;
+      Rv = j.covariance;
+    } else {
+      z.segment<3>(8) = *velocity;
+      Rv = velocity_covariance;
     }
-    for (int r = 0; r < n; ++r) {
-      H(8 + r, idx[static_cast<size_t>(r)]) = 1;
-      for (int c = 0; c < n; ++c) Pv(r, c) = P(idx[static_cast<size_t>(r)], idx[static_cast<size_t>(c)]);
-    }
+    for (int r = 0; r < n; ++r) H(8 + r, 8 + r) = 1;
+    const Eigen::MatrixXd Pv = P.block(8, 8, n, n);
     // Heavy tails, Huber's M-estimator in the innovation's own metric: beyond the gate
     // (Mahalanobis distance d of the velocity above k = √χ²₃) the measurement's weight is k/d,
     // i.e. its innovation covariance S = P + R is inflated by d/k (R' = (d/k) S − P). The
@@ -223,6 +219,21 @@ Eigen::Matrix2d CenterCovarianceXY(const BoxMeasurement& m, double default_sigma
   const double across = m.refined_sigma_across_m > 0 ? m.refined_sigma_across_m : sc;
   const Eigen::Vector2d a = m.box.LengthAxis().head<2>(), b = m.box.WidthAxis().head<2>();
   return along * along * a * a.transpose() + across * across * b * b.transpose();
+}
+
+JointTurn JointTurnOf(const BoxMeasurement& m) {
+  JointTurn j;
+  j.mean << *m.turn_velocity, *m.yaw_rate;
+  j.covariance << m.turn_velocity_covariance, m.velocity_yaw_covariance, m.velocity_yaw_covariance.transpose(), m.yaw_rate_variance;
+  return j;
+}
+
+void SetJointTurn(BoxMeasurement& m, const JointTurn& j) {
+  m.turn_velocity = j.mean.head<3>();
+  m.turn_velocity_covariance = j.covariance.topLeftCorner<3, 3>();
+  m.yaw_rate = j.mean(3);
+  m.yaw_rate_variance = j.covariance(3, 3);
+  m.velocity_yaw_covariance = j.covariance.block<3, 1>(0, 3);
 }
 
 Mat3 HuberVelocityCovariance(const Vec3& e, const Mat3& P_v, const Mat3& R_v, double gate_chi2) {

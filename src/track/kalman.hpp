@@ -13,7 +13,8 @@ namespace lidvel::track {
 
 using State = Eigen::Matrix<double, 12, 1>;
 using StateCov = Eigen::Matrix<double, 12, 12>;
-inline constexpr int kYawRateIndex = 11;   // ω, the turn rate (tracker.kalman.turn_model; else 0 with variance 0)
+inline constexpr int kYawRateIndex = 11;   // ω, the turn rate (tracker.kalman.turn_model; else 0 with variance 0),
+                                           // right after the velocity (8…10): (v, ω) is one block
 
 struct KalmanOptions {
   double accel_sigma_mps2 = 1.5;        // white acceleration (process noise of the velocity)
@@ -57,6 +58,15 @@ struct BoxMeasurement {
   double yaw_rate_variance = 0;
   Vec3 velocity_yaw_covariance = Vec3::Zero();   // Cov(v, ω)
 };
+
+// The turning filter's joint measurement as one Gaussian: (v, ω) — `turn_velocity`, `yaw_rate` —
+// with their 4×4 covariance (requires both); and the way back into the measurement.
+struct JointTurn {
+  Eigen::Vector4d mean = Eigen::Vector4d::Zero();   // vx, vy, vz, ω: the state's rows 8…11
+  Eigen::Matrix4d covariance = Eigen::Matrix4d::Identity();
+};
+JointTurn JointTurnOf(const BoxMeasurement& m);
+void SetJointTurn(BoxMeasurement& m, const JointTurn& j);
 
 // A measured box centre's horizontal covariance in the box's axes: σ (the measurement's own
 // centre σ, else `default_sigma_m`) across, its larger σ along the length when it has one (a box

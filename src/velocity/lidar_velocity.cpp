@@ -458,7 +458,6 @@ void ReturnsOnlyMeasurement(const PlanarSystem& sys, double s2, const Prior& pri
         out.yaw_rate_valid = true;
         out.yaw_rate = omega;
         out.yaw_rate_variance = var_w;
-        out.velocity_yaw_covariance = j.velocity_yaw_covariance;
       }
     }
   }

@@ -106,8 +106,7 @@ struct LidarVelocity {
   // seen from above; v is then the velocity of that centre.
   bool yaw_rate_valid = false;       // the returns constrain ω
   double yaw_rate = 0;               // rad/s
-  double yaw_rate_variance = 1e4;    // rad²/s²
-  Vec3 velocity_yaw_covariance = Vec3::Zero();   // Cov(v, ω)
+  double yaw_rate_variance = 1e4;    // rad²/s² (Cov(v, ω): joint.velocity_yaw_covariance)
   // (v, ω) solved together whenever the returns constrain ω, significant or not, with their 4×4
   // covariance: what a filter that carries ω takes (tracker.kalman.turn_model) — feeding it only
   // the significant ω would bias it away from 0. Equal to the above when ω was kept.
