@@ -71,15 +71,15 @@ std::vector<Detection> CameraAidedDetector::Detect(const FrameContext& f) {
     if (!overlapped) seeds.push_back(j);
   }
   if (seeds.empty()) return dets;
-  const Eigen::Vector4d plane = FitGroundPlane(*f.points_world, f.sensor_world, ground_);
+  const GroundModel ground = FitGround(*f.points_world, f.sensor_world, ground_);
   std::vector<double> height(f.points_world->size());
-  for (size_t i = 0; i < height.size(); ++i) height[i] = plane.head<3>().dot(f.points_world->xyz[i]) + plane.w();
+  for (size_t i = 0; i < height.size(); ++i) height[i] = ground.HeightAbove(f.points_world->xyz[i]);
   for (size_t j : seeds) {
     const std::vector<int> idx = FrustumPoints(*f.points_world, height, boxes[j], f.T_W_C, *f.camera, o_, ground_);
     if (idx.empty()) continue;
     std::vector<Vec3> pts;
     for (int i : idx) pts.push_back(f.points_world->xyz[static_cast<size_t>(i)]);
-    std::optional<Detection> d = FootprintBox(pts, plane, 0.5 * (f.t0 + f.t1), ground_);
+    std::optional<Detection> d = FootprintBox(pts, ground, 0.5 * (f.t0 + f.t1), ground_);
     if (!d) continue;
     const auto back = ProjectBox(AtImageTime(f, d->box, d->t), f.T_W_C, *f.camera);
     if (!back || Iou2D(*back, boxes[j]) < o_.min_seed_iou) continue;

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "detect/detector.hpp"
+#include "detect/ground.hpp"
 
 namespace lidvel::detect {
 
@@ -13,10 +14,12 @@ enum class BoxFit { kMinArea, kLShape };
 
 struct ClusterOptions {
   double max_range_m = 60.0;         // beyond, returns are too sparse to cluster reliably
+  GroundOptions ground;              // the ground under each return (detect/ground.hpp)
   BoxFit box_fit = BoxFit::kMinArea;   // the footprint rectangle (detect/box_fit.hpp)
   double ground_threshold_m = 0.25;  // points this close above the ground plane are ground
   double max_height_m = 4.0;         // above the ground: drop (trees, signs, building tops)
-  double cluster_tolerance_m = 0.6;  // Euclidean clustering neighbour distance
+  double cluster_tolerance_m = 0.6;  // Euclidean clustering neighbour distance ...
+  double voxel_m = 0.1;              // ... between the means of the returns in voxels this size (0: the returns themselves)
   int min_points = 15;
   int max_points = 30000;
   // Box gates: what is bigger than a truck or a pole is not an object we track.
@@ -31,16 +34,34 @@ struct ClusterOptions {
   double merge_gap_m = 2.0;
   double merge_bearing_overlap = 0.5;
   double merge_max_length_m = 5.5, merge_max_width_m = 2.3;
+  // A cluster lying on a predicted track is boxed with its returns carried to mid-frame by that
+  // track's velocity (each by its own time): the box of the object, not of its smear along the
+  // motion (issue 18). Off: the smeared cloud's box, as before.
+  bool deskew_with_tracks = true;
 };
 
 // The ground plane n·p + d = 0 (n up, unit) of a frame: RANSAC on the returns below the sensor,
 // the normal within 15° of vertical; a flat plane 1.8 m below the sensor when that fails.
 Eigen::Vector4d FitGroundPlane(const PointCloud& points_world, const Vec3& sensor_world, const ClusterOptions& options);
 
+// The frame's ground: the RANSAC plane, or the grid model (options.ground.kind) over the
+// clustering range.
+GroundModel FitGround(const PointCloud& points_world, const Vec3& sensor_world, const ClusterOptions& options);
+
 // The oriented box of one object's points (minimum-area rectangle of the footprint, height above
-// the ground plane) at time t, or nothing when it fails the size gates of `options`.
-std::optional<Detection> FootprintBox(const std::vector<Vec3>& points, const Eigen::Vector4d& plane, double t,
+// the ground under its centre) at time t, or nothing when it fails the size gates of `options`.
+std::optional<Detection> FootprintBox(const std::vector<Vec3>& points, const GroundModel& ground, double t,
                                       const ClusterOptions& options);
+
+// The returns `idx` of `cloud` (t relative to t0) as the cluster's points: carried to time
+// t_mid − t0 with the velocity of the predicted track their centroid lies on, when there is one.
+std::vector<Vec3> DeskewedCluster(const PointCloud& cloud, const std::vector<size_t>& idx, double t_mid_rel,
+                                  const FrameContext& frame);
+
+// Euclidean clusters of `points` (indices, each cluster ascending; largest first): chains of
+// voxel means (voxel_m ≤ 0: of the points) no farther apart than tolerance_m. A dense car holds
+// a thousand returns within the tolerance of each other; its voxels a few hundred.
+std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& points, double tolerance_m, double voxel_m);
 
 // Merges, nearest first, the clusters (points, world frame) that are parts of one object seen
 // along the sensor's rays (see ClusterOptions::merge_gap_m).

@@ -37,6 +37,18 @@ std::pair<double, double> FootprintSize(const std::vector<Vec3>& a, const std::v
 
 }  // namespace
 
+std::vector<Vec3> DeskewedCluster(const PointCloud& cloud, const std::vector<size_t>& idx, double t_mid_rel,
+                                  const FrameContext& frame) {
+  std::vector<Vec3> pts;
+  pts.reserve(idx.size());
+  Vec3 centroid = Vec3::Zero();
+  for (size_t i : idx) centroid += cloud.xyz[i];
+  if (!idx.empty()) centroid /= static_cast<double>(idx.size());
+  const Vec3 v = PredictedVelocityAt(frame, centroid);
+  for (size_t i : idx) pts.push_back(cloud.xyz[i] + (t_mid_rel - cloud.t[i]) * v);
+  return pts;
+}
+
 void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor, const ClusterOptions& o) {
   if (o.merge_gap_m <= 0) return;
   // Greedy, nearest pairs first, until no pair qualifies: a union the size gates refuse is not made.

@@ -1,4 +1,7 @@
 // One of the two translation units that include PCL (the other is io/pcd.cpp).
+#include <array>
+#include <limits>
+#include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <pcl/ModelCoefficients.h>
 #include <pcl/point_types.h>
@@ -43,64 +46,114 @@ Eigen::Vector4d FitGroundPlane(const PointCloud& in, const Vec3& s, const Cluste
   return plane;
 }
 
-std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
-  const PointCloud& in = *f.points_world;
-  const Vec3 s = f.sensor_world;
-  const Eigen::Vector4d plane = FitGroundPlane(in, s, options_);
-  auto height = [&](const Vec3& p) { return plane.head<3>().dot(p) + plane.w(); };
-  pcl::PointCloud<pcl::PointXYZ>::Ptr obj(new pcl::PointCloud<pcl::PointXYZ>);
-  std::vector<size_t> back;
-  for (size_t i = 0; i < in.size(); ++i) {
-    const Vec3& p = in.xyz[i];
-    const double hgt = height(p);
-    if ((p - s).head<2>().norm() > options_.max_range_m || hgt < options_.ground_threshold_m || hgt > options_.max_height_m)
-      continue;
-    obj->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
-    back.push_back(i);
+std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts, double tolerance_m, double voxel_m) {
+  // The voxels' means, each voxel's members in input order (voxel_m ≤ 0: one point a voxel).
+  std::vector<size_t> order(pts.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  auto key = [&](size_t i) {
+    if (voxel_m <= 0) return std::array<int64_t, 3>{static_cast<int64_t>(i), 0, 0};
+    const Vec3 q = (pts[i] / voxel_m).array().floor();
+    return std::array<int64_t, 3>{static_cast<int64_t>(q.x()), static_cast<int64_t>(q.y()), static_cast<int64_t>(q.z())};
+  };
+  std::vector<std::array<int64_t, 3>> keys(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) keys[i] = key(i);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return keys[a] < keys[b]; });
+  pcl::PointCloud<pcl::PointXYZ>::Ptr reps(new pcl::PointCloud<pcl::PointXYZ>);
+  std::vector<size_t> first{0};   // voxel v's members: order[first[v] .. first[v + 1])
+  for (size_t k = 0; k < order.size(); ++k) {
+    if (k + 1 < order.size() && keys[order[k + 1]] == keys[order[k]]) continue;
+    Vec3 m = Vec3::Zero();
+    for (size_t q = first.back(); q <= k; ++q) m += pts[order[q]];
+    m /= static_cast<double>(k + 1 - first.back());
+    reps->push_back(pcl::PointXYZ(static_cast<float>(m.x()), static_cast<float>(m.y()), static_cast<float>(m.z())));
+    first.push_back(k + 1);
   }
-  std::vector<Detection> out;
-  if (obj->size() < static_cast<size_t>(options_.min_points)) return out;
+  std::vector<std::vector<size_t>> out;
+  if (reps->empty()) return out;
   pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-  tree->setInputCloud(obj);
+  tree->setInputCloud(reps);
   std::vector<pcl::PointIndices> clusters;
   pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-  ec.setClusterTolerance(options_.cluster_tolerance_m);
-  ec.setMinClusterSize(options_.min_points);
-  ec.setMaxClusterSize(options_.max_points);
+  ec.setClusterTolerance(tolerance_m);
+  ec.setMinClusterSize(1);
+  ec.setMaxClusterSize(std::numeric_limits<int>::max());
   ec.setSearchMethod(tree);
-  ec.setInputCloud(obj);
+  ec.setInputCloud(reps);
   ec.extract(clusters);
-
-  std::vector<std::vector<Vec3>> parts;
   for (const pcl::PointIndices& c : clusters) {
-    parts.emplace_back();
-    parts.back().reserve(c.indices.size());
-    for (int k : c.indices) parts.back().push_back(in.xyz[back[static_cast<size_t>(k)]]);
+    out.emplace_back();
+    for (int v : c.indices)
+      for (size_t q = first[static_cast<size_t>(v)]; q < first[static_cast<size_t>(v) + 1]; ++q) out.back().push_back(order[q]);
+    std::sort(out.back().begin(), out.back().end());
   }
-  MergeAlongRays(parts, s, options_);
-  for (const auto& pts : parts)
-    if (auto d = FootprintBox(pts, plane, 0.5 * (f.t0 + f.t1), options_)) out.push_back(*d);
+  // Largest first (PCL's order), ties by the first member: the same input gives the same list.
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.size() != b.size() ? a.size() > b.size() : a[0] < b[0]; });
   return out;
 }
 
-std::optional<Detection> FootprintBox(const std::vector<Vec3>& pts, const Eigen::Vector4d& plane, double t,
+std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
+  const PointCloud& in = *f.points_world;
+  const Vec3 s = f.sensor_world;
+  const GroundModel ground = FitGround(in, s, options_);
+  std::vector<Vec3> obj;
+  std::vector<size_t> back;
+  for (size_t i = 0; i < in.size(); ++i) {
+    const Vec3& p = in.xyz[i];
+    const double hgt = ground.HeightAbove(p);
+    if ((p - s).head<2>().norm() > options_.max_range_m || hgt < options_.ground_threshold_m || hgt > options_.max_height_m)
+      continue;
+    obj.push_back(p);
+    back.push_back(i);
+  }
+  std::vector<Detection> out;
+  if (obj.size() < static_cast<size_t>(options_.min_points)) return out;
+  std::vector<std::vector<Vec3>> parts;
+  for (std::vector<size_t>& idx : EuclideanClusters(obj, options_.cluster_tolerance_m, options_.voxel_m)) {
+    if (idx.size() < static_cast<size_t>(options_.min_points) || idx.size() > static_cast<size_t>(options_.max_points)) continue;
+    for (size_t& i : idx) i = back[i];
+    if (options_.deskew_with_tracks) {
+      parts.push_back(DeskewedCluster(in, idx, 0.5 * (f.t1 - f.t0), f));
+      continue;
+    }
+    parts.emplace_back();
+    for (size_t i : idx) parts.back().push_back(in.xyz[i]);
+  }
+  MergeAlongRays(parts, s, options_);
+  for (const auto& pts : parts)
+    if (auto d = FootprintBox(pts, ground, 0.5 * (f.t0 + f.t1), options_)) out.push_back(*d);
+  return out;
+}
+
+GroundModel FitGround(const PointCloud& in, const Vec3& s, const ClusterOptions& options) {
+  if (options.ground.kind == GroundKind::kPlane) return GroundModel(FitGroundPlane(in, s, options));
+  // The grid spans the clustering range: beyond it (no return is clustered there) a level plane
+  // 1.8 m below the sensor, without the RANSAC.
+  GroundOptions g = options.ground;
+  g.extent_m = std::max(g.extent_m, options.max_range_m);
+  return GroundModel::FitGrid(in, s, Eigen::Vector4d(0, 0, 1, -(s.z() - 1.8)), g);
+}
+
+std::optional<Detection> FootprintBox(const std::vector<Vec3>& pts, const GroundModel& gm, double t,
                                       const ClusterOptions& options) {
   if (pts.empty()) return std::nullopt;
-  auto height = [&](const Vec3& p) { return plane.head<3>().dot(p) + plane.w(); };
   std::vector<Eigen::Vector2d> xy;
-  double z_top = -1e9;
-  for (const Vec3& p : pts) {
-    xy.emplace_back(p.x(), p.y());
-    z_top = std::max(z_top, height(p));
-  }
+  for (const Vec3& p : pts) xy.emplace_back(p.x(), p.y());
   const Rectangle r = options.box_fit == BoxFit::kLShape ? LShapeRectangle(xy) : MinAreaRectangle(xy);
+  const Vec3 c2(r.centre.x(), r.centre.y(), 0);
+  // The box stands on the plane under its centre; on the grid, on the lowest ground under its
+  // returns — the cells at its edges, whose ground comes from the road beside it (the grid lifts
+  // the ground under an object's middle by up to max_grade × its half-width).
+  double ground = gm.GroundZ(c2.x(), c2.y()), z_top = -1e9;
+  if (gm.grid()) {
+    ground = 1e9;
+    for (const Vec3& p : pts) ground = std::min(ground, gm.GroundZ(p.x(), p.y()));
+  }
+  for (const Vec3& p : pts) z_top = std::max(z_top, gm.grid() ? p.z() - ground : gm.HeightAbove(p));
   const double l = r.length, w = r.width, yaw = r.yaw;
   const double h = z_top;
   if (l > options.max_length_m || w > options.max_width_m || h < options.min_height_m || h > options.max_box_height_m)
     return std::nullopt;
   if (l < 1.0 && w < 1.0 && h > 2.2) return std::nullopt;  // a pole, not a pedestrian
-  const Vec3 c2(r.centre.x(), r.centre.y(), 0);
-  const double ground = -(plane.x() * c2.x() + plane.y() * c2.y() + plane.w()) / plane.z();
   Detection d;
   d.t = t;
   d.box.bottom_center = Vec3(c2.x(), c2.y(), ground);

@@ -45,6 +45,19 @@ Summary Summarize(const std::vector<ObjectFrameRecord>& records, const std::func
   return s;
 }
 
+TrackingCounts& TrackingCounts::operator+=(const TrackingCounts& o) {
+  gt_object_frames += o.gt_object_frames;
+  matched += o.matched;
+  misses += o.misses;
+  false_positives += o.false_positives;
+  id_switches += o.id_switches;
+  near_moving += o.near_moving;
+  near_moving_found += o.near_moving_found;
+  moving_claims += o.moving_claims;
+  moving_claims_false += o.moving_claims_false;
+  return *this;
+}
+
 CrispSummary SummarizeObjects(const std::vector<ObjectSummary>& objects, const std::function<bool(const ObjectSummary&)>& keep) {
   CrispSummary s;
   for (const auto& o : objects) {

@@ -25,6 +25,7 @@ struct ObjectFrameRecord {
   double far_error = 0;            // mean point error of the fifth of its points farthest from the centre (m)
   double yaw_rate_est = 0, yaw_rate_gt = 0, yaw_rate_variance = 0;   // rad/s (the run's 0, 0 without a turn model)
   int points = 0;
+  bool moving_claim = false;       // the track was reported as moving (its points corrected)
 
   Vec3 error() const { return v_est - v_gt; }
   double radial_error() const { return error().dot(radial); }
@@ -63,6 +64,15 @@ CrispSummary SummarizeObjects(const std::vector<ObjectSummary>& objects,
 struct TrackingCounts {
   int gt_object_frames = 0;   // visible ground-truth objects summed over frames
   int matched = 0, misses = 0, false_positives = 0, id_switches = 0;
+  // Issue 18's detection figures, within EvalOptions::near_range_m of the sensor: visible moving
+  // objects after their warm-up and how many a track holds; the tracks reported as moving
+  // (corrected) and how many of those hold no moving object.
+  int near_moving = 0, near_moving_found = 0, moving_claims = 0, moving_claims_false = 0;
+  double recall() const { return near_moving > 0 ? static_cast<double>(near_moving_found) / near_moving : 0.0; }
+  double false_moving_fraction() const {
+    return moving_claims > 0 ? static_cast<double>(moving_claims_false) / moving_claims : 0.0;
+  }
+  TrackingCounts& operator+=(const TrackingCounts& o);
   double mota() const {
     return gt_object_frames > 0 ? 1.0 - static_cast<double>(misses + false_positives + id_switches) / gt_object_frames : 0.0;
   }

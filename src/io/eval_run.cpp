@@ -174,6 +174,7 @@ bool RecordObject(const EvalInputs& in, const FrameRecord& f, int id, const std:
   rec.yaw_rate_est = tr.yaw_rate;
   rec.yaw_rate_variance = tr.yaw_rate_variance;
   rec.yaw_rate_gt = gt_v ? gt_v->yaw_rate : gt_ref.yaw_rate;
+  rec.moving_claim = tr.corrected;
   ev.records.push_back(rec);
   const double frame_dt = 1.0 / in.ds.info().frame_rate_hz;
   po.summary.distance_est_m += tr.velocity.norm() * frame_dt;
@@ -201,7 +202,7 @@ void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& obj
   const auto it = in.tracks_by_frame.find(f.frame);
   static const std::vector<TrackRow> kNone;
   const std::vector<TrackRow>& frame_tracks = it != in.tracks_by_frame.end() ? it->second : kNone;
-  std::set<int> matched_tracks;
+  std::set<int> matched_tracks, on_moving;   // the tracks matched this frame; those on a moving object
   for (const auto& [id, idx] : by_object) {
     if (static_cast<int>(idx.size()) < in.o.min_object_points) continue;
     const auto gt_ref = in.truth.At(id, t_ref);
@@ -212,6 +213,11 @@ void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& obj
     po.summary.cls = gt_ref->cls;
     ++po.summary.frames_visible;
     ++ev.tracking.gt_object_frames;
+    const auto gt_v = in.truth.At(id, t_velocity);
+    const bool moving = (gt_v ? gt_v->velocity : gt_ref->velocity).head<2>().norm() >= in.o.moving_speed_mps;
+    const bool counted = moving && po.summary.frames_visible > in.o.warmup_frames &&
+                         (gt_ref->box.center() - sensor).head<2>().norm() <= in.o.near_range_m;
+    ev.tracking.near_moving += counted;
     int best_votes = 0;
     const int best = BestTrack(idx, c, matched_tracks, &best_votes);
     const TrackRow* tr = nullptr;
@@ -222,6 +228,8 @@ void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& obj
       continue;
     }
     matched_tracks.insert(best);
+    if (moving) on_moving.insert(best);
+    ev.tracking.near_moving_found += counted;
     ++ev.tracking.matched;
     ++po.summary.frames_tracked;
     if (po.last_track >= 0 && po.last_track != best) {
@@ -231,8 +239,13 @@ void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& obj
     po.last_track = best;
     RecordObject(in, f, id, idx, c, *gt_ref, *tr, sensor, t_velocity, po, ev);
   }
-  for (const auto& row : frame_tracks)
-    if (row.corrected && !matched_tracks.count(row.track_id)) ++ev.tracking.false_positives;
+  for (const auto& row : frame_tracks) {
+    if (!row.corrected) continue;
+    if (!matched_tracks.count(row.track_id)) ++ev.tracking.false_positives;
+    if ((row.box.center() - sensor).head<2>().norm() > in.o.near_range_m) continue;
+    ++ev.tracking.moving_claims;
+    ev.tracking.moving_claims_false += !on_moving.count(row.track_id);
+  }
 }
 
 }  // namespace
@@ -286,6 +299,15 @@ nlohmann::ordered_json CrispJson(const eval::CrispSummary& c) {
           {"crisp_truth", c.truth},  {"crisp_track_aligned", c.track_aligned}, {"integrated_distance_error", c.distance_error}};
 }
 
+nlohmann::ordered_json TrackingJson(const eval::TrackingCounts& t) {
+  return {{"gt_object_frames", t.gt_object_frames}, {"misses", t.misses},
+          {"false_positives", t.false_positives}, {"id_switches", t.id_switches},
+          {"mota", t.mota()}, {"near_moving_object_frames", t.near_moving},
+          {"near_moving_found", t.near_moving_found}, {"recall", t.recall()},
+          {"near_moving_claims", t.moving_claims}, {"near_false_moving_claims", t.moving_claims_false},
+          {"false_moving_fraction", t.false_moving_fraction()}};
+}
+
 }  // namespace
 
 nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, const EvalOptions& o) {
@@ -302,9 +324,7 @@ nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, cons
       sj["all"] = SummaryJson(eval::Summarize(e->records));
       sj["cars_within_40m"] = SummaryJson(eval::Summarize(e->records, [&](const auto& r) { return r.cls == "car" && r.range_m <= o.near_range_m; }));
       sj["objects"] = CrispJson(eval::SummarizeObjects(e->objects));
-      sj["tracking"] = {{"gt_object_frames", e->tracking.gt_object_frames}, {"misses", e->tracking.misses},
-                        {"false_positives", e->tracking.false_positives}, {"id_switches", e->tracking.id_switches},
-                        {"mota", e->tracking.mota()}};
+      sj["tracking"] = TrackingJson(e->tracking);
       sj["time_per_stage"] = e->timing;
       sj["ego"] = {{"source", e->ego_source}};
       if (e->ego_rpe)
@@ -315,29 +335,25 @@ nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, cons
       m["scenarios"][e->scenario] = sj;
       all.insert(all.end(), e->records.begin(), e->records.end());
       objs.insert(objs.end(), e->objects.begin(), e->objects.end());
-      tc.gt_object_frames += e->tracking.gt_object_frames;
-      tc.misses += e->tracking.misses;
-      tc.false_positives += e->tracking.false_positives;
-      tc.id_switches += e->tracking.id_switches;
+      tc += e->tracking;
     }
     m["total"]["all"] = SummaryJson(eval::Summarize(all));
     m["total"]["cars_within_40m"] = SummaryJson(eval::Summarize(all, [&](const auto& r) { return r.cls == "car" && r.range_m <= o.near_range_m; }));
     m["total"]["objects"] = CrispJson(eval::SummarizeObjects(objs));
-    m["total"]["tracking"] = {{"gt_object_frames", tc.gt_object_frames}, {"misses", tc.misses},
-                              {"false_positives", tc.false_positives}, {"id_switches", tc.id_switches}, {"mota", tc.mota()}};
+    m["total"]["tracking"] = TrackingJson(tc);
     j[method] = m;
   }
   return j;
 }
 
 std::string RecordsCsv(const std::vector<RunEvaluation>& evals) {
-  std::string s = "scenario,method,frame,gt_id,class,track_id,range_m,vx,vy,vz,gt_vx,gt_vy,gt_vz,err,err_radial,err_tangential,nees,iou,mpe,mpe_raw,cde,points,far_error,yaw_rate,gt_yaw_rate,cww\n";
+  std::string s = "scenario,method,frame,gt_id,class,track_id,range_m,vx,vy,vz,gt_vx,gt_vy,gt_vz,err,err_radial,err_tangential,nees,iou,mpe,mpe_raw,cde,points,far_error,yaw_rate,gt_yaw_rate,cww,moving\n";
   for (const auto& e : evals)
     for (const auto& r : e.records)
-      s += fmt::format("{},{},{},{},{},{},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.4f},{:.4f},{:.4f},{},{:.4f},{:.5f},{:.5f},{:.6e}\n",
+      s += fmt::format("{},{},{},{},{},{},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.4f},{:.4f},{:.4f},{},{:.4f},{:.5f},{:.5f},{:.6e},{:d}\n",
                        r.scenario, e.method, r.frame, r.gt_id, r.cls, r.track_id, r.range_m, r.v_est.x(), r.v_est.y(), r.v_est.z(),
                        r.v_gt.x(), r.v_gt.y(), r.v_gt.z(), r.error().norm(), r.radial_error(), r.tangential_error(), r.nees(),
-                       r.iou, r.mpe, r.mpe_raw, r.cde, r.points, r.far_error, r.yaw_rate_est, r.yaw_rate_gt, r.yaw_rate_variance);
+                       r.iou, r.mpe, r.mpe_raw, r.cde, r.points, r.far_error, r.yaw_rate_est, r.yaw_rate_gt, r.yaw_rate_variance, r.moving_claim ? 1 : 0);
   return s;
 }
 

@@ -18,6 +18,11 @@ struct EvalOptions {
   int min_object_points = 10;       // a ground-truth object with fewer returns is not visible
   double match_fraction = 0.3;      // share of an object's returns a track must hold to match it
   double near_range_m = 40.0;       // the "within 40 m" subsets
+  // The detection figures (TrackingCounts::recall, false moving claims): an object is moving at
+  // this true speed, and counts from its visible frame warmup_frames + 1 on (the tracker reports
+  // a track from its third update).
+  double moving_speed_mps = 0.5;
+  int warmup_frames = 3;
   eval::CrispnessOptions crispness;
 };
 

@@ -38,9 +38,28 @@ sim::Motion ParseMotion(const YamlContext& y, const YAML::Node& n, const std::st
   return m;
 }
 
+// `ground:` — the street's kerbs and slopes (sim::Terrain).
+sim::Terrain ParseGround(const YamlContext& y, const YAML::Node& g) {
+  y.CheckKeys(g, "ground", {"kerb_y_m", "kerb_height_m", "slope_y_m", "slope_grade"});
+  sim::Terrain t;
+  auto pair = [&](const char* key, double* out) {
+    const auto v = y.Numbers(g, key, "ground", 2);
+    if (v.empty()) return;
+    if (v[0] >= v[1]) y.Fail(std::string("ground.") + key, "expected [right, left] with right < left (world y, m)");
+    out[0] = v[0], out[1] = v[1];
+  };
+  pair("kerb_y_m", t.kerb_y_m);
+  pair("slope_y_m", t.slope_y_m);
+  t.kerb_height_m = y.Number(g, "kerb_height_m", "ground", 0, false, 0, 1);
+  t.slope_grade = y.Number(g, "slope_grade", "ground", 0, false, 0, 1);
+  if (t.slope_y_m[0] > t.kerb_y_m[0] || t.slope_y_m[1] < t.kerb_y_m[1])
+    y.Fail("ground.slope_y_m", "the slopes must begin at or beyond the kerbs");
+  return t;
+}
+
 sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
   sim::Scenario s;
-  y.CheckKeys(root, "", {"name", "seed", "duration_s", "frame_rate_hz", "lidar", "camera", "ins", "ego", "objects", "static"});
+  y.CheckKeys(root, "", {"name", "seed", "duration_s", "frame_rate_hz", "lidar", "camera", "ins", "ego", "objects", "static", "ground"});
   s.name = y.Text(root, "name", "", "", true);
   if (s.name.empty()) y.Fail("name", "must not be empty");
   s.seed = static_cast<uint64_t>(y.Integer(root, "seed", "", 0, false, 0));
@@ -120,6 +139,7 @@ sim::Scenario Parse(const YAML::Node& root, const YamlContext& y) {
       for (int k = 0; k < 4; ++k) s.statics.area[k] = a[k];
     }
   }
+  if (const YAML::Node g = y.Map(root, "ground", "", false); g.IsMap()) s.ground = ParseGround(y, g);
   return s;
 }
 
@@ -218,6 +238,10 @@ std::string ScenarioToYaml(const sim::Scenario& s) {
   }
   y += fmt::format("static: {{random_boxes: {}, area: [{:.17g}, {:.17g}, {:.17g}, {:.17g}]}}\n", s.statics.random_boxes,
                    s.statics.area[0], s.statics.area[1], s.statics.area[2], s.statics.area[3]);
+  if (!s.ground.flat())
+    y += fmt::format("ground: {{kerb_y_m: [{:.17g}, {:.17g}], kerb_height_m: {:.17g}, slope_y_m: [{:.17g}, {:.17g}], slope_grade: {:.17g}}}\n",
+                     s.ground.kerb_y_m[0], s.ground.kerb_y_m[1], s.ground.kerb_height_m, s.ground.slope_y_m[0], s.ground.slope_y_m[1],
+                     s.ground.slope_grade);
   return y;
 }
 

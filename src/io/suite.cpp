@@ -59,6 +59,32 @@ constexpr const char* kHeader =
     "crisp raw | crisp corrected | crisp truth | crisp track-aligned | distance err % | 3D IoU |\n"
     "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
 
+// Issue 18's detection figures per method over every scenario, within 40 m: the recall of the
+// visible moving objects after their warm-up, the moving claims that hold no moving object, the
+// tracked boxes' 3D IoU, the detector's time.
+std::string DetectionSection(const std::vector<RunEvaluation>& evals, const SuiteSettings& s) {
+  std::string out = "## Detection (all scenarios, within 40 m, after 3 frames of warm-up)\n\n| method | moving object-frames | "
+                    "recall | moving claims | false moving claims | 3D IoU | detect ms/frame |\n|---|---|---|---|---|---|---|\n";
+  for (const auto& [method, det] : s.runs) {
+    const std::string m = Label(method, det);
+    eval::TrackingCounts tc;
+    std::vector<eval::ObjectFrameRecord> near;
+    double detect_ms = 0;
+    int runs = 0;
+    for (const auto& e : evals) {
+      if (e.method != m) continue;
+      tc += e.tracking;
+      for (const auto& r : e.records)
+        if (r.range_m <= 40.0) near.push_back(r);
+      if (e.timing.contains("detect")) detect_ms += e.timing["detect"]["mean_ms"].get<double>(), ++runs;
+    }
+    out += fmt::format("| {} | {} | {:.3f} | {} | {} ({:.1f} %) | {:.3f} | {:.2f} |\n", m, tc.near_moving, tc.recall(), tc.moving_claims,
+                       tc.moving_claims_false, 100 * tc.false_moving_fraction(), eval::Summarize(near).iou,
+                       runs ? detect_ms / runs : 0.0);
+  }
+  return out + "\n";
+}
+
 }  // namespace
 
 std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const fs::path& out, const SuiteSettings& s) {
@@ -114,10 +140,13 @@ std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const fs::path
     section(sc.name + ": cars within 40 m", [](const auto& r) { return r.cls == "car" && r.range_m <= 40.0; },
             [&](const std::string& n) { return n == sc.name; });
   }
-  report += "## Tracking\n\n| scenario | method | visible object-frames | misses | false positives | ID switches | MOTA |\n|---|---|---|---|---|---|---|\n";
+  report += DetectionSection(evals, s);
+  report += "## Tracking\n\n| scenario | method | visible object-frames | misses | false positives | ID switches | MOTA | recall ≤ 40 m | "
+            "moving claims ≤ 40 m | false |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& e : evals)
-    report += fmt::format("| {} | {} | {} | {} | {} | {} | {:.3f} |\n", e.scenario, e.method, e.tracking.gt_object_frames,
-                          e.tracking.misses, e.tracking.false_positives, e.tracking.id_switches, e.tracking.mota());
+    report += fmt::format("| {} | {} | {} | {} | {} | {} | {:.3f} | {:.3f} | {} | {} |\n", e.scenario, e.method, e.tracking.gt_object_frames,
+                          e.tracking.misses, e.tracking.false_positives, e.tracking.id_switches, e.tracking.mota(),
+                          e.tracking.recall(), e.tracking.moving_claims, e.tracking.moving_claims_false);
   report += "\n## Ego-motion\n\nOUT/ego.csv against gt/ego.csv at every frame start: relative pose error over 10 m "
             "segments (the KITTI odometry metric).\n\n| scenario | method | source | segments | translation % | max % | rotation °/m |\n|---|---|---|---|---|---|---|\n";
   for (const auto& e : evals)

@@ -169,6 +169,7 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.ground_threshold_m", o.cluster.ground_threshold_m, In(0, 5));
   d.Num("cluster.max_height_m", o.cluster.max_height_m, Positive(100));
   d.Num("cluster.cluster_tolerance_m", o.cluster.cluster_tolerance_m, Positive(10));
+  d.Num("cluster.voxel_m", o.cluster.voxel_m, In(0, 1));
   d.Int("cluster.min_points", o.cluster.min_points, In(1, 1e6));
   d.Num("cluster.center_sigma_m", o.cluster.center_sigma_m, Positive(10));
   d.Num("cluster.center_sigma_along_m", o.cluster.center_sigma_along_m, Positive(20));
@@ -181,6 +182,13 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.merge_max_width_m", o.cluster.merge_max_width_m, Positive(100));
   d.Num("cluster.min_height_m", o.cluster.min_height_m, In(0, 20));
   d.Num("cluster.max_box_height_m", o.cluster.max_box_height_m, Positive(100));
+  d.Flag("cluster.deskew_with_tracks", o.cluster.deskew_with_tracks);
+  d.Choice<detect::GroundKind>("cluster.ground.kind", o.cluster.ground.kind, {{"plane", detect::GroundKind::kPlane}, {"grid", detect::GroundKind::kGrid}});
+  d.Num("cluster.ground.cell_m", o.cluster.ground.cell_m, In(0.05, 20));
+  d.Num("cluster.ground.max_grade", o.cluster.ground.max_grade, In(0, 10));
+  d.Num("cluster.ground.reach_m", o.cluster.ground.reach_m, In(0, 100));
+  d.Int("cluster.ground.rank", o.cluster.ground.rank, In(0, 100));
+  d.Num("cluster.ground.extent_m", o.cluster.ground.extent_m, In(1, 1000));
 }
 
 void DeclareOnnx(PipelineOptions& o, Declare d) {
@@ -211,6 +219,13 @@ void DeclareRefine(PipelineOptions& o, Declare d) {
   d.Int("refine.offset_frames", o.refine.offset_frames, In(1, 1e6));
   d.Num("refine.extent_tolerance_m", o.refine.extent_tolerance_m, In(0, 10));
   d.Num("refine.centre_sigma_m", o.refine.centre_sigma_m, Positive(10));
+}
+
+void DeclareBestView(PipelineOptions& o, Declare d) {
+  d.Flag("best_view.enabled", o.best_view.enabled);
+  d.Int("best_view.views", o.best_view.views, In(1, 1000));
+  d.Int("best_view.min_views", o.best_view.min_views, In(1, 1000));
+  d.Num("best_view.min_speed_mps", o.best_view.min_speed_mps, In(0, 100));
 }
 
 void DeclareExtract(PipelineOptions& o, Declare d) {
@@ -356,6 +371,7 @@ void DeclareUndistort(PipelineOptions& o, Declare d) {
   d.Num("undistort.camera_time_offset_s", o.undistort.camera_time_offset_s, In(-1, 1));
   d.Num("undistort.moving_speed_mps", o.undistort.moving_speed_mps, In(0, 100));
   d.Num("undistort.moving_significance_chi2", o.undistort.moving_significance_chi2, In(0, 1e6));
+  d.Int("undistort.moving_frames", o.undistort.moving_frames, In(1, 1000));
 }
 
 std::string Number(double x) {
@@ -390,6 +406,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
   DeclareOnnx(o, {out, "detect/onnx_detector.hpp"});
   DeclareCameraAided(o, {out, "detect/camera_aided.hpp"});
   DeclareRefine(o, {out, "detect/box_refine.hpp"});
+  DeclareBestView(o, {out, "detect/best_view.hpp"});
   DeclareExtract(o, {out, "detect/extract.hpp"});
   DeclareLidar(o, {out, "velocity/lidar_velocity.hpp"});
   DeclareHeld(o, {out, "velocity/held.hpp"});

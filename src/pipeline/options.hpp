@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "detect/best_view.hpp"
 #include "detect/box_refine.hpp"
 #include "detect/camera_aided.hpp"
 #include "detect/cluster.hpp"
@@ -41,6 +42,7 @@ struct PipelineOptions {
   detect::ClusterOptions cluster;
   detect::ExtractOptions extract;
   detect::BoxRefineOptions refine;
+  detect::BestViewOptions best_view;   // fitted boxes (cluster, frustum) grown to the track's size by their visible faces
   detect::OnnxOptions onnx;
   detect::CameraAidedOptions camera_aided;
   velocity::LidarVelocityOptions lidar;

@@ -156,8 +156,30 @@ void Pipeline::Detect(FrameState& s) {
 void Pipeline::AssociateAndExtract(FrameState& s) {
   s.dets = tracker_.MergeSplitDetections(std::move(s.dets));
   s.assoc = tracker_.Associate(s.dets);
+  if (options_.best_view.enabled) PlaceByBestViews(s);
   s.queries = MakeQueries(s);
   s.object_points = detect::ExtractObjectPoints(s.world, s.in.t0, s.ctx.sensor_world, s.queries, options_.extract, &s.low_points);
+}
+
+// A fitted box on a track reported moving (last frame): aligned to its direction of motion, its extents
+// remembered, and grown to the size of the track's fullest views by its visible faces
+// (detect/best_view.hpp). The heading of a footprint rectangle is ambiguous by 90° — a car met
+// head-on is a box across it — and so is a track's heading taken from such boxes; the direction
+// of motion is not.
+void Pipeline::PlaceByBestViews(FrameState& s) {
+  for (size_t d = 0; d < s.dets.size(); ++d) {
+    if (s.assoc[d] < 0 || !s.dets[d].fitted_to_points) continue;
+    const track::Track& tr = tracker_.tracks()[static_cast<size_t>(s.assoc[d])];
+    const auto mem = memory_.find(tr.id);
+    const Vec3 v = tr.kf.velocity();
+    if (mem == memory_.end() || !mem->second.motion.claimed || v.head<2>().norm() < options_.best_view.min_speed_mps) continue;
+    Box3& box = s.dets[d].box;
+    box = detect::AlignedToHeading(box, std::atan2(v.y(), v.x()));
+    detect::ViewSizes& views = mem->second.views;
+    views.Add(box.l, box.w, options_.best_view.views);
+    if (static_cast<int>(views.length.size()) >= options_.best_view.min_views)
+      box = detect::PlaceByVisibleFaces(box, views.Length(), views.Width(), s.ctx.sensor_world);
+  }
 }
 
 std::vector<detect::ObjectQuery> Pipeline::MakeQueries(const FrameState& s) const {
@@ -467,7 +489,8 @@ void Pipeline::CorrectObjects(FrameState& s, FrameResult& r) {
       if (t.id == s.det_track_id[d]) tr = &t;
     if (!tr) continue;
     if (!s.object_points[d].empty()) RememberTrack(s, d, tr->id);
-    if (tracker_.Reportable(*tr)) r.tracks.push_back(Report(s, d, *tr, r));
+    const bool moving = MovingEvidence(*tr);
+    if (tracker_.Reportable(*tr)) r.tracks.push_back(Report(s, d, *tr, moving, r));
   }
 }
 
@@ -501,7 +524,22 @@ void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
   }
 }
 
-TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& tr, FrameResult& r) const {
+bool Pipeline::MovingEvidence(const track::Track& tr) {
+  if (method_ == Method::kNone) return false;
+  const Eigen::Vector2d vh = tr.kf.velocity().head<2>();
+  const double significance = vh.dot(tr.kf.velocity_covariance().topLeftCorner<2, 2>().ldlt().solve(vh));
+  const bool now = vh.norm() >= options_.undistort.moving_speed_mps && significance >= options_.undistort.moving_significance_chi2;
+  const auto it = memory_.find(tr.id);
+  if (it == memory_.end()) return now;
+  TrackMemory::Motion& m = it->second.motion;
+  m.run_on = now ? m.run_on + 1 : 0;
+  m.run_off = now ? 0 : m.run_off + 1;
+  const int k = options_.undistort.moving_frames;
+  m.claimed = m.claimed ? m.run_off < k : m.run_on >= k;
+  return m.claimed;
+}
+
+TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& tr, bool moving, FrameResult& r) const {
   TrackReport rep;
   rep.track_id = tr.id;
   rep.cls = tr.cls;
@@ -513,11 +551,7 @@ TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& 
   rep.box.bottom_center -= (s.t_meas - r.t_ref) * rep.velocity;
   const std::vector<int>& points = s.corrected_points[d];
   rep.points = static_cast<int>(points.size());
-  // Moving: fast enough, and significantly so (the horizontal speed beyond its own uncertainty).
-  const Eigen::Vector2d vh = rep.velocity.head<2>();
-  const double significance = vh.dot(rep.velocity_covariance.topLeftCorner<2, 2>().ldlt().solve(vh));
-  rep.corrected = method_ != Method::kNone && vh.norm() >= options_.undistort.moving_speed_mps &&
-                  significance >= options_.undistort.moving_significance_chi2;
+  rep.corrected = moving;
   if (rep.corrected)
     undistort::UndistortPoints(r.corrected_world, points, s.in.t0, r.t_ref, rep.velocity, rep.yaw_rate, rep.box.center());
   std::vector<Vec3> pts;

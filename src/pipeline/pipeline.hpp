@@ -77,6 +77,7 @@ class Pipeline {
   void UndistortEgo(FrameState& s, FrameResult& r) const;
   void Detect(FrameState& s);
   void AssociateAndExtract(FrameState& s);
+  void PlaceByBestViews(FrameState& s);
   void MeasureCameraEgo(FrameState& s, FrameResult& r) const;
   void MeasureVelocities(FrameState& s, FrameResult& r);
   void MeasureAndFuseCamera(FrameState& s, FrameResult& r);
@@ -94,7 +95,9 @@ class Pipeline {
   void QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& v_lidar,
                    FrameResult& r);
   void RememberTrack(const FrameState& s, size_t d, int track_id);
-  TrackReport Report(const FrameState& s, size_t d, const track::Track& tr, FrameResult& r) const;
+  // Moving, by the evidence of this track's frames (undistort.moving_frames); updates its memory.
+  bool MovingEvidence(const track::Track& tr);
+  TrackReport Report(const FrameState& s, size_t d, const track::Track& tr, bool moving, FrameResult& r) const;
 
   PipelineOptions options_;
   Method method_;

@@ -4,6 +4,7 @@
 #include <optional>
 #include <vector>
 
+#include "detect/best_view.hpp"
 #include "detect/box_refine.hpp"
 #include "fusion/camera_stage.hpp"
 #include "velocity/scan_window.hpp"
@@ -21,6 +22,11 @@ struct TrackMemory {
   double last_points_t = 0;
   std::optional<fusion::CameraMemory> camera;       // its last image and returns (fusion)
   detect::CentreOffsetMemory refine;                // the refined centre's running offset
+  detect::ViewSizes views;                          // its fitted boxes' extents (best_view)
+  struct Motion {
+    int run_on = 0, run_off = 0;                    // frames in a row moving / not moving by their own test
+    bool claimed = false;                           // reported as moving (its points corrected)
+  } motion;
   std::optional<velocity::SearchMemory> search;     // its last guess-free search (recovery)
   velocity::ScanWindow window;                      // its last frames' points (lidar_window_frames > 1)
 };

@@ -67,6 +67,20 @@ struct StaticSpec {
   double area[4] = {-10, 80, -40, 40};    // xmin xmax ymin ymax, world frame
 };
 
+// The ground: the plane z = 0 unless the scenario gives it kerbs and slopes — a road along the
+// world's x between two kerbs (kerb_y_m[0] < y < kerb_y_m[1]), raised pavements beyond them, and
+// beyond slope_y_m embankments rising by slope_grade a metre. A profile across y only.
+struct Terrain {
+  static constexpr double kNone = 1e9;
+  double kerb_y_m[2] = {-kNone, kNone};
+  double kerb_height_m = 0;
+  double slope_y_m[2] = {-kNone, kNone};
+  double slope_grade = 0;
+
+  bool flat() const { return kerb_height_m == 0 && slope_grade == 0; }
+  double HeightAt(double y) const;
+};
+
 struct Scenario {
   std::string name;
   uint64_t seed = 0;
@@ -78,6 +92,7 @@ struct Scenario {
   Motion ego;
   std::vector<ObjectSpec> objects;
   StaticSpec statics;
+  Terrain ground;                         // `ground:`; absent: the plane z = 0
 
   int frame_count() const;
 };

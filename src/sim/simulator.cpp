@@ -86,6 +86,7 @@ Simulator::Simulator(Scenario scenario)
 }
 
 void Simulator::BuildWorld() {
+  world_.terrain = scenario_.ground;
   const Scenario& sc = scenario_;
   for (const ObjectSpec& o : sc.objects) {
     Body b;
@@ -123,8 +124,9 @@ void Simulator::BuildWorld() {
         cls = "car";
         size = Vec3(rng.Uniform(draw, 1, 3.9, 4.9), rng.Uniform(draw, 2, 1.7, 1.95), rng.Uniform(draw, 3, 1.4, 1.7));
       }
-      const Vec3 xyz(rng.Uniform(draw, 4, sc.statics.area[0], sc.statics.area[1]),
+      Vec3 xyz(rng.Uniform(draw, 4, sc.statics.area[0], sc.statics.area[1]),
                      rng.Uniform(draw, 5, sc.statics.area[2], sc.statics.area[3]), 0);
+      xyz.z() = sc.ground.HeightAt(xyz.y());   // standing on the pavement or the slope
       const double yaw = rng.Uniform(draw, 6, -3.14159, 3.14159);
       const double radius = 0.5 * Vec3(size.x(), size.y(), 0).norm();
       bool clear = true;

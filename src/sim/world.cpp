@@ -1,5 +1,6 @@
 #include "sim/world.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -112,8 +113,54 @@ double Texture(uint64_t seed, double u, double v, double cell) {
 
 }  // namespace
 
+double Terrain::HeightAt(double y) const {
+  if (y > kerb_y_m[0] && y < kerb_y_m[1]) return 0.0;
+  const double beyond = y >= kerb_y_m[1] ? y - slope_y_m[1] : slope_y_m[0] - y;
+  return kerb_height_m + slope_grade * std::max(0.0, beyond);
+}
+
+namespace {
+
+// The ray's first hit of the terrain: its planar pieces z = a + b y over y in [lo, hi], hit
+// from above, and the kerbs' faces, vertical at y = kerb_y_m[k] from 0 to the kerb height.
+std::optional<Hit> CastTerrain(const Terrain& g, const Vec3& o, const Vec3& d, double max_range) {
+  struct Piece { double lo, hi, a, b; };
+  const double h = g.kerb_height_m, s0 = g.slope_y_m[0], s1 = g.slope_y_m[1], k0 = g.kerb_y_m[0], k1 = g.kerb_y_m[1];
+  const Piece pieces[5] = {{-Terrain::kNone * 10, s0, h + g.slope_grade * s0, -g.slope_grade}, {s0, k0, h, 0}, {k0, k1, 0, 0},
+                           {k1, s1, h, 0}, {s1, Terrain::kNone * 10, h - g.slope_grade * s1, g.slope_grade}};
+  std::optional<Hit> best;
+  double best_s = max_range;
+  for (const Piece& p : pieces) {
+    const double den = d.z() - p.b * d.y();
+    if (p.hi <= p.lo || den > -1e-12) continue;   // empty, or the ray does not descend onto it
+    const double s = (p.a + p.b * o.y() - o.z()) / den, y = o.y() + s * d.y();
+    if (s <= 0 || s >= best_s || y < p.lo || y > p.hi) continue;
+    best_s = s;
+    best = Hit{};
+    best->range = s;
+    best->normal_world = Vec3(0, -p.b, 1).normalized();
+  }
+  for (double k : {k0, k1}) {
+    if (std::abs(d.y()) < 1e-12 || h <= 0) continue;
+    const double s = (k - o.y()) / d.y(), z = o.z() + s * d.z();
+    if (s <= 0 || s >= best_s || z < 0 || z > h) continue;
+    best_s = s;
+    best = Hit{};
+    best->range = s;
+    best->normal_world = Vec3(0, d.y() > 0 ? -1 : 1, 0);
+  }
+  return best;
+}
+
+}  // namespace
+
 double World::SurfaceDistance(const Snapshot& snap, int body, const Vec3& p_world) const {
-  if (body < 0) return std::abs(p_world.z());
+  if (body < 0) {
+    double dist = std::abs(p_world.z() - terrain.HeightAt(p_world.y()));
+    if (p_world.z() >= 0 && p_world.z() <= terrain.kerb_height_m)
+      for (double k : terrain.kerb_y_m) dist = std::min(dist, std::abs(p_world.y() - k));
+    return dist;
+  }
   const Vec3 q = snap.T_body_world[body] * p_world;
   double best = std::numeric_limits<double>::infinity();
   for (const Part& part : bodies[body].shape.parts) {
@@ -129,21 +176,22 @@ std::optional<Hit> World::Cast(const Snapshot& snap, const Vec3& origin, const V
                                const std::vector<int>* candidates, bool shade) const {
   std::optional<Hit> best;
   double best_s = max_range;
-  // Ground plane z = 0, hit from above only.
-  if (dir.z() < -1e-9 && origin.z() > 0) {
-    const double s = -origin.z() / dir.z();
-    if (s < best_s) {
-      best_s = s;
-      Hit h;
-      h.range = s;
-      h.normal_world = Vec3::UnitZ();
-      h.reflectivity = 0.25;
-      if (shade) {
-        const Vec3 p = origin + s * dir;
-        h.albedo = Vec3(0.45, 0.45, 0.47) * (0.6 + 0.5 * Texture(7, p.x(), p.y(), 0.7));
-      }
-      best = h;
+  // The ground: the plane z = 0 hit from above only, or the terrain's kerbs and slopes.
+  std::optional<Hit> ground;
+  if (!terrain.flat()) {
+    ground = CastTerrain(terrain, origin, dir, best_s);
+  } else if (dir.z() < -1e-9 && origin.z() > 0 && -origin.z() / dir.z() < best_s) {
+    ground = Hit{};
+    ground->range = -origin.z() / dir.z();
+  }
+  if (ground) {
+    best_s = ground->range;
+    ground->reflectivity = 0.25;
+    if (shade) {
+      const Vec3 p = origin + best_s * dir;
+      ground->albedo = Vec3(0.45, 0.45, 0.47) * (0.6 + 0.5 * Texture(7, p.x(), p.y(), 0.7));
     }
+    best = ground;
   }
   const size_t n = candidates ? candidates->size() : bodies.size();
   for (size_t ci = 0; ci < n; ++ci) {

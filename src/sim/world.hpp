@@ -57,6 +57,7 @@ struct Snapshot {
 class World {
  public:
   std::vector<Body> bodies;
+  Terrain terrain;
   Vec3 sky_color = Vec3(0.62, 0.74, 0.90);
 
   Snapshot At(double t) const;

@@ -17,6 +17,9 @@ struct UndistortOptions {
   double moving_speed_mps = 0.5;   // slower tracks are treated as static: no correction
   // ... and so are tracks whose speed is not significant: vᵀΣ⁻¹v below this χ²(2) value (99 %: 9.21).
   double moving_significance_chi2 = 9.21;
+  // A track is reported moving once both tests have held in this many of its frames in a row, and
+  // static again once they have failed in as many (1: each frame by itself).
+  int moving_frames = 1;
 };
 
 double ReferenceTime(const UndistortOptions& o, double t0, double t1);

@@ -1,0 +1,63 @@
+#include "detect/best_view.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+namespace lidvel::detect {
+
+namespace {
+
+double RobustLargest(const std::deque<double>& v) {
+  if (v.empty()) return 0;
+  std::vector<double> s(v.begin(), v.end());
+  std::sort(s.begin(), s.end(), std::greater<>());
+  return s.size() >= 3 ? s[1] : s[0];
+}
+
+}  // namespace
+
+void ViewSizes::Add(double l, double w, int keep) {
+  length.push_back(l);
+  width.push_back(w);
+  while (static_cast<int>(length.size()) > std::max(1, keep)) {
+    length.pop_front();
+    width.pop_front();
+  }
+}
+
+double ViewSizes::Length() const { return RobustLargest(length); }
+double ViewSizes::Width() const { return RobustLargest(width); }
+
+Box3 AlignedToHeading(const Box3& box, double track_yaw) {
+  Box3 best = box;
+  double best_diff = 1e9;
+  for (int k = 0; k < 4; ++k) {
+    const double yaw = WrapAngle(box.yaw + k * 0.5 * std::numbers::pi);
+    const double diff = std::abs(WrapAngle(yaw - track_yaw));
+    if (diff < best_diff) {
+      best_diff = diff;
+      best = box;
+      best.yaw = yaw;
+      if (k % 2) std::swap(best.l, best.w);
+    }
+  }
+  return best;
+}
+
+Box3 PlaceByVisibleFaces(const Box3& box, double length, double width, const Vec3& sensor) {
+  Box3 out = box;
+  const Vec3 to_sensor = sensor - box.bottom_center;
+  auto grow = [&](const Vec3& axis, double have, double want, double& extent) {
+    if (want <= have) return;
+    const double side = axis.dot(to_sensor) >= 0 ? 1.0 : -1.0;   // the face towards the sensor
+    out.bottom_center -= side * 0.5 * (want - have) * axis;
+    extent = want;
+  };
+  grow(box.LengthAxis(), box.l, length, out.l);
+  grow(box.WidthAxis(), box.w, width, out.w);
+  return out;
+}
+
+}  // namespace lidvel::detect

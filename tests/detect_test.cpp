@@ -1,0 +1,282 @@
+// The model-free detector's parts (issue 18): the simulator's kerbs and slopes, the zone ground
+// model, the cluster boxed without its smear, and the detector end to end on a street with kerbs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/error.hpp"
+#include "common/rng.hpp"
+#include "detect/cluster.hpp"
+#include "detect/ground.hpp"
+#include "io/eval_run.hpp"
+#include "io/generate.hpp"
+#include "io/run_dataset.hpp"
+#include "io/scenario_yaml.hpp"
+#include "sim/world.hpp"
+#include "test_util.hpp"
+#include "track/tracker.hpp"
+
+using namespace lidvel;
+
+namespace {
+
+sim::Terrain Street() {
+  sim::Terrain t;
+  t.kerb_y_m[0] = -5.5, t.kerb_y_m[1] = 5.5;
+  t.kerb_height_m = 0.15;
+  t.slope_y_m[0] = -9, t.slope_y_m[1] = 9;
+  t.slope_grade = 0.1;
+  return t;
+}
+
+}  // namespace
+
+TEST(Terrain, HeightProfileAcrossTheStreet) {
+  const sim::Terrain t = Street();
+  EXPECT_DOUBLE_EQ(t.HeightAt(0), 0);
+  EXPECT_DOUBLE_EQ(t.HeightAt(6), 0.15);
+  EXPECT_DOUBLE_EQ(t.HeightAt(-7), 0.15);
+  EXPECT_NEAR(t.HeightAt(12), 0.45, 1e-12);
+  EXPECT_NEAR(t.HeightAt(-11), 0.35, 1e-12);
+  EXPECT_TRUE(sim::Terrain{}.flat());
+  EXPECT_FALSE(t.flat());
+}
+
+// Rays from a sensor on the road, hand-solved: the road, the kerb's face, the pavement, the slope.
+TEST(Terrain, RaysHitTheRoadTheKerbThePavementAndTheSlope) {
+  sim::World w;
+  w.terrain = Street();
+  const sim::Snapshot snap = w.At(0);
+  auto cast = [&](const Vec3& o, const Vec3& d) { return w.Cast(snap, o, d.normalized(), 200); };
+  const Vec3 sensor(0, 0, 1.8);
+  auto road = cast(sensor, Vec3(0, 1, -0.4));          // z = 0 at y = 4.5
+  ASSERT_TRUE(road);
+  EXPECT_NEAR(road->range, 4.5 * std::sqrt(1 + 0.16), 1e-9);
+  EXPECT_NEAR(road->normal_world.z(), 1, 1e-12);
+  auto face = cast(sensor, Vec3(0, 1, -0.31));         // past the kerb at y = 5.5, z = 0.095 on its face
+  ASSERT_TRUE(face);
+  EXPECT_NEAR(face->range, 5.5 * std::sqrt(1 + 0.31 * 0.31), 1e-9);
+  EXPECT_NEAR(face->normal_world.y(), -1, 1e-12);
+  auto pavement = cast(sensor, Vec3(0, 1, -0.25));     // z = 0.15 at y = 6.6
+  ASSERT_TRUE(pavement);
+  EXPECT_NEAR(pavement->range, 6.6 * std::sqrt(1 + 0.0625), 1e-9);
+  auto slope = cast(sensor, Vec3(0, 1, 0));            // level: 0.15 + 0.1 (y − 9) = 1.8 at y = 25.5
+  ASSERT_TRUE(slope);
+  EXPECT_NEAR(slope->range, 25.5, 1e-9);
+  EXPECT_NEAR(slope->normal_world.y(), -0.1 / std::sqrt(1.01), 1e-12);
+  auto right = cast(sensor, Vec3(0, -1, 0));           // the other side, mirrored
+  ASSERT_TRUE(right);
+  EXPECT_NEAR(right->range, 25.5, 1e-9);
+  // Every hit lies on the ground the truth measures distances to.
+  for (const auto& [h, d] : {std::pair{road, Vec3(0, 1, -0.4)}, {face, Vec3(0, 1, -0.31)}, {pavement, Vec3(0, 1, -0.25)},
+                             {slope, Vec3(0, 1, 0)}})
+    EXPECT_LT(w.SurfaceDistance(snap, -1, sensor + h->range * d.normalized()), 1e-9);
+}
+
+// A street's ground sampled densely with 2 cm noise, a car standing on the road and its shadow:
+// the single plane calls the embankments obstacles, the grid keeps them ground and the car not.
+TEST(GroundModel, TheGridHoldsOnKerbsAndSlopesWhereOnePlaneFails) {
+  const sim::Terrain t = Street();
+  const CounterRng rng(5, 1);
+  PointCloud cloud;
+  std::vector<bool> on_car;
+  uint64_t k = 0;
+  auto in_shadow = [](double x, double y) { return x > 17.75 && std::abs(y + 1.8) < 0.9 * x / 17.75; };
+  for (double x = 3; x <= 50; x += 0.4)
+    for (double y = -20; y <= 20; y += 0.4, ++k) {
+      if (in_shadow(x, y)) continue;
+      cloud.xyz.emplace_back(x, y, t.HeightAt(y) + rng.Normal(k, 0) * 0.02);
+      on_car.push_back(false);
+    }
+  for (double y = -2.7; y <= -0.9; y += 0.1)   // the car's rear face and roof, 20 m ahead on the road
+    for (double z = 0.3; z <= 1.5; z += 0.1) {
+      cloud.xyz.emplace_back(17.75, y, z);
+      on_car.push_back(true);
+    }
+  for (double x = 17.75; x <= 22.25; x += 0.1)
+    for (double y = -2.7; y <= -0.9; y += 0.1) {
+      cloud.xyz.emplace_back(x, y, 1.5);
+      on_car.push_back(true);
+    }
+  cloud.t.assign(cloud.xyz.size(), 0.0);
+  const Vec3 sensor(0, 0, 1.8);
+  const Eigen::Vector4d road(0, 0, 1, 0);
+  const detect::GroundModel plane(road);
+  const detect::GroundModel grid = detect::GroundModel::FitGrid(cloud, sensor, road, detect::GroundOptions{});
+  EXPECT_GT(grid.cells_with_ground(), 1000);
+  int plane_wrong = 0, grid_wrong = 0, ground_points = 0;
+  double car_min = 1e9;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    if (on_car[i]) {
+      car_min = std::min(car_min, grid.HeightAbove(cloud.xyz[i]));
+      continue;
+    }
+    ++ground_points;
+    plane_wrong += plane.HeightAbove(cloud.xyz[i]) > 0.25;   // the detector's ground threshold
+    grid_wrong += grid.HeightAbove(cloud.xyz[i]) > 0.25;
+  }
+  EXPECT_GT(plane_wrong, ground_points / 5);   // beyond |y| ≈ 10 m the slopes rise past 0.25 m
+  EXPECT_EQ(grid_wrong, 0);                    // 0.25 m is 12 σ of the noise
+  // The car's lowest returns stand 0.3 m above the road; its cells take the road's ground from
+  // beside it, at most max_grade · 0.9 m (the car's half-width) higher under its middle.
+  EXPECT_GT(car_min, 0.3 - 0.15 * 0.9 - 0.06);
+}
+
+TEST(ClusterDetector, AClusterOnATrackIsBoxedAtMidFrame) {
+  // A car at x = 10 + 5 (t − 0.05) in the frame: smeared over 0.5 m, carried back to one place.
+  PointCloud cloud;
+  for (int i = 0; i <= 10; ++i) {
+    cloud.xyz.emplace_back(10 + 5 * (0.01 * i - 0.05), 0.1 * i, 0.5);
+    cloud.t.push_back(0.01 * i);
+  }
+  cloud.xyz.emplace_back(30, 0, 0.5);   // a return far from every track
+  cloud.t.push_back(0.1);
+  detect::FrameContext f;
+  f.predicted.push_back({Vec3(10, 0.5, 0), Vec3(5, 0, 0), 3.0});
+  std::vector<size_t> car(11);
+  for (size_t i = 0; i < car.size(); ++i) car[i] = i;
+  const std::vector<Vec3> fixed = detect::DeskewedCluster(cloud, car, 0.05, f);
+  for (size_t i = 0; i < fixed.size(); ++i) {
+    EXPECT_NEAR(fixed[i].x(), 10, 1e-12);
+    EXPECT_NEAR(fixed[i].y(), 0.1 * static_cast<double>(i), 1e-12);
+  }
+  const std::vector<Vec3> alone = detect::DeskewedCluster(cloud, {11}, 0.05, f);
+  EXPECT_EQ(alone[0], Vec3(30, 0, 0.5));
+}
+
+namespace {
+
+// scenarios/kerb_slope.yaml without its camera: cars, a cyclist and a pedestrian moving among
+// four parked cars, kerbs 15 cm high and embankments rising at 10 %.
+const char* kStreet = R"(
+name: street
+seed: 61
+duration_s: 2.5
+frame_rate_hz: 10
+lidar: {model: livox_horizon, range_noise_m: 0.02, angle_noise_deg: 0.05, mount: {xyz: [0, 0, 1.8], rpy_deg: [0, 0, 0]}}
+ins: {rate_hz: 200, position_noise_m: 0.01, rotation_noise_deg: 0.02}
+ego: {start: {xyz: [0, -1.8, 0], yaw_deg: 0}, speed_mps: 6}
+objects:
+  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [16, -1.8, 0], yaw_deg: 0}, speed_mps: 9}
+  - {id: 2, class: car, size: [4.6, 1.85, 1.45], start: {xyz: [55, 1.8, 0], yaw_deg: 180}, speed_mps: 10}
+  - {id: 3, class: cyclist, size: [1.8, 0.7, 1.7], start: {xyz: [12, -4.4, 0], yaw_deg: 0}, speed_mps: 4.5}
+  - {id: 4, class: pedestrian, size: [0.6, 0.7, 1.75], start: {xyz: [30, 7.0, 0.15], yaw_deg: 180}, speed_mps: 1.4}
+  - {id: 5, class: car, size: [4.4, 1.8, 1.5], start: {xyz: [24, 6.8, 0.15], yaw_deg: 0}, speed_mps: 0}
+  - {id: 6, class: car, size: [4.7, 1.9, 1.55], start: {xyz: [40, -7.0, 0.15], yaw_deg: 180}, speed_mps: 0}
+  - {id: 7, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [18, -7.2, 0.15], yaw_deg: 5}, speed_mps: 0}
+  - {id: 8, class: car, size: [4.5, 1.8, 1.45], start: {xyz: [33, -4.4, 0], yaw_deg: 0}, speed_mps: 0}
+static: {random_boxes: 16, area: [-10, 90, -40, 40]}
+ground: {kerb_y_m: [-5.5, 5.5], kerb_height_m: 0.15, slope_y_m: [-9, 9], slope_grade: 0.1}
+)";
+
+io::RunEvaluation RunStreet(const test::TempDir& tmp, detect::GroundKind ground) {
+  const auto ds = tmp.path() / "dataset";
+  if (!std::filesystem::exists(ds)) io::GenerateDataset(io::ParseScenario(kStreet, "street.yaml"), ds, {false, false});
+  pipeline::PipelineOptions o;
+  o.method = "lidar";
+  o.detector = "cluster";
+  o.cluster.ground.kind = ground;
+  const auto out = tmp.path() / (ground == detect::GroundKind::kGrid ? "grid" : "plane");
+  io::RunSettings rs;
+  rs.progress = false;
+  io::RunDataset(ds, out, o, rs);
+  return io::EvaluateRun(ds, out);
+}
+
+}  // namespace
+
+// The issue's check: on a street with kerbs and slopes the cluster path keeps the moving objects
+// after their warm-up and calls no parked car moving; one ground plane calls the slopes' clutter moving.
+TEST(ClusterDetector, OnAStreetWithKerbsAndSlopesKeepsTheMovingAndNoParkedCarMoves) {
+  const test::TempDir tmp("street");
+  const io::RunEvaluation grid = RunStreet(tmp, detect::GroundKind::kGrid);
+  ASSERT_GT(grid.tracking.near_moving, 40);
+  // Every moving object tracked after its warm-up, but for one track re-born over the drive (the
+  // car met head-on starts with a velocity a few m/s short, a known limit: its track may be lost
+  // once and is reported again from its third update, min_hits − 1 = 2 frames later).
+  EXPECT_GE(grid.tracking.near_moving_found, grid.tracking.near_moving - (track::TrackerOptions{}.min_hits - 1));
+  int parked_records = 0;
+  for (const auto& r : grid.records)
+    if (r.gt_id >= 5) {
+      ++parked_records;
+      EXPECT_FALSE(r.moving_claim) << "parked car " << r.gt_id << " called moving in frame " << r.frame;
+    }
+  EXPECT_GT(parked_records, 20);   // the parked cars are tracked, as static
+  EXPECT_EQ(grid.tracking.moving_claims_false, 0);
+  const io::RunEvaluation plane = RunStreet(tmp, detect::GroundKind::kPlane);
+  EXPECT_GT(plane.tracking.moving_claims_false, 5);
+}
+
+TEST(ClusterDetector, EuclideanClustersChainVoxelMeansWithinTheTolerance) {
+  // A chain 0.5 m apart (one cluster), a pair 0.7 m from it and from each other (two singletons).
+  std::vector<Vec3> pts;
+  for (int i = 0; i < 5; ++i) pts.emplace_back(0.5 * i + 0.05, 0.05, 0.05);
+  pts.emplace_back(2.75, 0.05, 0.05);
+  pts.emplace_back(3.45, 0.05, 0.05);
+  for (double voxel : {0.0, 0.1}) {
+    const auto c = detect::EuclideanClusters(pts, 0.6, voxel);
+    ASSERT_EQ(c.size(), 3u) << voxel;
+    EXPECT_EQ(c[0], (std::vector<size_t>{0, 1, 2, 3, 4}));
+    EXPECT_EQ(c[1], (std::vector<size_t>{5}));
+    EXPECT_EQ(c[2], (std::vector<size_t>{6}));
+  }
+  // Two returns in one 0.1 m voxel are one mean: a cluster of both.
+  const auto same = detect::EuclideanClusters({Vec3(0.01, 0.01, 0.01), Vec3(0.09, 0.02, 0.03)}, 0.01, 0.1);
+  ASSERT_EQ(same.size(), 1u);
+  EXPECT_EQ(same[0].size(), 2u);
+}
+
+TEST(Terrain, ScenarioGroundIsCheckedAndWrittenBack) {
+  const std::string base = "name: g\nseed: 1\nduration_s: 1\nlidar: {model: livox_horizon}\nego: {speed_mps: 1}\n";
+  try {
+    io::ParseScenario(base + "ground: {kerb_y_m: [-5, 5], kerb_height_m: 0.15, slope_y_m: [-4, 9]}\n", "g.yaml");
+    FAIL() << "slopes inside the kerbs accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ground.slope_y_m"), std::string::npos) << e.what();
+  }
+  const sim::Scenario s = io::ParseScenario(base + "ground: {kerb_y_m: [-5, 6], kerb_height_m: 0.2, slope_y_m: [-8, 9], slope_grade: 0.05}\n", "g.yaml");
+  const sim::Scenario back = io::ParseScenario(io::ScenarioToYaml(s), "echo.yaml");
+  EXPECT_EQ(back.ground.kerb_y_m[1], 6);
+  EXPECT_EQ(back.ground.kerb_height_m, 0.2);
+  EXPECT_EQ(back.ground.slope_y_m[0], -8);
+  EXPECT_EQ(back.ground.slope_grade, 0.05);
+}
+
+// A car 4.5 × 1.8 m heading +x at (20, 0), seen from the sensor at the origin: only its rear face
+// (a box 0.3 m deep) — grown to the car's size by that face, the centre lands on the car's.
+TEST(BestView, APartialViewIsPlacedByTheFaceTheSensorSees) {
+  Box3 rear;
+  rear.bottom_center = Vec3(17.9, 0, 0);   // the visible 0.3 m behind the rear face at x = 17.75
+  rear.yaw = 0.5 * M_PI + 0.02;            // a footprint rectangle's heading: across the car
+  rear.l = 1.8, rear.w = 0.3, rear.h = 1.5;
+  const Box3 aligned = detect::AlignedToHeading(rear, 0.01);
+  EXPECT_NEAR(aligned.yaw, 0.02, 1e-12);   // turned by −90°: length and width swapped
+  EXPECT_DOUBLE_EQ(aligned.l, 0.3);
+  EXPECT_DOUBLE_EQ(aligned.w, 1.8);
+  const Box3 placed = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(0, 0, 1.8));
+  EXPECT_DOUBLE_EQ(placed.l, 4.5);
+  EXPECT_DOUBLE_EQ(placed.w, 1.8);
+  // The rear face stays at 17.9 − 0.15 along the heading; the centre moves 2.1 m away from the sensor.
+  const Vec3 axis(std::cos(0.02), std::sin(0.02), 0);
+  EXPECT_NEAR((placed.bottom_center - rear.bottom_center).dot(axis), 2.1, 1e-12);
+  EXPECT_NEAR((placed.bottom_center - rear.bottom_center).norm(), 2.1, 1e-12);
+  // Seen from ahead (the sensor beyond the car) the same box grows the other way.
+  const Box3 from_ahead = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(40, 0, 1.8));
+  EXPECT_NEAR((from_ahead.bottom_center - rear.bottom_center).dot(axis), -2.1, 1e-12);
+  // A box already the size is not moved.
+  EXPECT_EQ(detect::PlaceByVisibleFaces(placed, 4.5, 1.8, Vec3::Zero()).bottom_center, placed.bottom_center);
+}
+
+TEST(BestView, TheSizeIsTheSecondLargestOfTheLastViews) {
+  detect::ViewSizes v;
+  v.Add(3.0, 1.7, 3);
+  EXPECT_DOUBLE_EQ(v.Length(), 3.0);
+  v.Add(9.0, 1.8, 3);   // one oversized view (two cars in one cluster) ...
+  EXPECT_DOUBLE_EQ(v.Length(), 9.0);
+  v.Add(4.4, 1.75, 3);  // ... no longer sets the size once there are three
+  EXPECT_DOUBLE_EQ(v.Length(), 4.4);
+  EXPECT_DOUBLE_EQ(v.Width(), 1.75);
+  v.Add(4.5, 1.8, 3);   // the oldest view leaves: 9.0, 4.4, 4.5 kept
+  EXPECT_DOUBLE_EQ(v.Length(), 4.5);
+  EXPECT_EQ(v.length.size(), 3u);
+}
