@@ -123,3 +123,16 @@ objects:
   ASSERT_GT(ev.records.size(), 5u);
   for (const auto& r : ev.records) EXPECT_LT(r.error().norm(), 1e-6) << "frame " << r.frame;
 }
+
+TEST(TrackingCounts, DetectionFiguresSumAndDivide) {
+  eval::TrackingCounts a, b;
+  a.near_moving = 40, a.near_moving_found = 39, a.moving_claims = 50, a.moving_claims_false = 1, a.misses = 3;
+  b.near_moving = 10, b.near_moving_found = 10, b.moving_claims = 0, b.moving_claims_false = 0, b.misses = 1;
+  a += b;
+  EXPECT_EQ(a.near_moving, 50);
+  EXPECT_EQ(a.misses, 4);
+  EXPECT_DOUBLE_EQ(a.recall(), 49.0 / 50.0);
+  EXPECT_DOUBLE_EQ(a.false_moving_fraction(), 1.0 / 50.0);
+  EXPECT_EQ(eval::TrackingCounts{}.recall(), 0.0);   // nothing to find: 0, not NaN
+  EXPECT_EQ(eval::TrackingCounts{}.false_moving_fraction(), 0.0);
+}

@@ -1,14 +1,9 @@
-// One of the two translation units that include PCL (the other is io/pcd.cpp).
-#include <array>
-#include <limits>
-#include <numeric>
+// One of the two translation units that include PCL (the other is io/pcd.cpp): the RANSAC ground plane.
 #include <opencv2/imgproc.hpp>
 #include <pcl/ModelCoefficients.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include "detect/cluster.hpp"
@@ -44,51 +39,6 @@ Eigen::Vector4d FitGroundPlane(const PointCloud& in, const Vec3& s, const Cluste
     }
   }
   return plane;
-}
-
-std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts, double tolerance_m, double voxel_m) {
-  // The voxels' means, each voxel's members in input order (voxel_m ≤ 0: one point a voxel).
-  std::vector<size_t> order(pts.size());
-  std::iota(order.begin(), order.end(), size_t{0});
-  auto key = [&](size_t i) {
-    if (voxel_m <= 0) return std::array<int64_t, 3>{static_cast<int64_t>(i), 0, 0};
-    const Vec3 q = (pts[i] / voxel_m).array().floor();
-    return std::array<int64_t, 3>{static_cast<int64_t>(q.x()), static_cast<int64_t>(q.y()), static_cast<int64_t>(q.z())};
-  };
-  std::vector<std::array<int64_t, 3>> keys(pts.size());
-  for (size_t i = 0; i < pts.size(); ++i) keys[i] = key(i);
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return keys[a] < keys[b]; });
-  pcl::PointCloud<pcl::PointXYZ>::Ptr reps(new pcl::PointCloud<pcl::PointXYZ>);
-  std::vector<size_t> first{0};   // voxel v's members: order[first[v] .. first[v + 1])
-  for (size_t k = 0; k < order.size(); ++k) {
-    if (k + 1 < order.size() && keys[order[k + 1]] == keys[order[k]]) continue;
-    Vec3 m = Vec3::Zero();
-    for (size_t q = first.back(); q <= k; ++q) m += pts[order[q]];
-    m /= static_cast<double>(k + 1 - first.back());
-    reps->push_back(pcl::PointXYZ(static_cast<float>(m.x()), static_cast<float>(m.y()), static_cast<float>(m.z())));
-    first.push_back(k + 1);
-  }
-  std::vector<std::vector<size_t>> out;
-  if (reps->empty()) return out;
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-  tree->setInputCloud(reps);
-  std::vector<pcl::PointIndices> clusters;
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-  ec.setClusterTolerance(tolerance_m);
-  ec.setMinClusterSize(1);
-  ec.setMaxClusterSize(std::numeric_limits<int>::max());
-  ec.setSearchMethod(tree);
-  ec.setInputCloud(reps);
-  ec.extract(clusters);
-  for (const pcl::PointIndices& c : clusters) {
-    out.emplace_back();
-    for (int v : c.indices)
-      for (size_t q = first[static_cast<size_t>(v)]; q < first[static_cast<size_t>(v) + 1]; ++q) out.back().push_back(order[q]);
-    std::sort(out.back().begin(), out.back().end());
-  }
-  // Largest first (PCL's order), ties by the first member: the same input gives the same list.
-  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.size() != b.size() ? a.size() > b.size() : a[0] < b[0]; });
-  return out;
 }
 
 std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {

@@ -63,8 +63,10 @@ constexpr const char* kHeader =
 // visible moving objects after their warm-up, the moving claims that hold no moving object, the
 // tracked boxes' 3D IoU, the detector's time.
 std::string DetectionSection(const std::vector<RunEvaluation>& evals, const SuiteSettings& s) {
-  std::string out = "## Detection (all scenarios, within 40 m, after 3 frames of warm-up)\n\n| method | moving object-frames | "
-                    "recall | moving claims | false moving claims | 3D IoU | detect ms/frame |\n|---|---|---|---|---|---|---|\n";
+  const EvalOptions o;   // the ones EvaluateRun counted with
+  std::string out = fmt::format("## Detection (all scenarios, within {:g} m, after {} frames of warm-up)\n\n| method | moving "
+                                "object-frames | recall | moving claims | false moving claims | 3D IoU | detect ms/frame |\n"
+                                "|---|---|---|---|---|---|---|\n", o.near_range_m, o.warmup_frames);
   for (const auto& [method, det] : s.runs) {
     const std::string m = Label(method, det);
     eval::TrackingCounts tc;
@@ -75,7 +77,7 @@ std::string DetectionSection(const std::vector<RunEvaluation>& evals, const Suit
       if (e.method != m) continue;
       tc += e.tracking;
       for (const auto& r : e.records)
-        if (r.range_m <= 40.0) near.push_back(r);
+        if (r.range_m <= o.near_range_m) near.push_back(r);
       if (e.timing.contains("detect")) detect_ms += e.timing["detect"]["mean_ms"].get<double>(), ++runs;
     }
     out += fmt::format("| {} | {} | {:.3f} | {} | {} ({:.1f} %) | {:.3f} | {:.2f} |\n", m, tc.near_moving, tc.recall(), tc.moving_claims,

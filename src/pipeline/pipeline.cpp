@@ -524,6 +524,8 @@ void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
   }
 }
 
+// This frame's test: fast enough, and significantly so (the horizontal speed beyond its own
+// uncertainty); the claim follows the tests of the last moving_frames frames.
 bool Pipeline::MovingEvidence(const track::Track& tr) {
   if (method_ == Method::kNone) return false;
   const Eigen::Vector2d vh = tr.kf.velocity().head<2>();

@@ -1,0 +1,98 @@
+// Euclidean clustering without a search tree: voxel means hashed into cells as large as the
+// tolerance, each compared with the means in its 27 neighbouring cells, joined by union-find. The
+// same components as PCL's EuclideanClusterExtraction (the distances in float, as FLANN's), a
+// fraction of its time (docs/benchmarks.md).
+#include <algorithm>
+#include <array>
+#include <map>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+#include "detect/cluster.hpp"
+
+namespace lidvel::detect {
+
+namespace {
+
+using Key = std::array<int64_t, 3>;
+
+Key CellOf(const Eigen::Vector3f& p, double size) {
+  return {static_cast<int64_t>(std::floor(p.x() / size)), static_cast<int64_t>(std::floor(p.y() / size)),
+          static_cast<int64_t>(std::floor(p.z() / size))};
+}
+
+struct KeyHash {
+  size_t operator()(const Key& k) const {
+    return static_cast<size_t>(k[0] * 73856093LL ^ k[1] * 19349663LL ^ k[2] * 83492791LL);
+  }
+};
+
+size_t Find(std::vector<size_t>& parent, size_t i) {
+  while (parent[i] != i) i = parent[i] = parent[parent[i]];
+  return i;
+}
+
+}  // namespace
+
+std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts, double tolerance_m, double voxel_m) {
+  // The voxels' means, each voxel's members in input order (voxel_m ≤ 0: one point a voxel).
+  std::vector<size_t> order(pts.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::vector<Key> keys(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) {
+    if (voxel_m <= 0) {
+      keys[i] = {static_cast<int64_t>(i), 0, 0};
+      continue;
+    }
+    const Vec3 q = (pts[i] / voxel_m).array().floor();
+    keys[i] = {static_cast<int64_t>(q.x()), static_cast<int64_t>(q.y()), static_cast<int64_t>(q.z())};
+  }
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return keys[a] < keys[b]; });
+  std::vector<Eigen::Vector3f> reps;
+  std::vector<size_t> first{0};   // voxel v's members: order[first[v] .. first[v + 1])
+  for (size_t k = 0; k < order.size(); ++k) {
+    if (k + 1 < order.size() && keys[order[k + 1]] == keys[order[k]]) continue;
+    Vec3 m = Vec3::Zero();
+    for (size_t q = first.back(); q <= k; ++q) m += pts[order[q]];
+    m /= static_cast<double>(k + 1 - first.back());
+    reps.push_back(m.cast<float>());
+    first.push_back(k + 1);
+  }
+  // The means in cells of the tolerance's size: two means within the tolerance lie in the same or
+  // neighbouring cells.
+  std::unordered_map<Key, std::vector<size_t>, KeyHash> cells;
+  for (size_t v = 0; v < reps.size(); ++v) cells[CellOf(reps[v], tolerance_m)].push_back(v);
+  std::vector<size_t> parent(reps.size());
+  std::iota(parent.begin(), parent.end(), size_t{0});
+  const float tol2 = static_cast<float>(tolerance_m * tolerance_m);
+  for (size_t v = 0; v < reps.size(); ++v) {
+    const Key c = CellOf(reps[v], tolerance_m);
+    for (int64_t dx = -1; dx <= 1; ++dx)
+      for (int64_t dy = -1; dy <= 1; ++dy)
+        for (int64_t dz = -1; dz <= 1; ++dz) {
+          const auto it = cells.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (it == cells.end()) continue;
+          for (size_t u : it->second) {
+            if (u <= v) continue;
+            const size_t a = Find(parent, v), b = Find(parent, u);
+            if (a != b && (reps[u] - reps[v]).squaredNorm() <= tol2) parent[std::max(a, b)] = std::min(a, b);
+          }
+        }
+  }
+  std::map<size_t, std::vector<size_t>> by_root;
+  for (size_t v = 0; v < reps.size(); ++v) {
+    std::vector<size_t>& members = by_root[Find(parent, v)];
+    for (size_t q = first[v]; q < first[v + 1]; ++q) members.push_back(order[q]);
+  }
+  std::vector<std::vector<size_t>> out;
+  for (auto& [root, members] : by_root) {
+    std::sort(members.begin(), members.end());
+    out.push_back(std::move(members));
+  }
+  // Largest first (PCL's order), ties by the first member: the same input gives the same list.
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.size() != b.size() ? a.size() > b.size() : a[0] < b[0]; });
+  return out;
+}
+
+}  // namespace lidvel::detect
