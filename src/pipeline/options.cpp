@@ -184,9 +184,9 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.max_box_height_m", o.cluster.max_box_height_m, Positive(100));
   d.Flag("cluster.deskew_with_tracks", o.cluster.deskew_with_tracks);
   d.Choice<detect::GroundKind>("cluster.ground.kind", o.cluster.ground.kind, {{"plane", detect::GroundKind::kPlane}, {"grid", detect::GroundKind::kGrid}});
-  d.Num("cluster.ground.cell_m", o.cluster.ground.cell_m, In(0.05, 20));
+  d.Num("cluster.ground.cell_m", o.cluster.ground.cell_m, In(0.2, 20));   // finer: the grid and its envelope grow as 1/cell²
   d.Num("cluster.ground.max_grade", o.cluster.ground.max_grade, In(0, 10));
-  d.Num("cluster.ground.reach_m", o.cluster.ground.reach_m, In(0, 100));
+  d.Num("cluster.ground.reach_m", o.cluster.ground.reach_m, In(0, 10));
   d.Int("cluster.ground.rank", o.cluster.ground.rank, In(0, 100));
   d.Num("cluster.ground.extent_m", o.cluster.ground.extent_m, In(1, 1000));
 }
