@@ -48,8 +48,9 @@ Eigen::Vector4d FitGroundPlane(const PointCloud& points_world, const Vec3& senso
 // clustering range.
 GroundModel FitGround(const PointCloud& points_world, const Vec3& sensor_world, const ClusterOptions& options);
 
-// The oriented box of one object's points (minimum-area rectangle of the footprint, height above
-// the ground under its centre) at time t, or nothing when it fails the size gates of `options`.
+// The oriented box of one object's points (minimum-area rectangle of the footprint, standing on
+// the plane under its centre or the grid's lowest ground under its points) at time t, or nothing
+// when it fails the size gates of `options`.
 std::optional<Detection> FootprintBox(const std::vector<Vec3>& points, const GroundModel& ground, double t,
                                       const ClusterOptions& options);
 

@@ -93,11 +93,9 @@ std::optional<Detection> FootprintBox(const std::vector<Vec3>& pts, const Ground
   // The box stands on the plane under its centre; on the grid, on the lowest ground under its
   // returns — the cells at its edges, whose ground comes from the road beside it (the grid lifts
   // the ground under an object's middle by up to max_grade × its half-width).
-  double ground = gm.GroundZ(c2.x(), c2.y()), z_top = -1e9;
-  if (gm.grid()) {
-    ground = 1e9;
+  double ground = gm.grid() ? 1e9 : gm.GroundZ(c2.x(), c2.y()), z_top = -1e9;
+  if (gm.grid())
     for (const Vec3& p : pts) ground = std::min(ground, gm.GroundZ(p.x(), p.y()));
-  }
   for (const Vec3& p : pts) z_top = std::max(z_top, gm.grid() ? p.z() - ground : gm.HeightAbove(p));
   const double l = r.length, w = r.width, yaw = r.yaw;
   const double h = z_top;

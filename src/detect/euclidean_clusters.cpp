@@ -3,30 +3,17 @@
 // same components as PCL's EuclideanClusterExtraction (the distances in float, as FLANN's), a
 // fraction of its time (docs/benchmarks.md).
 #include <algorithm>
-#include <array>
-#include <map>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <unordered_map>
 
 #include "detect/cluster.hpp"
+#include "geometry/voxel_key.hpp"
 
 namespace lidvel::detect {
 
 namespace {
-
-using Key = std::array<int64_t, 3>;
-
-Key CellOf(const Eigen::Vector3f& p, double size) {
-  return {static_cast<int64_t>(std::floor(p.x() / size)), static_cast<int64_t>(std::floor(p.y() / size)),
-          static_cast<int64_t>(std::floor(p.z() / size))};
-}
-
-struct KeyHash {
-  size_t operator()(const Key& k) const {
-    return static_cast<size_t>(k[0] * 73856093LL ^ k[1] * 19349663LL ^ k[2] * 83492791LL);
-  }
-};
 
 size_t Find(std::vector<size_t>& parent, size_t i) {
   while (parent[i] != i) i = parent[i] = parent[parent[i]];
@@ -39,15 +26,8 @@ std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts,
   // The voxels' means, each voxel's members in input order (voxel_m ≤ 0: one point a voxel).
   std::vector<size_t> order(pts.size());
   std::iota(order.begin(), order.end(), size_t{0});
-  std::vector<Key> keys(pts.size());
-  for (size_t i = 0; i < pts.size(); ++i) {
-    if (voxel_m <= 0) {
-      keys[i] = {static_cast<int64_t>(i), 0, 0};
-      continue;
-    }
-    const Vec3 q = (pts[i] / voxel_m).array().floor();
-    keys[i] = {static_cast<int64_t>(q.x()), static_cast<int64_t>(q.y()), static_cast<int64_t>(q.z())};
-  }
+  std::vector<uint64_t> keys(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) keys[i] = voxel_m > 0 ? VoxelKey(pts[i], voxel_m) : i;
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return keys[a] < keys[b]; });
   std::vector<Eigen::Vector3f> reps;
   std::vector<size_t> first{0};   // voxel v's members: order[first[v] .. first[v + 1])
@@ -61,17 +41,18 @@ std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts,
   }
   // The means in cells of the tolerance's size: two means within the tolerance lie in the same or
   // neighbouring cells.
-  std::unordered_map<Key, std::vector<size_t>, KeyHash> cells;
-  for (size_t v = 0; v < reps.size(); ++v) cells[CellOf(reps[v], tolerance_m)].push_back(v);
+  const auto cell = [&](const Eigen::Vector3f& p, int k) { return static_cast<int64_t>(std::floor(p[k] / tolerance_m)); };
+  std::unordered_map<uint64_t, std::vector<size_t>> cells;
+  for (size_t v = 0; v < reps.size(); ++v) cells[VoxelKey(cell(reps[v], 0), cell(reps[v], 1), cell(reps[v], 2))].push_back(v);
   std::vector<size_t> parent(reps.size());
   std::iota(parent.begin(), parent.end(), size_t{0});
   const float tol2 = static_cast<float>(tolerance_m * tolerance_m);
   for (size_t v = 0; v < reps.size(); ++v) {
-    const Key c = CellOf(reps[v], tolerance_m);
+    const int64_t cx = cell(reps[v], 0), cy = cell(reps[v], 1), cz = cell(reps[v], 2);
     for (int64_t dx = -1; dx <= 1; ++dx)
       for (int64_t dy = -1; dy <= 1; ++dy)
         for (int64_t dz = -1; dz <= 1; ++dz) {
-          const auto it = cells.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          const auto it = cells.find(VoxelKey(cx + dx, cy + dy, cz + dz));
           if (it == cells.end()) continue;
           for (size_t u : it->second) {
             if (u <= v) continue;

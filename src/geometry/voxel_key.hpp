@@ -8,12 +8,16 @@
 
 namespace lidvel {
 
-inline uint64_t VoxelKey(const Vec3& p, double h) {
+// The key of the integer cell (ix, iy, iz).
+inline uint64_t VoxelKey(int64_t ix, int64_t iy, int64_t iz) {
   constexpr int64_t kOffset = 1 << 20;
-  const auto q = [&](double x) {
-    return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / h)) + kOffset) & 0x1FFFFF;
-  };
-  return (q(p.x()) << 42) | (q(p.y()) << 21) | q(p.z());
+  const auto q = [](int64_t i) { return static_cast<uint64_t>(i + kOffset) & 0x1FFFFF; };
+  return (q(ix) << 42) | (q(iy) << 21) | q(iz);
+}
+
+inline uint64_t VoxelKey(const Vec3& p, double h) {
+  const auto c = [&](double x) { return static_cast<int64_t>(std::floor(x / h)); };
+  return VoxelKey(c(p.x()), c(p.y()), c(p.z()));
 }
 
 }  // namespace lidvel

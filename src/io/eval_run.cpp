@@ -122,11 +122,12 @@ int BestTrack(const std::vector<int>& idx, const FrameClouds& c, const std::set<
   return best;
 }
 
-// The record of one object matched to a track in one frame, and its clouds in the object's frame.
-// False when none of its points has a truth pose.
+// The record of one object matched to a track in one frame, and its clouds in the object's frame;
+// gt_v: the truth at the time the track's velocity describes. False when none of its points has a
+// truth pose.
 bool RecordObject(const EvalInputs& in, const FrameRecord& f, int id, const std::vector<int>& idx, const FrameClouds& c,
-                  const ObjectState& gt_ref, const TrackRow& tr, const Vec3& sensor, double t_velocity, PerObject& po,
-                  RunEvaluation& ev) {
+                  const ObjectState& gt_ref, const std::optional<ObjectState>& gt_v, const TrackRow& tr, const Vec3& sensor,
+                  PerObject& po, RunEvaluation& ev) {
   const Iso3 T_ref = ObjectPose(gt_ref.box);
   const Iso3 T_ref_inv = T_ref.inverse();
   const Iso3 T_track_inv = ObjectPose(tr.box).inverse();
@@ -159,7 +160,6 @@ bool RecordObject(const EvalInputs& in, const FrameRecord& f, int id, const std:
   rec.range_m = (centre - sensor).norm();
   rec.radial = (centre - sensor).normalized();
   rec.v_est = tr.velocity;
-  const auto gt_v = in.truth.At(id, t_velocity);
   rec.v_gt = gt_v ? gt_v->velocity : gt_ref.velocity;
   rec.covariance = tr.covariance;
   rec.iou = Iou3d(tr.box, gt_ref.box);
@@ -237,7 +237,7 @@ void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& obj
       ++ev.tracking.id_switches;
     }
     po.last_track = best;
-    RecordObject(in, f, id, idx, c, *gt_ref, *tr, sensor, t_velocity, po, ev);
+    RecordObject(in, f, id, idx, c, *gt_ref, gt_v, *tr, sensor, po, ev);
   }
   for (const auto& row : frame_tracks) {
     if (!row.corrected) continue;
