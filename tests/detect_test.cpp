@@ -267,6 +267,26 @@ TEST(BestView, APartialViewIsPlacedByTheFaceTheSensorSees) {
   EXPECT_EQ(detect::PlaceByVisibleFaces(placed, 4.5, 1.8, Vec3::Zero()).bottom_center, placed.bottom_center);
 }
 
+TEST(BestView, AViewAsWideAndTallAsAVehicleIsGivenAVehiclesLength) {
+  const detect::BestViewOptions o;
+  detect::ViewSizes rear, bike, wide_low;
+  for (int k = 0; k < 3; ++k) {
+    rear.Add(0.4, 1.8, o.views);       // a car met end-on: its rear face only
+    bike.Add(0.5, 0.7, o.views);       // a cyclist from behind: narrower than a vehicle
+    wide_low.Add(0.3, 2.0, o.views);   // as wide as a car but a kerb-high thing
+  }
+  EXPECT_DOUBLE_EQ(detect::GrownExtents(rear, 1.45, o).length, o.vehicle_min_length_m);
+  EXPECT_DOUBLE_EQ(detect::GrownExtents(rear, 1.45, o).width, 1.8);
+  EXPECT_DOUBLE_EQ(detect::GrownExtents(bike, 1.7, o).length, 0.5);
+  EXPECT_DOUBLE_EQ(detect::GrownExtents(wide_low, 0.6, o).length, 0.3);
+  detect::ViewSizes side;
+  for (int k = 0; k < 3; ++k) side.Add(4.6, 1.8, o.views);
+  EXPECT_DOUBLE_EQ(detect::GrownExtents(side, 1.5, o).length, 4.6);   // longer than the prior: its own
+  detect::BestViewOptions off = o;
+  off.vehicle_min_length_m = 0;
+  EXPECT_DOUBLE_EQ(detect::GrownExtents(rear, 1.45, off).length, 0.4);
+}
+
 TEST(BestView, TheSizeIsTheSecondLargestOfTheLastViews) {
   detect::ViewSizes v;
   v.Add(3.0, 1.7, 3);

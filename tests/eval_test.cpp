@@ -14,6 +14,7 @@
 #include "io/dataset.hpp"
 #include "io/eval_run.hpp"
 #include "io/generate.hpp"
+#include "io/pcd.hpp"
 #include "io/run_dataset.hpp"
 #include "io/scenario_yaml.hpp"
 #include "test_util.hpp"
@@ -127,12 +128,92 @@ objects:
 TEST(TrackingCounts, DetectionFiguresSumAndDivide) {
   eval::TrackingCounts a, b;
   a.near_moving = 40, a.near_moving_found = 39, a.moving_claims = 50, a.moving_claims_false = 1, a.misses = 3;
-  b.near_moving = 10, b.near_moving_found = 10, b.moving_claims = 0, b.moving_claims_false = 0, b.misses = 1;
+  b.near_moving = 10, b.near_moving_found = 10, b.moving_claims = 5, b.moving_claims_false = 2, b.misses = 1;
+  b.moving_claims_fragment = 2;
   a += b;
   EXPECT_EQ(a.near_moving, 50);
+  EXPECT_EQ(a.moving_claims_false, 3);
+  EXPECT_EQ(a.moving_claims_fragment, 2);
   EXPECT_EQ(a.misses, 4);
   EXPECT_DOUBLE_EQ(a.recall(), 49.0 / 50.0);
-  EXPECT_DOUBLE_EQ(a.false_moving_fraction(), 1.0 / 50.0);
+  EXPECT_DOUBLE_EQ(a.false_moving_fraction(), 3.0 / 55.0);
   EXPECT_EQ(eval::TrackingCounts{}.recall(), 0.0);   // nothing to find: 0, not NaN
   EXPECT_EQ(eval::TrackingCounts{}.false_moving_fraction(), 0.0);
+}
+
+// A track's age counts from its own first row in tracks.csv: a track re-born at frame 5 starts
+// again from 0, and the warm-up scope (NearAfterWarmup) keeps a frame from the track's 4th on.
+// From frame 5 a third of the car's returns is a second track's, reported moving: a false moving
+// claim, and a fragment (its returns are a moving object's that the first track holds).
+TEST(EvaluateRun, TrackAgeCountsFromTheTracksFirstRowAndFragmentsAreNamed) {
+  const test::TempDir tmp("track_age");
+  const char* yaml = R"(
+name: reborn
+seed: 7
+duration_s: 1.0
+frame_rate_hz: 10
+lidar: {model: livox_horizon}
+ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 0}
+objects:
+  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [15, -6, 0], yaw_deg: 90}, speed_mps: 3}
+)";
+  const fs::path ds = tmp.path() / "ds", out = tmp.path() / "out";
+  io::GenerateDataset(io::ParseScenario(yaml, "reborn.yaml"), ds, {false, false});
+  pipeline::PipelineOptions o;
+  o.method = "none";
+  io::RunSettings rs;
+  rs.progress = false;
+  io::RunDataset(ds, out, o, rs);
+  // One track until frame 4, another from frame 5 on, and from frame 5 a fragment (id 11) reported
+  // moving; the points' labels follow the ids.
+  std::istringstream in(test::ReadText(out / "tracks.csv"));
+  std::string line, text;
+  std::getline(in, line);
+  text = line + "\n";
+  std::map<int, int> id_of_frame;
+  int fragment_rows = 0;
+  while (std::getline(in, line)) {
+    const int frame = std::stoi(line.substr(0, line.find(',')));
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    ASSERT_EQ(id_of_frame.count(frame), 0u) << "one track a frame in this drive";
+    ASSERT_EQ(f.size(), 29u);
+    id_of_frame[frame] = std::stoi(f[2]);
+    f[2] = frame < 5 ? "7" : "9";
+    f[26] = "1";   // corrected: reported moving
+    text += fmt::format("{}\n", fmt::join(f, ","));
+    if (frame < 5) continue;
+    f[2] = "11";
+    text += fmt::format("{}\n", fmt::join(f, ","));
+    ++fragment_rows;
+  }
+  test::WriteText(out / "tracks.csv", text);
+  for (const auto& [frame, id] : id_of_frame) {
+    const std::string pcd = (out / "clouds" / fmt::format("{:06d}.pcd", frame)).string();
+    std::vector<io::PcdColumn> columns = io::ReadPcd(pcd);
+    for (io::PcdColumn& c : columns) {
+      if (c.name != "track") continue;
+      int k = 0;
+      for (double& l : c.values)
+        if (l == id) l = frame < 5 ? 7 : (k++ % 3 == 2 ? 11 : 9);
+    }
+    io::WritePcd(pcd, columns);
+  }
+  const io::RunEvaluation ev = io::EvaluateRun(ds, out);
+  ASSERT_GE(ev.records.size(), 8u);
+  const int first = id_of_frame.begin()->first;
+  const io::EvalOptions eo;
+  int warm = 0;
+  for (const auto& r : ev.records) {
+    EXPECT_NE(r.track_id, 11) << "the fragment holds the fewer returns";
+    EXPECT_EQ(r.track_age, r.frame < 5 ? r.frame - first : r.frame - 5) << "frame " << r.frame;
+    EXPECT_EQ(io::NearAfterWarmup(r, eo), r.track_age >= 3) << "frame " << r.frame;   // all within 16 m
+    warm += io::NearAfterWarmup(r, eo);
+  }
+  EXPECT_GT(warm, 0);
+  ASSERT_GT(fragment_rows, 3);
+  EXPECT_EQ(ev.tracking.moving_claims_false, fragment_rows);
+  EXPECT_EQ(ev.tracking.moving_claims_fragment, fragment_rows);
+  EXPECT_EQ(ev.tracking.moving_claims, static_cast<int>(id_of_frame.size()) + fragment_rows);
 }

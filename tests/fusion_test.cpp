@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "fusion/camera_ego.hpp"
+#include "fusion/camera_stage.hpp"
 #include "fusion/camera_velocity.hpp"
 #include "geometry/pose_stream.hpp"
 #include "fusion/fusion.hpp"
@@ -131,6 +132,28 @@ TEST(CameraVelocity, RemovesATurningEgosRotation) {
   EXPECT_GE(cv.features, o.min_features);
 }
 
+namespace {
+
+// A 640 × 480 image of 4-pixel random blocks, blurred: texture every corner detector finds.
+cv::Mat BlockTexture(int seed) {
+  cv::Mat small(120, 160, CV_8U), g;
+  cv::RNG rng(seed);
+  rng.fill(small, cv::RNG::UNIFORM, 20, 235);
+  cv::resize(small, g, cv::Size(640, 480), 0, 0, cv::INTER_NEAREST);
+  cv::GaussianBlur(g, g, cv::Size(5, 5), 1.0);
+  return g;
+}
+
+// `g` moved right by dx pixels (the left edge replicated).
+cv::Mat ShiftedRight(const cv::Mat& g, double dx) {
+  cv::Mat out;
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, 0);
+  cv::warpAffine(g, out, shift, g.size(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  return out;
+}
+
+}  // namespace
+
 TEST(CameraVelocity, OnlyTheLineOfSightPartOfTheDepthVelocityEnters) {
   // A fronto-parallel textured patch at depth 20 m, 150 px right of the principal point (the
   // line of sight 16.7° off the optical axis), shifted by exactly 4 px between the images.
@@ -139,14 +162,8 @@ TEST(CameraVelocity, OnlyTheLineOfSightPartOfTheDepthVelocityEnters) {
   // nothing: the estimate must carry v_depth's line-of-sight part and only that, whatever
   // v_depth does across it (a lidar's tangential velocity is its poor part).
   const CameraIntrinsics K{640, 480, 500, 500, 320, 240};
-  cv::Mat small(120, 160, CV_8U);
-  cv::RNG rng(3);
-  rng.fill(small, cv::RNG::UNIFORM, 20, 235);
-  cv::Mat g0, g1;
-  cv::resize(small, g0, cv::Size(640, 480), 0, 0, cv::INTER_NEAREST);
-  cv::GaussianBlur(g0, g0, cv::Size(5, 5), 1.0);
-  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 4, 0, 1, 0);
-  cv::warpAffine(g0, g1, shift, g0.size(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  const cv::Mat g0 = BlockTexture(3);
+  const cv::Mat g1 = ShiftedRight(g0, 4);
   const Iso3 T = Iso3::Identity();   // camera = world
   std::vector<Vec3> pts;
   for (double u = 420; u <= 520; u += 2.5)
@@ -168,6 +185,63 @@ TEST(CameraVelocity, OnlyTheLineOfSightPartOfTheDepthVelocityEnters) {
   }
 }
 
+TEST(CameraVelocity, AnUncertainSeedDeepensThePyramidToReachIt) {
+  // A patch at 20 m on the optical axis moving 1.6 m across it between images 0.1 s apart: 40 px
+  // at f = 500, 16 m/s. Seeded at rest (a new track's lidar velocity, blind across the line of
+  // sight), the 2-level pyramid reaches ≈ 11/2 · 2² = 22 px and loses the motion; given the seed's
+  // σ (16 m/s: 40 px, 3σ = 120 px) it deepens to its cap, 4 levels, 88 px, and finds 16 m/s.
+  const CameraIntrinsics K{640, 480, 500, 500, 320, 240};
+  const cv::Mat g0 = BlockTexture(11);
+  const cv::Mat g1 = ShiftedRight(g0, 40);
+  const Iso3 T = Iso3::Identity();
+  std::vector<Vec3> pts0, pts1;
+  for (double u = 270; u <= 370; u += 2.5)
+    for (double v = 190; v <= 290; v += 2.5) {
+      pts0.emplace_back(20 * (u - K.cx) / K.fx, 20 * (v - K.cy) / K.fy, 20);
+      pts1.push_back(pts0.back() + Vec3(1.6, 0, 0));
+    }
+  const CameraVelocityOptions o;
+  EXPECT_EQ(PyramidLevels(0, o), o.lk_levels);
+  EXPECT_EQ(PyramidLevels(7.0, o), 2);    // 3 · 7 = 21 px ≤ 22
+  EXPECT_EQ(PyramidLevels(8.0, o), 3);    // 24 px > 22, ≤ 44
+  EXPECT_EQ(PyramidLevels(40.0, o), 4);   // 120 px > 88: the cap
+  CameraVelocityOptions capped = o;
+  capped.lk_max_levels = 1;   // below lk_levels: never deeper, never shallower
+  EXPECT_EQ(PyramidLevels(40.0, capped), o.lk_levels);
+  const CameraVelocity fixed = EstimateCameraVelocity({&g0, T, pts0, {}}, {&g1, T, pts1, {}}, K, 0.1, Vec3::Zero(), o);
+  EXPECT_FALSE(fixed.valid && std::abs(fixed.v.x() - 16) < 1) << "fixed pyramid " << fixed.v.transpose();
+  const CameraVelocity deep = EstimateCameraVelocity({&g0, T, pts0, {}}, {&g1, T, pts1, {}}, K, 0.1, Vec3::Zero(), o, 16.0);
+  ASSERT_TRUE(deep.valid) << deep.reason;
+  // Each feature's motion along its own line of sight (16 sin θ, θ within ±0.1 rad of the axis)
+  // is taken from v_depth, 0: it cancels over the centred patch in z, and x reads 16 cos²θ, on
+  // average 16 (1 − 0.1²/3) = 15.95 m/s.
+  EXPECT_NEAR(deep.v.x(), 15.95, 0.15);
+  EXPECT_NEAR(deep.v.y(), 0, 0.1);
+  EXPECT_NEAR(deep.v.z(), 0, 0.2);
+}
+
+TEST(CameraStage, ANewTracksSeedTakesThePredictionWhereTheLidarIsBlind) {
+  // The lidar sees a flank (x constrained, σ 0.1; y nearly free, σ 10) and reads +5 m/s along it;
+  // the prediction says −7 ± 1. Hand-solved per axis (diagonal): y = (5/100 − 7/1) / (1/100 + 1)
+  // = −6.881, σ² = 1/1.01; x = (0/0.01 + 0.2/1) / (100 + 1) = 0.00198, σ² = 1/101.
+  const Gaussian3 lidar{Vec3(0, 5, 0), Vec3(0.01, 100, 0.09).asDiagonal()};
+  const Gaussian3 predicted{Vec3(0.2, -7, 0), Mat3::Identity()};
+  const Gaussian3 s = CombinedSeed(lidar, predicted);
+  EXPECT_NEAR(s.mean.y(), -6.95 / 1.01, 1e-9);
+  EXPECT_NEAR(s.mean.x(), 0.2 / 101, 1e-9);
+  EXPECT_NEAR(s.covariance(1, 1), 1 / 1.01, 1e-9);
+  EXPECT_NEAR(s.covariance(0, 0), 1.0 / 101, 1e-9);
+  EXPECT_NEAR(TangentialSigma(s.covariance, Vec3(1, 0, 0)), std::sqrt(1 / 1.01), 1e-9);
+}
+
+TEST(CameraStage, TheSeedsTangentialSigmaIsTheLargestAcrossTheLineOfSight) {
+  const Mat3 C = Vec3(4.0, 9.0, 0.01).asDiagonal();
+  EXPECT_NEAR(TangentialSigma(C, Vec3(10, 0, 0)), 3.0, 1e-9);   // across x: y (σ 3) and z
+  EXPECT_NEAR(TangentialSigma(C, Vec3(0, -5, 0)), 2.0, 1e-9);   // across y: x (σ 2) and z
+  // 45° between x and y: across it, (−1, 1)/√2 carries (4 + 9)/2 = 6.5.
+  EXPECT_NEAR(TangentialSigma(C, Vec3(1, 1, 0)), std::sqrt(6.5), 1e-9);
+}
+
 namespace {
 
 // A fronto-parallel textured patch at depth 20 m, 150 px right of the principal point, seen by a
@@ -183,11 +257,7 @@ struct PatchPair {
 
 PatchPair MovingCameraPatch(double forward_m, bool object_moves) {
   PatchPair p;
-  cv::Mat small(120, 160, CV_8U);
-  cv::RNG rng(5);
-  rng.fill(small, cv::RNG::UNIFORM, 20, 235);
-  cv::resize(small, p.g0, cv::Size(640, 480), 0, 0, cv::INTER_NEAREST);
-  cv::GaussianBlur(p.g0, p.g0, cv::Size(5, 5), 1.0);
+  p.g0 = BlockTexture(5);
   p.T1.translation() = Vec3(0, 0, forward_m);
   const double s = object_moves ? 1.0 : 20.0 / (20.0 - forward_m);
   const cv::Mat zoom = (cv::Mat_<double>(2, 3) << s, 0, p.K.cx * (1 - s), 0, s, p.K.cy * (1 - s));

@@ -30,6 +30,13 @@ void ViewSizes::Add(double l, double w, int keep) {
 double ViewSizes::Length() const { return RobustLargest(length); }
 double ViewSizes::Width() const { return RobustLargest(width); }
 
+Extents GrownExtents(const ViewSizes& views, double height, const BestViewOptions& o) {
+  Extents e{views.Length(), views.Width()};
+  if (o.vehicle_min_length_m > 0 && e.width >= o.vehicle_min_width_m && height >= o.vehicle_min_height_m)
+    e.length = std::max(e.length, o.vehicle_min_length_m);
+  return e;
+}
+
 Box3 AlignedToHeading(const Box3& box, double track_yaw) {
   Box3 best = box;
   double best_diff = 1e9;

@@ -16,7 +16,16 @@ struct BestViewOptions {
   int views = 10;          // the size is the second largest extent of the last this many views ...
   int min_views = 2;       // ... (the largest below three), once the track has this many
   double min_speed_mps = 1.0;   // the track's direction of motion is its heading from this speed on
+  // A vehicle seen end-on shows one face, as wide and tall as the vehicle and a few decimetres
+  // deep. A moving view at least vehicle_min_width_m wide (across its motion) and
+  // vehicle_min_height_m tall is taken as a vehicle and given at least vehicle_min_length_m along
+  // its motion, away from the sensor. The defaults are a small passenger car's (KITTI's mean car is
+  // 3.9 × 1.6 × 1.5 m, nuScenes' 4.6 × 2.0 × 1.7 m): bicycles and people are narrower. 0: off.
+  double vehicle_min_length_m = 3.8;
+  double vehicle_min_width_m = 1.4;
+  double vehicle_min_height_m = 1.0;
 };
+
 
 // A track's last views' extents, aligned to its heading.
 struct ViewSizes {
@@ -26,6 +35,13 @@ struct ViewSizes {
   double Length() const;
   double Width() const;
 };
+
+// The extents a track's view is grown to: its fullest views', and at least a vehicle's length
+// when the view is as wide and as tall as a vehicle (BestViewOptions::vehicle_*).
+struct Extents {
+  double length = 0, width = 0;
+};
+Extents GrownExtents(const ViewSizes& views, double height, const BestViewOptions& options);
 
 // `box` turned by a multiple of 90° (its length and width swapped on odd turns) to the heading
 // nearest `track_yaw`: a footprint rectangle's heading is ambiguous, the track's is not.

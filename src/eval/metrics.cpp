@@ -55,6 +55,7 @@ TrackingCounts& TrackingCounts::operator+=(const TrackingCounts& o) {
   near_moving_found += o.near_moving_found;
   moving_claims += o.moving_claims;
   moving_claims_false += o.moving_claims_false;
+  moving_claims_fragment += o.moving_claims_fragment;
   return *this;
 }
 

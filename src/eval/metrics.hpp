@@ -26,6 +26,7 @@ struct ObjectFrameRecord {
   double yaw_rate_est = 0, yaw_rate_gt = 0, yaw_rate_variance = 0;   // rad/s (the run's 0, 0 without a turn model)
   int points = 0;
   bool moving_claim = false;       // the track was reported as moving (its points corrected)
+  int track_age = 0;               // frames since the track's first row in tracks.csv (0: its first frame)
 
   Vec3 error() const { return v_est - v_gt; }
   double radial_error() const { return error().dot(radial); }
@@ -66,8 +67,9 @@ struct TrackingCounts {
   int matched = 0, misses = 0, false_positives = 0, id_switches = 0;
   // Issue 18's detection figures, within EvalOptions::near_range_m of the sensor: visible moving
   // objects after their warm-up and how many a track holds; the tracks reported as moving
-  // (corrected) and how many of those hold no moving object.
-  int near_moving = 0, near_moving_found = 0, moving_claims = 0, moving_claims_false = 0;
+  // (corrected) and how many of those hold no moving object; of those, the fragments: their
+  // returns are mostly a moving object's that another track holds (the rest are static things).
+  int near_moving = 0, near_moving_found = 0, moving_claims = 0, moving_claims_false = 0, moving_claims_fragment = 0;
   double recall() const { return near_moving > 0 ? static_cast<double>(near_moving_found) / near_moving : 0.0; }
   double false_moving_fraction() const {
     return moving_claims > 0 ? static_cast<double>(moving_claims_false) / moving_claims : 0.0;

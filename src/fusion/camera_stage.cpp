@@ -1,7 +1,10 @@
 #include "fusion/camera_stage.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 
+#include "fusion/fusion.hpp"
 #include "geometry/mahalanobis.hpp"
 
 namespace lidvel::fusion {
@@ -17,9 +20,24 @@ Vec3 CameraSeedVelocity(const Vec3& v_lidar, const Vec3& radial, const std::opti
   return r_hat * r_hat.dot(v_lidar) + (*v_track - r_hat * r_hat.dot(*v_track));
 }
 
+Gaussian3 CombinedSeed(const Gaussian3& lidar, const Gaussian3& predicted) {
+  const Mat3 info = lidar.covariance.inverse() + predicted.covariance.inverse();
+  Gaussian3 out;
+  out.covariance = info.inverse();
+  out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
+  out.mean = out.covariance * (lidar.covariance.ldlt().solve(lidar.mean) + predicted.covariance.ldlt().solve(predicted.mean));
+  return out;
+}
+
+double TangentialSigma(const Mat3& covariance, const Vec3& radial) {
+  const Eigen::Matrix<double, 2, 3> B = TangentBasis(radial);
+  const Eigen::Matrix2d S = B * covariance * B.transpose();
+  return std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(S).eigenvalues()(1)));
+}
+
 CameraRequest MakeCameraRequest(const CameraMemory& mem, const cv::Mat& gray, const Iso3& T_W_C, double t0,
                                 std::vector<Vec3> points_t0, std::optional<cv::Rect2d> roi, const Vec3& v_seed,
-                                const CameraEgoMotion* ego, const CameraEgoOptions& eo) {
+                                double seed_sigma_mps, const CameraEgoMotion* ego, const CameraEgoOptions& eo) {
   std::vector<Vec3> prev_t0(mem.points_world.size());
   for (size_t k = 0; k < prev_t0.size(); ++k) prev_t0[k] = mem.points_world[k] - mem.points_dt[k] * v_seed;
   CameraView prev{&mem.gray, mem.T_W_C, std::move(prev_t0), mem.roi};
@@ -29,7 +47,7 @@ CameraRequest MakeCameraRequest(const CameraMemory& mem, const cv::Mat& gray, co
     cur.relative_rotation_sigma_rad = std::max(eo.relative_rotation_sigma_deg * kDegToRad, ego->rotation_sigma_rad);
     cur.relative_translation_sigma_m = std::max(eo.relative_translation_sigma_m, ego->translation_sigma_m);
   }
-  return {std::move(prev), std::move(cur), t0 - mem.t, v_seed};
+  return {std::move(prev), std::move(cur), t0 - mem.t, v_seed, seed_sigma_mps};
 }
 
 bool CameraConsistent(const CameraVelocity& c, const Eigen::Matrix<double, 2, 3>& B, const VelocityEstimate& lidar,

@@ -8,6 +8,7 @@
 
 #include "fusion/camera_ego.hpp"
 #include "fusion/camera_velocity.hpp"
+#include "fusion/fusion.hpp"
 #include "geometry/detection.hpp"
 
 namespace lidvel::fusion {
@@ -35,10 +36,19 @@ struct FrameMemory {
 std::optional<cv::Rect2d> RoiRect(const std::optional<Box2D>& box);
 
 // The velocity that places the previous frame's returns at its image time and seeds the tracking:
-// the lidar's along the line of sight `radial`, the established track's (`v_track`) across it,
-// where the camera has already measured it (the lidar's own tangential velocity is the poor one;
-// without an established track the lidar's stands).
+// the lidar's along the line of sight `radial`, `v_track` across it: the established track's,
+// where the camera has already measured it (the lidar's own tangential velocity is the poor one),
+// or for a new track the lidar's (or the lidar's combined with the prediction, CombinedSeed).
 Vec3 CameraSeedVelocity(const Vec3& v_lidar, const Vec3& radial, const std::optional<Vec3>& v_track);
+
+// The velocity a track not yet established is seeded with across the line of sight: the lidar's
+// and the track's prediction combined in information form, so that a direction the returns
+// leave unconstrained (a face seen edge-on) is the prediction's, not the lidar's noise.
+Gaussian3 CombinedSeed(const Gaussian3& lidar, const Gaussian3& predicted);
+
+// The largest σ of a velocity covariance across the line of sight `radial` (m/s): the seed's
+// uncertainty in the image, which sets the tracking pyramid's depth (CameraVelocityOptions).
+double TangentialSigma(const Mat3& covariance, const Vec3& radial);
 
 // One object's request: the previous view from the track's memory (its returns carried to t0 of
 // that frame with v_seed), the current view with this frame's returns at t0. With `ego_motion`
@@ -46,7 +56,7 @@ Vec3 CameraSeedVelocity(const Vec3& v_lidar, const Vec3& radial, const std::opti
 // measured ones, floored by the options' σs.
 CameraRequest MakeCameraRequest(const CameraMemory& previous, const cv::Mat& gray, const Iso3& T_W_C, double t0,
                                 std::vector<Vec3> points_t0, std::optional<cv::Rect2d> roi, const Vec3& v_seed,
-                                const CameraEgoMotion* ego_motion, const CameraEgoOptions& ego_options);
+                                double seed_sigma_mps, const CameraEgoMotion* ego_motion, const CameraEgoOptions& ego_options);
 
 // The innovation gate in the tangential plane (rows of B): a camera velocity that neither the
 // lidar's nor (for an established track, `track` non-null) the track's prediction can explain —

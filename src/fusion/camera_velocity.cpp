@@ -226,14 +226,18 @@ CameraVelocity Invalid(const char* reason) {
 
 }  // namespace
 
-CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
-                                      double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
-  if (!prev.gray || !cur.gray || prev.gray->empty() || cur.gray->empty()) return Invalid("no_image");
-  if (cv::mean(*prev.gray)[0] < 3.0 || cv::mean(*cur.gray)[0] < 3.0) return Invalid("black_image");
-  if (dt <= 0) return Invalid("no_previous");
-  const Projected pp = Project(prev.object_points_world, prev.T_W_C, K);
-  const Projected pc = Project(cur.object_points_world, cur.T_W_C, K);
-  if (pp.px.size() < 5 || pc.px.size() < 5) return Invalid("outside_image");
+int PyramidLevels(double seed_sigma_px, const CameraVelocityOptions& o) {
+  int levels = o.lk_levels;
+  const auto reach = [&](int l) { return 0.5 * o.lk_window_px * static_cast<double>(1 << l); };
+  while (levels < o.lk_max_levels && reach(levels) < o.seed_reach_sigmas * seed_sigma_px) ++levels;
+  return levels;
+}
+
+namespace {
+
+// The corners of image k−1 tracked into image k and turned into the velocity.
+CameraVelocity TrackAndMeasure(const CameraView& prev, const CameraView& cur, const Projected& pp, const Projected& pc,
+                               const CameraIntrinsics& K, double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
   const Corners corners = FindCorners(prev, pp, pc, K, o);
   const std::vector<cv::Point2f>& p0 = corners.p0;
   if (static_cast<int>(p0.size()) < o.min_features) return Invalid("few_features");
@@ -265,12 +269,34 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   return RobustMean(features, cur, pp, K, dt, o);
 }
 
+}  // namespace
+
+CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
+                                      double dt, const Vec3& v_depth, const CameraVelocityOptions& o,
+                                      double seed_sigma_mps) {
+  if (!prev.gray || !cur.gray || prev.gray->empty() || cur.gray->empty()) return Invalid("no_image");
+  if (cv::mean(*prev.gray)[0] < 3.0 || cv::mean(*cur.gray)[0] < 3.0) return Invalid("black_image");
+  if (dt <= 0) return Invalid("no_previous");
+  const Projected pp = Project(prev.object_points_world, prev.T_W_C, K);
+  const Projected pc = Project(cur.object_points_world, cur.T_W_C, K);
+  if (pp.px.size() < 5 || pc.px.size() < 5) return Invalid("outside_image");
+  const CameraVelocity out = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, o);
+  if (out.valid || out.reason != "few_features" || seed_sigma_mps <= 0) return out;
+  // Lost: once more with a pyramid that reaches the seed's uncertainty, if that is deeper.
+  double depth = 0;
+  for (double d : pp.depth) depth += d;
+  depth /= static_cast<double>(pp.depth.size());
+  CameraVelocityOptions deeper = o;
+  deeper.lk_levels = PyramidLevels(seed_sigma_mps * dt * std::max(K.fx, K.fy) / std::max(depth, 0.5), o);
+  return deeper.lk_levels > o.lk_levels ? TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, deeper) : out;
+}
+
 std::vector<CameraVelocity> EstimateCameraVelocities(const std::vector<CameraRequest>& requests, const CameraIntrinsics& K,
                                                      const CameraVelocityOptions& o) {
   std::vector<CameraVelocity> out(requests.size());
   tbb::parallel_for(size_t{0}, requests.size(), [&](size_t i) {
     const CameraRequest& q = requests[i];
-    out[i] = EstimateCameraVelocity(q.prev, q.cur, K, q.dt_s, q.v_depth, o);
+    out[i] = EstimateCameraVelocity(q.prev, q.cur, K, q.dt_s, q.v_depth, o, q.seed_sigma_mps);
   });
   return out;
 }

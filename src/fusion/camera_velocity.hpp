@@ -21,6 +21,20 @@ struct CameraVelocityOptions {
   double corner_min_distance_px = 4.0;
   int lk_window_px = 11;
   int lk_levels = 2;
+  // A pyramid of lk_levels reaches about lk_window_px / 2 · 2^levels pixels from its seed. When
+  // the seed velocity is uncertain (a new track: the lidar's tangential velocity, which one face
+  // seen edge-on hardly constrains) its error in the image can exceed that, and every track is
+  // lost. Then the tracking is tried once more with a pyramid deep enough (up to lk_max_levels) to
+  // reach seed_reach_sigmas σ of the seed's tangential error at the object's depth. Only then: the
+  // deeper pyramid on every request measured worse where the shallow one holds (a car ahead on
+  // cal_turning, docs/experiments.md). lk_max_levels ≤ lk_levels or seed_reach_sigmas 0: no second try.
+  int lk_max_levels = 4;
+  double seed_reach_sigmas = 3.0;
+  // A track not yet established seeds the tracking across the line of sight with the lidar's
+  // velocity (false) or with the lidar's and the track's prediction combined (true,
+  // fusion::CombinedSeed). Measured both ways (docs/experiments.md): the combination helps the
+  // cluster detector's new tracks and costs the oracle's pedestrians; off by default.
+  bool seed_with_prediction = false;
   double forward_backward_px = 0.7;     // a track must come back to within this
   double ransac_px = 1.0;               // similarity RANSAC inlier threshold
   int min_features = 8;                 // fewer surviving tracks: no camera measurement
@@ -72,15 +86,21 @@ struct CameraVelocity {
 
 // v_depth: a velocity (the lidar's, accurate radially) whose component along each feature's line
 // of sight places the feature's 3D point on its ray in image k; its other components only seed
-// the tracking.
+// the tracking, with the tangential σ seed_sigma_mps (m/s; it sets the pyramid's depth).
 CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
-                                      double dt_s, const Vec3& v_depth, const CameraVelocityOptions& options);
+                                      double dt_s, const Vec3& v_depth, const CameraVelocityOptions& options,
+                                      double seed_sigma_mps = 0);
 
-// One object's camera measurement to make: its two views, the time between the images, v_depth.
+// The pyramid levels that reach `reach_sigmas` × seed_sigma_px from the seed (options above).
+int PyramidLevels(double seed_sigma_px, const CameraVelocityOptions& options);
+
+// One object's camera measurement to make: its two views, the time between the images, v_depth
+// and the σ of its tangential components.
 struct CameraRequest {
   CameraView prev, cur;
   double dt_s = 0;
   Vec3 v_depth = Vec3::Zero();
+  double seed_sigma_mps = 0;
 };
 
 // The camera stage of a frame: every object's EstimateCameraVelocity, the objects in parallel

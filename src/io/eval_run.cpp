@@ -39,6 +39,7 @@ struct EvalInputs {
   PoseStream poses;                        // the raw cloud as the run saw it: the same poses, in the truth's world
   Trajectories truth;
   std::map<int, std::vector<TrackRow>> tracks_by_frame;
+  std::map<int, int> track_first_frame;    // per track id, the frame of its first row
   // An odometry run's world is the body frame at its first pose; the truth's world is the
   // scenario's. The run is carried into the truth's world by the one transform that makes its
   // first pose the true one: whatever drifts after that counts as error.
@@ -72,6 +73,8 @@ void LoadRunEgo(EvalInputs& in, const RunEvaluation& ev) {
       r.velocity = R * r.velocity;
       r.covariance = R * r.covariance * R.transpose();
     }
+    const auto first = in.track_first_frame.try_emplace(r.track_id, r.frame).first;
+    first->second = std::min(first->second, r.frame);
     in.tracks_by_frame[r.frame].push_back(r);
   }
 }
@@ -175,6 +178,7 @@ bool RecordObject(const EvalInputs& in, const FrameRecord& f, int id, const std:
   rec.yaw_rate_variance = tr.yaw_rate_variance;
   rec.yaw_rate_gt = gt_v ? gt_v->yaw_rate : gt_ref.yaw_rate;
   rec.moving_claim = tr.corrected;
+  rec.track_age = f.frame - in.track_first_frame.at(tr.track_id);
   ev.records.push_back(rec);
   const double frame_dt = 1.0 / in.ds.info().frame_rate_hz;
   po.summary.distance_est_m += tr.velocity.norm() * frame_dt;
@@ -184,6 +188,17 @@ bool RecordObject(const EvalInputs& in, const FrameRecord& f, int id, const std:
   po.truth_corr.push_back(truth_o);
   po.track_aligned.push_back(track_o);
   return true;
+}
+
+// Whether most of a track's returns this frame are one moving object's (a fragment of it).
+bool OnMovingObject(const FrameClouds& c, int track_id, const std::set<int>& moving_ids) {
+  std::map<int, int> votes;
+  int n = 0;
+  for (size_t i = 0; i < c.point_track.size(); ++i)
+    if (c.point_track[i] == track_id) ++n, ++votes[c.labels[i]];
+  for (const auto& [id, v] : votes)
+    if (id > 0 && moving_ids.count(id) && 2 * v > n) return true;
+  return false;
 }
 
 void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& objects, RunEvaluation& ev) {
@@ -203,6 +218,7 @@ void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& obj
   static const std::vector<TrackRow> kNone;
   const std::vector<TrackRow>& frame_tracks = it != in.tracks_by_frame.end() ? it->second : kNone;
   std::set<int> matched_tracks, on_moving;   // the tracks matched this frame; those on a moving object
+  std::set<int> moving_ids;                  // the visible objects moving this frame
   for (const auto& [id, idx] : by_object) {
     if (static_cast<int>(idx.size()) < in.o.min_object_points) continue;
     const auto gt_ref = in.truth.At(id, t_ref);
@@ -215,6 +231,7 @@ void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& obj
     ++ev.tracking.gt_object_frames;
     const auto gt_v = in.truth.At(id, t_velocity);
     const bool moving = (gt_v ? gt_v->velocity : gt_ref->velocity).head<2>().norm() >= in.o.moving_speed_mps;
+    if (moving) moving_ids.insert(id);
     const bool counted = moving && po.summary.frames_visible > in.o.warmup_frames &&
                          (gt_ref->box.center() - sensor).head<2>().norm() <= in.o.near_range_m;
     ev.tracking.near_moving += counted;
@@ -244,7 +261,9 @@ void EvaluateFrame(const EvalInputs& in, size_t k, std::map<int, PerObject>& obj
     if (!matched_tracks.count(row.track_id)) ++ev.tracking.false_positives;
     if ((row.box.center() - sensor).head<2>().norm() > in.o.near_range_m) continue;
     ++ev.tracking.moving_claims;
-    ev.tracking.moving_claims_false += !on_moving.count(row.track_id);
+    if (on_moving.count(row.track_id)) continue;
+    ++ev.tracking.moving_claims_false;
+    ev.tracking.moving_claims_fragment += OnMovingObject(c, row.track_id, moving_ids);
   }
 }
 
@@ -256,7 +275,7 @@ RunEvaluation EvaluateRun(const fs::path& dataset_dir, const fs::path& run_dir, 
     throw InputError((dataset_dir / "gt").string(), "", "", "no ground truth: eval needs a simulated dataset");
   const fs::path run_json = run_dir / "run.json";
   const nlohmann::json run = ReadJson(run_json);
-  EvalInputs in{ds, dataset_dir, run_dir, o, OptionsFromRunJson(run, run_json.string()), {}, Trajectories(ds.gt_objects()), {}};
+  EvalInputs in{ds, dataset_dir, run_dir, o, OptionsFromRunJson(run, run_json.string()), {}, Trajectories(ds.gt_objects()), {}, {}, false, Iso3::Identity(), {}};
   RunEvaluation ev;
   ev.scenario = ds.info().name.empty() ? dataset_dir.filename().string() : ds.info().name;
   ev.method = in.run_options.method;
@@ -305,6 +324,7 @@ nlohmann::ordered_json TrackingJson(const eval::TrackingCounts& t) {
           {"mota", t.mota()}, {"near_moving_object_frames", t.near_moving},
           {"near_moving_found", t.near_moving_found}, {"recall", t.recall()},
           {"near_moving_claims", t.moving_claims}, {"near_false_moving_claims", t.moving_claims_false},
+          {"near_false_moving_claims_fragments", t.moving_claims_fragment},
           {"false_moving_fraction", t.false_moving_fraction()}};
 }
 
@@ -323,6 +343,7 @@ nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, cons
       nlohmann::ordered_json sj;
       sj["all"] = SummaryJson(eval::Summarize(e->records));
       sj["cars_within_40m"] = SummaryJson(eval::Summarize(e->records, [&](const auto& r) { return r.cls == "car" && r.range_m <= o.near_range_m; }));
+      sj["near_after_warmup"] = SummaryJson(eval::Summarize(e->records, [&](const auto& r) { return NearAfterWarmup(r, o); }));
       sj["objects"] = CrispJson(eval::SummarizeObjects(e->objects));
       sj["tracking"] = TrackingJson(e->tracking);
       sj["time_per_stage"] = e->timing;
@@ -339,6 +360,7 @@ nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, cons
     }
     m["total"]["all"] = SummaryJson(eval::Summarize(all));
     m["total"]["cars_within_40m"] = SummaryJson(eval::Summarize(all, [&](const auto& r) { return r.cls == "car" && r.range_m <= o.near_range_m; }));
+    m["total"]["near_after_warmup"] = SummaryJson(eval::Summarize(all, [&](const auto& r) { return NearAfterWarmup(r, o); }));
     m["total"]["objects"] = CrispJson(eval::SummarizeObjects(objs));
     m["total"]["tracking"] = TrackingJson(tc);
     j[method] = m;
@@ -347,13 +369,14 @@ nlohmann::ordered_json MetricsJson(const std::vector<RunEvaluation>& evals, cons
 }
 
 std::string RecordsCsv(const std::vector<RunEvaluation>& evals) {
-  std::string s = "scenario,method,frame,gt_id,class,track_id,range_m,vx,vy,vz,gt_vx,gt_vy,gt_vz,err,err_radial,err_tangential,nees,iou,mpe,mpe_raw,cde,points,far_error,yaw_rate,gt_yaw_rate,cww,moving\n";
+  std::string s = "scenario,method,frame,gt_id,class,track_id,range_m,vx,vy,vz,gt_vx,gt_vy,gt_vz,err,err_radial,err_tangential,nees,iou,mpe,mpe_raw,cde,points,far_error,yaw_rate,gt_yaw_rate,cww,moving,track_age\n";
   for (const auto& e : evals)
     for (const auto& r : e.records)
-      s += fmt::format("{},{},{},{},{},{},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.4f},{:.4f},{:.4f},{},{:.4f},{:.5f},{:.5f},{:.6e},{:d}\n",
+      s += fmt::format("{},{},{},{},{},{},{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.4f},{:.4f},{:.4f},{},{:.4f},{:.5f},{:.5f},{:.6e},{:d},{}\n",
                        r.scenario, e.method, r.frame, r.gt_id, r.cls, r.track_id, r.range_m, r.v_est.x(), r.v_est.y(), r.v_est.z(),
                        r.v_gt.x(), r.v_gt.y(), r.v_gt.z(), r.error().norm(), r.radial_error(), r.tangential_error(), r.nees(),
-                       r.iou, r.mpe, r.mpe_raw, r.cde, r.points, r.far_error, r.yaw_rate_est, r.yaw_rate_gt, r.yaw_rate_variance, r.moving_claim ? 1 : 0);
+                       r.iou, r.mpe, r.mpe_raw, r.cde, r.points, r.far_error, r.yaw_rate_est, r.yaw_rate_gt, r.yaw_rate_variance, r.moving_claim ? 1 : 0,
+                       r.track_age);
   return s;
 }
 

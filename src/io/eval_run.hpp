@@ -26,6 +26,12 @@ struct EvalOptions {
   eval::CrispnessOptions crispness;
 };
 
+// Issue 18's scope for the velocity and point figures: an object-frame within near_range_m whose
+// track has been reported for warmup_frames frames before (its 4th frame on).
+inline bool NearAfterWarmup(const eval::ObjectFrameRecord& r, const EvalOptions& o) {
+  return r.range_m <= o.near_range_m && r.track_age >= o.warmup_frames;
+}
+
 struct RunEvaluation {
   std::string scenario, method;
   std::vector<eval::ObjectFrameRecord> records;

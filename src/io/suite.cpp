@@ -61,16 +61,17 @@ constexpr const char* kHeader =
 
 // Issue 18's detection figures per method over every scenario, within 40 m: the recall of the
 // visible moving objects after their warm-up, the moving claims that hold no moving object, the
-// tracked boxes' 3D IoU, the detector's time.
+// tracked boxes' 3D IoU, the velocity and point errors from a track's warm-up on, the detector's time.
 std::string DetectionSection(const std::vector<RunEvaluation>& evals, const SuiteSettings& s) {
   const EvalOptions o;   // the ones EvaluateRun counted with
   std::string out = fmt::format("## Detection (all scenarios, within {:g} m, after {} frames of warm-up)\n\n| method | moving "
-                                "object-frames | recall | moving claims | false moving claims | 3D IoU | detect ms/frame |\n"
-                                "|---|---|---|---|---|---|---|\n", o.near_range_m, o.warmup_frames);
+                                "object-frames | recall | moving claims | false moving claims (of which fragments) | 3D IoU | v RMSE m/s (warm tracks) | MPE cm "
+                                "(warm tracks) | detect ms/frame |\n|---|---|---|---|---|---|---|---|---|\n",
+                                o.near_range_m, o.warmup_frames);
   for (const auto& [method, det] : s.runs) {
     const std::string m = Label(method, det);
     eval::TrackingCounts tc;
-    std::vector<eval::ObjectFrameRecord> near;
+    std::vector<eval::ObjectFrameRecord> near, warm;
     double detect_ms = 0;
     int runs = 0;
     for (const auto& e : evals) {
@@ -78,11 +79,14 @@ std::string DetectionSection(const std::vector<RunEvaluation>& evals, const Suit
       tc += e.tracking;
       for (const auto& r : e.records)
         if (r.range_m <= o.near_range_m) near.push_back(r);
+      for (const auto& r : e.records)
+        if (NearAfterWarmup(r, o)) warm.push_back(r);
       if (e.timing.contains("detect")) detect_ms += e.timing["detect"]["mean_ms"].get<double>(), ++runs;
     }
-    out += fmt::format("| {} | {} | {:.3f} | {} | {} ({:.1f} %) | {:.3f} | {:.2f} |\n", m, tc.near_moving, tc.recall(), tc.moving_claims,
-                       tc.moving_claims_false, 100 * tc.false_moving_fraction(), eval::Summarize(near).iou,
-                       runs ? detect_ms / runs : 0.0);
+    const eval::Summary ws = eval::Summarize(warm);
+    out += fmt::format("| {} | {} | {:.3f} | {} | {} ({:.1f} %; {}) | {:.3f} | {:.3f} | {:.2f} | {:.2f} |\n", m, tc.near_moving,
+                       tc.recall(), tc.moving_claims, tc.moving_claims_false, 100 * tc.false_moving_fraction(),
+                       tc.moving_claims_fragment, eval::Summarize(near).iou, ws.v_rmse, 100 * ws.mpe, runs ? detect_ms / runs : 0.0);
   }
   return out + "\n";
 }
@@ -144,11 +148,12 @@ std::string RunSuite(const std::vector<sim::Scenario>& scenarios, const fs::path
   }
   report += DetectionSection(evals, s);
   report += "## Tracking\n\n| scenario | method | visible object-frames | misses | false positives | ID switches | MOTA | recall ≤ 40 m | "
-            "moving claims ≤ 40 m | false |\n|---|---|---|---|---|---|---|---|---|---|\n";
+            "moving claims ≤ 40 m | false | of which fragments |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& e : evals)
-    report += fmt::format("| {} | {} | {} | {} | {} | {} | {:.3f} | {:.3f} | {} | {} |\n", e.scenario, e.method, e.tracking.gt_object_frames,
-                          e.tracking.misses, e.tracking.false_positives, e.tracking.id_switches, e.tracking.mota(),
-                          e.tracking.recall(), e.tracking.moving_claims, e.tracking.moving_claims_false);
+    report += fmt::format("| {} | {} | {} | {} | {} | {} | {:.3f} | {:.3f} | {} | {} | {} |\n", e.scenario, e.method,
+                          e.tracking.gt_object_frames, e.tracking.misses, e.tracking.false_positives, e.tracking.id_switches,
+                          e.tracking.mota(), e.tracking.recall(), e.tracking.moving_claims, e.tracking.moving_claims_false,
+                          e.tracking.moving_claims_fragment);
   report += "\n## Ego-motion\n\nOUT/ego.csv against gt/ego.csv at every frame start: relative pose error over 10 m "
             "segments (the KITTI odometry metric).\n\n| scenario | method | source | segments | translation % | max % | rotation °/m |\n|---|---|---|---|---|---|---|\n";
   for (const auto& e : evals)

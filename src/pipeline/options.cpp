@@ -226,6 +226,9 @@ void DeclareBestView(PipelineOptions& o, Declare d) {
   d.Int("best_view.views", o.best_view.views, In(1, 1000));
   d.Int("best_view.min_views", o.best_view.min_views, In(1, 1000));
   d.Num("best_view.min_speed_mps", o.best_view.min_speed_mps, In(0, 100));
+  d.Num("best_view.vehicle_min_length_m", o.best_view.vehicle_min_length_m, In(0, 30));
+  d.Num("best_view.vehicle_min_width_m", o.best_view.vehicle_min_width_m, In(0, 10));
+  d.Num("best_view.vehicle_min_height_m", o.best_view.vehicle_min_height_m, In(0, 10));
 }
 
 void DeclareExtract(PipelineOptions& o, Declare d) {
@@ -307,6 +310,8 @@ void DeclareCamera(PipelineOptions& o, Declare d) {
   auto& c = o.camera;
   DeclareCorners(d, "camera", c.max_corners, c.corner_quality, c.corner_min_distance_px, 1);
   DeclareTracking(d, "camera", c.lk_window_px, c.lk_levels, c.forward_backward_px, c.ransac_px);
+  d.Int("camera.lk_max_levels", c.lk_max_levels, In(0, 8));
+  d.Num("camera.seed_reach_sigmas", c.seed_reach_sigmas, In(0, 100));
   d.Int("camera.min_features", c.min_features, In(3, 10000));
   d.Num("camera.mask_radius_px", c.mask_radius_px, In(0, 100));
   d.Num("camera.depth_sigma_rel", c.depth_sigma_rel, Positive(1));
@@ -335,6 +340,7 @@ void DeclareCameraEgo(PipelineOptions& o, Declare d) {
 void DeclareCameraFusion(PipelineOptions& o, Declare d) {
   d.Num("camera.gate_chi2", o.camera.gate_chi2, Positive(1e6));
   d.Flag("camera.update_at_image_time", o.camera.update_at_image_time);
+  d.Flag("camera.seed_with_prediction", o.camera.seed_with_prediction);
 }
 
 void DeclareTracker(PipelineOptions& o, Declare d) {

@@ -177,8 +177,9 @@ void Pipeline::PlaceByBestViews(FrameState& s) {
     box = detect::AlignedToHeading(box, std::atan2(v.y(), v.x()));
     detect::ViewSizes& views = mem->second.views;
     views.Add(box.l, box.w, options_.best_view.views);
-    if (static_cast<int>(views.length.size()) >= options_.best_view.min_views)
-      box = detect::PlaceByVisibleFaces(box, views.Length(), views.Width(), s.ctx.sensor_world);
+    if (static_cast<int>(views.length.size()) < options_.best_view.min_views) continue;
+    const detect::Extents e = detect::GrownExtents(views, box.h, options_.best_view);
+    box = detect::PlaceByVisibleFaces(box, e.length, e.width, s.ctx.sensor_world);
   }
 }
 
@@ -398,7 +399,15 @@ void Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0,
   const Vec3 radial = centroid_t0 - s.ctx.sensor_world;
   const detect::ObjectQuery& q = s.queries[d];
   const bool established = q.velocity && !q.velocity_rough && tr.hits >= options_.tracker.min_hits;
-  const Vec3 v_seed = fusion::CameraSeedVelocity(v_lidar, radial, established ? q.velocity : std::nullopt);
+  // Across the line of sight: the established track's velocity, else the lidar's (or the lidar's
+  // and the track's prediction combined, camera.seed_with_prediction); along it, the lidar's.
+  const fusion::Gaussian3 lidar{v_lidar, s.meas[d].velocity_covariance};
+  const fusion::Gaussian3 across = established ? fusion::Gaussian3{*q.velocity, tr.kf.velocity_covariance()}
+                                   : options_.camera.seed_with_prediction
+                                       ? fusion::CombinedSeed(lidar, {tr.kf.velocity(), tr.kf.velocity_covariance()})
+                                       : lidar;
+  const Vec3 v_seed = fusion::CameraSeedVelocity(v_lidar, radial, across.mean);
+  const double seed_sigma = fusion::TangentialSigma(across.covariance, radial);
   // The measured camera motion applies when it was measured between exactly these two images.
   const bool same_pair = s.ego_motion && s.ego_motion->valid && mem.camera->t == frame_memory_->t;
   // The returns, corrected to t0, carried on to the image time with the lidar velocity.
@@ -406,7 +415,7 @@ void Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0,
   if (to_image != 0)
     for (Vec3& p : points_t0) p += to_image * v_lidar;
   s.camera_requests.push_back(fusion::MakeCameraRequest(*mem.camera, s.gray, s.T_W_C, s.t_image, std::move(points_t0),
-                                                        fusion::RoiRect(s.dets[d].roi), v_seed,
+                                                        fusion::RoiRect(s.dets[d].roi), v_seed, seed_sigma,
                                                         same_pair ? &*s.ego_motion : nullptr, options_.camera_ego));
   s.camera_pending.push_back({d, radial, static_cast<size_t>(s.assoc[d]), 0.5 * (s.t_image + mem.camera->t)});
 }
