@@ -14,6 +14,7 @@
 #include "io/scenario_yaml.hpp"
 #include "sim/world.hpp"
 #include "test_util.hpp"
+#include "track/kalman.hpp"
 #include "track/tracker.hpp"
 
 using namespace lidvel;
@@ -285,6 +286,33 @@ TEST(BestView, AViewAsWideAndTallAsAVehicleIsGivenAVehiclesLength) {
   detect::BestViewOptions off = o;
   off.vehicle_min_length_m = 0;
   EXPECT_DOUBLE_EQ(detect::GrownExtents(rear, 1.45, off).length, 0.4);
+}
+
+TEST(BestView, APlacedDetectionIsAsCertainAlongAsAcross) {
+  Detection d;
+  d.box.bottom_center = Vec3(17.9, 0, 0);   // a rear face, aligned with the motion along x
+  d.box.l = 0.3, d.box.w = 1.8, d.box.h = 1.5;
+  d.center_sigma_m = 0.3;
+  d.center_sigma_along_m = 1.5;
+  detect::BestViewOptions o;
+  Detection kept = d;
+  o.trust_placed_centre = false;
+  detect::PlaceDetection(kept, {4.5, 1.8}, Vec3(0, 0, 1.8), o);
+  EXPECT_DOUBLE_EQ(kept.center_sigma_along_m, 1.5);
+  EXPECT_NEAR(kept.box.bottom_center.x(), 17.9 + 2.1, 1e-12);   // grown away from the sensor
+  o.trust_placed_centre = true;
+  detect::PlaceDetection(d, {4.5, 1.8}, Vec3(0, 0, 1.8), o);
+  EXPECT_NEAR(d.box.bottom_center.x(), 17.9 + 2.1, 1e-12);
+  EXPECT_DOUBLE_EQ(d.box.l, 4.5);
+  // ≤ 0: the tracker takes center_sigma_m along the length too (track::CenterCovarianceXY).
+  EXPECT_LE(d.center_sigma_along_m, 0);
+  track::BoxMeasurement m;
+  m.box = d.box;
+  m.center_sigma_m = d.center_sigma_m;
+  m.center_sigma_along_m = d.center_sigma_along_m;
+  const Eigen::Matrix2d C = track::CenterCovarianceXY(m, 0.15);
+  EXPECT_NEAR(C(0, 0), 0.09, 1e-12);
+  EXPECT_NEAR(C(1, 1), 0.09, 1e-12);
 }
 
 TEST(BestView, TheSizeIsTheSecondLargestOfTheLastViews) {

@@ -212,6 +212,7 @@ TEST(CameraVelocity, AnUncertainSeedDeepensThePyramidToReachIt) {
   EXPECT_FALSE(fixed.valid && std::abs(fixed.v.x() - 16) < 1) << "fixed pyramid " << fixed.v.transpose();
   const CameraVelocity deep = EstimateCameraVelocity({&g0, T, pts0, {}}, {&g1, T, pts1, {}}, K, 0.1, Vec3::Zero(), o, 16.0);
   ASSERT_TRUE(deep.valid) << deep.reason;
+  EXPECT_EQ(deep.levels, 4);
   // Each feature's motion along its own line of sight (16 sin θ, θ within ±0.1 rad of the axis)
   // is taken from v_depth, 0: it cancels over the centred patch in z, and x reads 16 cos²θ, on
   // average 16 (1 − 0.1²/3) = 15.95 m/s.

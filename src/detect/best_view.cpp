@@ -67,4 +67,9 @@ Box3 PlaceByVisibleFaces(const Box3& box, double length, double width, const Vec
   return out;
 }
 
+void PlaceDetection(Detection& d, const Extents& e, const Vec3& sensor, const BestViewOptions& o) {
+  d.box = PlaceByVisibleFaces(d.box, e.length, e.width, sensor);
+  if (o.trust_placed_centre) d.center_sigma_along_m = -1;
+}
+
 }  // namespace lidvel::detect

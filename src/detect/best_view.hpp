@@ -8,6 +8,7 @@
 #include <deque>
 
 #include "geometry/box.hpp"
+#include "geometry/detection.hpp"
 
 namespace lidvel::detect {
 
@@ -24,6 +25,10 @@ struct BestViewOptions {
   double vehicle_min_length_m = 3.8;
   double vehicle_min_width_m = 1.4;
   double vehicle_min_height_m = 1.0;
+  // A box fitted to a partial view wanders along its length as the view changes
+  // (cluster.center_sigma_along_m); placed by its visible faces and grown to the track's extents,
+  // it does not: its centre is then as certain along as across (cluster.center_sigma_m).
+  bool trust_placed_centre = true;
 };
 
 
@@ -50,5 +55,9 @@ Box3 AlignedToHeading(const Box3& box, double track_yaw);
 // `box` (aligned) grown to `length` × `width` where it is smaller: along each axis the face
 // towards `sensor` stays, the centre moves away from the sensor by half the growth.
 Box3 PlaceByVisibleFaces(const Box3& box, double length, double width, const Vec3& sensor);
+
+// A detection's (aligned) box placed by its visible faces at the extents `e`; with
+// options.trust_placed_centre its centre is then as certain along its length as across it.
+void PlaceDetection(Detection& d, const Extents& e, const Vec3& sensor, const BestViewOptions& options);
 
 }  // namespace lidvel::detect

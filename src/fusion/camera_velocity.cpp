@@ -280,7 +280,8 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   const Projected pp = Project(prev.object_points_world, prev.T_W_C, K);
   const Projected pc = Project(cur.object_points_world, cur.T_W_C, K);
   if (pp.px.size() < 5 || pc.px.size() < 5) return Invalid("outside_image");
-  const CameraVelocity out = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, o);
+  CameraVelocity out = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, o);
+  out.levels = o.lk_levels;
   if (out.valid || out.reason != "few_features" || seed_sigma_mps <= 0) return out;
   // Lost: once more with a pyramid that reaches the seed's uncertainty, if that is deeper.
   double depth = 0;
@@ -288,7 +289,10 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   depth /= static_cast<double>(pp.depth.size());
   CameraVelocityOptions deeper = o;
   deeper.lk_levels = PyramidLevels(seed_sigma_mps * dt * std::max(K.fx, K.fy) / std::max(depth, 0.5), o);
-  return deeper.lk_levels > o.lk_levels ? TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, deeper) : out;
+  if (deeper.lk_levels == o.lk_levels) return out;
+  CameraVelocity second = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, deeper);
+  second.levels = deeper.lk_levels;
+  return second;
 }
 
 std::vector<CameraVelocity> EstimateCameraVelocities(const std::vector<CameraRequest>& requests, const CameraIntrinsics& K,

@@ -82,6 +82,7 @@ struct CameraVelocity {
   Mat3 covariance = Mat3::Identity() * 1e4;
   Vec3 depth_jacobian = Vec3::Zero();   // ∂v/∂ε for a relative error ε of the features' depths (see the .cpp)
   int features = 0;
+  int levels = 0;                       // the pyramid's top level of the try that made it
 };
 
 // v_depth: a velocity (the lidar's, accurate radially) whose component along each feature's line

@@ -229,6 +229,7 @@ void DeclareBestView(PipelineOptions& o, Declare d) {
   d.Num("best_view.vehicle_min_length_m", o.best_view.vehicle_min_length_m, In(0, 30));
   d.Num("best_view.vehicle_min_width_m", o.best_view.vehicle_min_width_m, In(0, 10));
   d.Num("best_view.vehicle_min_height_m", o.best_view.vehicle_min_height_m, In(0, 10));
+  d.Flag("best_view.trust_placed_centre", o.best_view.trust_placed_centre);
 }
 
 void DeclareExtract(PipelineOptions& o, Declare d) {

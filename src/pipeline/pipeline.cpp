@@ -179,7 +179,7 @@ void Pipeline::PlaceByBestViews(FrameState& s) {
     views.Add(box.l, box.w, options_.best_view.views);
     if (static_cast<int>(views.length.size()) < options_.best_view.min_views) continue;
     const detect::Extents e = detect::GrownExtents(views, box.h, options_.best_view);
-    box = detect::PlaceByVisibleFaces(box, e.length, e.width, s.ctx.sensor_world);
+    detect::PlaceDetection(s.dets[d], e, s.ctx.sensor_world, options_.best_view);
   }
 }
 
@@ -442,6 +442,7 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
       continue;
     }
     ++r.counters["camera_used"];
+    if (cam.levels > options_.camera.lk_levels) ++r.counters["camera_used_deeper_pyramid"];
     const bool turn_model = options_.tracker.kalman.turn_model;
     if (options_.camera.update_at_image_time && tr.kf_before_predict) {
       // The track updated at the camera velocity's own time, then carried to mid-frame, where the
