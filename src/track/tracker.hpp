@@ -15,7 +15,10 @@ struct TrackerOptions {
   double iou_threshold = 0.01;     // below: no match by overlap (AB3DMOT's 3D-IoU gate)
   double gate_distance_m = 2.5;    // fast or small objects may not overlap their prediction: centre gate
   int min_hits = 3;                // a track is reported after this many updates (AB3DMOT)
-  int max_age = 2;                 // deleted after this many frames without a detection
+  // Deleted after this many frames without a detection. AB3DMOT's 2 lost the cluster detector's
+  // occluded cars and started them again at rest; 4 fitted on the calibration drives (cluster:
+  // v RMSE 0.864 → 0.807 m/s, recall 0.902 → 0.917; 3 as 2, 6 as 4; the oracle's unchanged).
+  int max_age = 4;
   // Detections whose centres all lie inside one confirmed track's predicted box are parts of that
   // object (a cluster split at a gap in its returns): merged into one box before association,
   // when their union is no longer than the track's box plus merge_slack_m. Conversely, one
