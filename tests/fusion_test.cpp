@@ -186,39 +186,40 @@ TEST(CameraVelocity, OnlyTheLineOfSightPartOfTheDepthVelocityEnters) {
 }
 
 TEST(CameraVelocity, AnUncertainSeedDeepensThePyramidToReachIt) {
-  // A patch at 20 m on the optical axis moving 1.6 m across it between images 0.1 s apart: 40 px
-  // at f = 500, 16 m/s. Seeded at rest (a new track's lidar velocity, blind across the line of
-  // sight), the 2-level pyramid reaches ≈ 11/2 · 2² = 22 px and loses the motion; given the seed's
-  // σ (16 m/s: 40 px, 3σ = 120 px) it deepens to its cap, 4 levels, 88 px, and finds 16 m/s.
+  // A patch at 20 m on the optical axis moving 1.8 m across it between images 0.1 s apart: 45 px
+  // at f = 500, 18 m/s. Seeded at rest (a new track's lidar velocity, blind across the line of
+  // sight), the pyramid of top level 2 reaches ≈ 11/2 · (1 + 2 + 4) = 38.5 px and loses the motion;
+  // given the seed's σ (18 m/s: 45 px, 3σ = 135 px) it deepens to level 4 (170.5 px; level 3
+  // reaches 82.5) and finds 18 m/s.
   const CameraIntrinsics K{640, 480, 500, 500, 320, 240};
   const cv::Mat g0 = BlockTexture(11);
-  const cv::Mat g1 = ShiftedRight(g0, 40);
+  const cv::Mat g1 = ShiftedRight(g0, 45);
   const Iso3 T = Iso3::Identity();
   std::vector<Vec3> pts0, pts1;
   for (double u = 270; u <= 370; u += 2.5)
     for (double v = 190; v <= 290; v += 2.5) {
       pts0.emplace_back(20 * (u - K.cx) / K.fx, 20 * (v - K.cy) / K.fy, 20);
-      pts1.push_back(pts0.back() + Vec3(1.6, 0, 0));
+      pts1.push_back(pts0.back() + Vec3(1.8, 0, 0));
     }
   const CameraVelocityOptions o;
   EXPECT_EQ(PyramidLevels(0, o), o.lk_levels);
-  EXPECT_EQ(PyramidLevels(7.0, o), 2);    // 3 · 7 = 21 px ≤ 22
-  EXPECT_EQ(PyramidLevels(8.0, o), 3);    // 24 px > 22, ≤ 44
-  EXPECT_EQ(PyramidLevels(40.0, o), 4);   // 120 px > 88: the cap
+  EXPECT_EQ(PyramidLevels(12.0, o), 2);   // 3 · 12 = 36 px ≤ 38.5
+  EXPECT_EQ(PyramidLevels(13.0, o), 3);   // 39 px > 38.5, ≤ 82.5
+  EXPECT_EQ(PyramidLevels(60.0, o), 4);   // 180 px > 170.5: the cap
   CameraVelocityOptions capped = o;
   capped.lk_max_levels = 1;   // below lk_levels: never deeper, never shallower
-  EXPECT_EQ(PyramidLevels(40.0, capped), o.lk_levels);
+  EXPECT_EQ(PyramidLevels(60.0, capped), o.lk_levels);
   const CameraVelocity fixed = EstimateCameraVelocity({&g0, T, pts0, {}}, {&g1, T, pts1, {}}, K, 0.1, Vec3::Zero(), o);
-  EXPECT_FALSE(fixed.valid && std::abs(fixed.v.x() - 16) < 1) << "fixed pyramid " << fixed.v.transpose();
-  const CameraVelocity deep = EstimateCameraVelocity({&g0, T, pts0, {}}, {&g1, T, pts1, {}}, K, 0.1, Vec3::Zero(), o, 16.0);
+  EXPECT_FALSE(fixed.valid && std::abs(fixed.v.x() - 18) < 1) << "fixed pyramid " << fixed.v.transpose();
+  const CameraVelocity deep = EstimateCameraVelocity({&g0, T, pts0, {}}, {&g1, T, pts1, {}}, K, 0.1, Vec3::Zero(), o, 18.0);
   ASSERT_TRUE(deep.valid) << deep.reason;
   EXPECT_EQ(deep.levels, 4);
-  // Each feature's motion along its own line of sight (16 sin θ, θ within ±0.1 rad of the axis)
-  // is taken from v_depth, 0: it cancels over the centred patch in z, and x reads 16 cos²θ, on
-  // average 16 (1 − 0.1²/3) = 15.95 m/s.
-  EXPECT_NEAR(deep.v.x(), 15.95, 0.15);
+  // Each feature's motion along its own line of sight (18 sin θ, θ within ±0.1 rad of the axis)
+  // is taken from v_depth, 0: it cancels over the centred patch in z, and x reads 18 cos²θ, on
+  // average 18 (1 − 0.1²/3) = 17.94 m/s.
+  EXPECT_NEAR(deep.v.x(), 17.94, 0.2);
   EXPECT_NEAR(deep.v.y(), 0, 0.1);
-  EXPECT_NEAR(deep.v.z(), 0, 0.2);
+  EXPECT_NEAR(deep.v.z(), 0, 0.25);
 }
 
 TEST(CameraStage, ANewTracksSeedTakesThePredictionWhereTheLidarIsBlind) {

@@ -68,7 +68,8 @@ struct TrackingCounts {
   // Issue 18's detection figures, within EvalOptions::near_range_m of the sensor: visible moving
   // objects after their warm-up and how many a track holds; the tracks reported as moving
   // (corrected) and how many of those hold no moving object; of those, the fragments: their
-  // returns are mostly a moving object's that another track holds (the rest are static things).
+  // returns are mostly a moving object's that they do not hold — another track does, or none
+  // holds enough of it (the rest are static things).
   int near_moving = 0, near_moving_found = 0, moving_claims = 0, moving_claims_false = 0, moving_claims_fragment = 0;
   double recall() const { return near_moving > 0 ? static_cast<double>(near_moving_found) / near_moving : 0.0; }
   double false_moving_fraction() const {

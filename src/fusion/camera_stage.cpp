@@ -21,11 +21,13 @@ Vec3 CameraSeedVelocity(const Vec3& v_lidar, const Vec3& radial, const std::opti
 }
 
 Gaussian3 CombinedSeed(const Gaussian3& lidar, const Gaussian3& predicted) {
-  const Mat3 info = lidar.covariance.inverse() + predicted.covariance.inverse();
+  // The Kalman form, one solve with the sum (positive definite when either is): a lidar
+  // covariance left unconstrained in a direction (1e4) is never inverted on its own.
+  const Mat3 K = (lidar.covariance + predicted.covariance).ldlt().solve(lidar.covariance).transpose();
   Gaussian3 out;
-  out.covariance = info.inverse();
+  out.mean = lidar.mean + K * (predicted.mean - lidar.mean);
+  out.covariance = lidar.covariance - K * lidar.covariance;
   out.covariance = 0.5 * (out.covariance + out.covariance.transpose());
-  out.mean = out.covariance * (lidar.covariance.ldlt().solve(lidar.mean) + predicted.covariance.ldlt().solve(predicted.mean));
   return out;
 }
 

@@ -228,7 +228,8 @@ CameraVelocity Invalid(const char* reason) {
 
 int PyramidLevels(double seed_sigma_px, const CameraVelocityOptions& o) {
   int levels = o.lk_levels;
-  const auto reach = [&](int l) { return 0.5 * o.lk_window_px * static_cast<double>(1 << l); };
+  // Each level of the pyramid reaches half a window at its own scale: 2^0 + … + 2^l of them.
+  const auto reach = [&](int l) { return 0.5 * o.lk_window_px * static_cast<double>((2 << l) - 1); };
   while (levels < o.lk_max_levels && reach(levels) < o.seed_reach_sigmas * seed_sigma_px) ++levels;
   return levels;
 }
@@ -240,7 +241,7 @@ CameraVelocity TrackAndMeasure(const CameraView& prev, const CameraView& cur, co
                                const CameraIntrinsics& K, double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
   const Corners corners = FindCorners(prev, pp, pc, K, o);
   const std::vector<cv::Point2f>& p0 = corners.p0;
-  if (static_cast<int>(p0.size()) < o.min_features) return Invalid("few_features");
+  if (static_cast<int>(p0.size()) < o.min_features) return Invalid("few_corners");
   // Each corner's depth in image k−1 from its nearest lidar return, looked up once.
   std::vector<FeatureDepth> depth0(p0.size());
   for (size_t i = 0; i < p0.size(); ++i) depth0[i] = NearestDepth(pp, p0[i] + corners.off, 3 * o.mask_radius_px + 2);
@@ -282,7 +283,7 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   if (pp.px.size() < 5 || pc.px.size() < 5) return Invalid("outside_image");
   CameraVelocity out = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, o);
   out.levels = o.lk_levels;
-  if (out.valid || out.reason != "few_features" || seed_sigma_mps <= 0) return out;
+  if (out.valid || out.reason != "few_features" || seed_sigma_mps <= 0) return out;   // tracks lost, not no corners
   // Lost: once more with a pyramid that reaches the seed's uncertainty, if that is deeper.
   double depth = 0;
   for (double d : pp.depth) depth += d;

@@ -21,10 +21,10 @@ struct CameraVelocityOptions {
   double corner_min_distance_px = 4.0;
   int lk_window_px = 11;
   int lk_levels = 2;
-  // A pyramid of lk_levels reaches about lk_window_px / 2 · 2^levels pixels from its seed. When
-  // the seed velocity is uncertain (a new track: the lidar's tangential velocity, which one face
-  // seen edge-on hardly constrains) its error in the image can exceed that, and every track is
-  // lost. Then the tracking is tried once more with a pyramid deep enough (up to lk_max_levels) to
+  // A pyramid whose top level is lk_levels reaches about lk_window_px / 2 · (2^(levels+1) − 1)
+  // pixels from its seed. When the seed velocity is uncertain (typically a new track's: the
+  // lidar's tangential velocity, which one face seen edge-on hardly constrains) its error in the
+  // image can exceed that, and every track is lost. Then the tracking is tried once more with a pyramid deep enough (up to lk_max_levels) to
   // reach seed_reach_sigmas σ of the seed's tangential error at the object's depth. Only then: the
   // deeper pyramid on every request measured worse where the shallow one holds (a car ahead on
   // cal_turning, docs/experiments.md). lk_max_levels ≤ lk_levels or seed_reach_sigmas 0: no second try.

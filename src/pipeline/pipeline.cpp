@@ -401,12 +401,13 @@ void Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0,
   const bool established = q.velocity && !q.velocity_rough && tr.hits >= options_.tracker.min_hits;
   // Across the line of sight: the established track's velocity, else the lidar's (or the lidar's
   // and the track's prediction combined, camera.seed_with_prediction); along it, the lidar's.
-  const fusion::Gaussian3 lidar{v_lidar, s.meas[d].velocity_covariance};
+  const fusion::Gaussian3 lidar{*s.meas[d].velocity, s.meas[d].velocity_covariance};
+  const bool combined = !established && options_.camera.seed_with_prediction;
   const fusion::Gaussian3 across = established ? fusion::Gaussian3{*q.velocity, tr.kf.velocity_covariance()}
-                                   : options_.camera.seed_with_prediction
-                                       ? fusion::CombinedSeed(lidar, {tr.kf.velocity(), tr.kf.velocity_covariance()})
-                                       : lidar;
-  const Vec3 v_seed = fusion::CameraSeedVelocity(v_lidar, radial, across.mean);
+                                   : combined ? fusion::CombinedSeed(lidar, {tr.kf.velocity(), tr.kf.velocity_covariance()})
+                                              : lidar;
+  const Vec3 v_seed = fusion::CameraSeedVelocity(v_lidar, radial, established || combined ? std::optional<Vec3>(across.mean)
+                                                                                             : std::nullopt);
   const double seed_sigma = fusion::TangentialSigma(across.covariance, radial);
   // The measured camera motion applies when it was measured between exactly these two images.
   const bool same_pair = s.ego_motion && s.ego_motion->valid && mem.camera->t == frame_memory_->t;
