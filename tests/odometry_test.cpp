@@ -260,3 +260,40 @@ TEST(ImuCsv, StrictValidationNamesLineAndField) {
   EXPECT_NE(error(head + ok + "0.01,0,0,0,0,0,981\n").find("field 'az'"), std::string::npos);
   EXPECT_NE(error("t,wx,wy,wz,ax,ay\n" + ok).find("az"), std::string::npos);
 }
+
+// The oracle's truth is carried into the odometry's world, the body frame at the first frame's
+// start: an ego starting 5.8 m from the scenario's origin and turned 25° must not leave the boxes
+// there. Left in the scenario's world, every box would sit 5.8 m off and every velocity be turned
+// by 25°: 2 · 8 · sin 12.5° = 3.5 m/s of error on an 8 m/s car, and few matches.
+TEST(OdometryWorld, TheOraclesTruthIsCarriedIntoTheOdometrysWorld) {
+  const test::TempDir tmp("odometry_world");
+  const char* drive = R"(
+name: odo_offset
+seed: 37
+duration_s: 1.5
+frame_rate_hz: 10
+lidar: {model: livox_horizon, range_noise_m: 0.02, angle_noise_deg: 0.05}
+ins: {rate_hz: 200, position_noise_m: 0.01, rotation_noise_deg: 0.02}
+ego: {start: {xyz: [5, -3, 0], yaw_deg: 25}, speed_mps: 6}
+objects:
+  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [25, 9, 0], yaw_deg: 205}, speed_mps: 8}
+static: {random_boxes: 20, area: [-10, 60, -30, 40]}
+)";
+  io::GenerateDataset(io::ParseScenario(drive, "odo_offset.yaml"), tmp.path() / "ds", {false, false});
+  pipeline::PipelineOptions o;
+  o.method = "lidar";
+  o.detector = "oracle";
+  o.ego.source = ego::EgoOptions::Source::kOdometry;
+  io::RunSettings rs;
+  rs.progress = false;
+  io::RunDataset(tmp.path() / "ds", tmp.path() / "run", o, rs);
+  const io::RunEvaluation ev = io::EvaluateRun(tmp.path() / "ds", tmp.path() / "run");
+  ASSERT_GT(ev.tracking.gt_object_frames, 10);
+  EXPECT_GE(ev.tracking.matched, ev.tracking.gt_object_frames - 3);   // all but the first frames (min_hits)
+  double sum2 = 0;
+  for (const auto& r : ev.records) sum2 += r.error().squaredNorm();
+  ASSERT_GT(ev.records.size(), 5u);
+  // The lidar velocity's own error on such a car is ~0.3 m/s (README); 1 m/s is well below the 3.5
+  // a wrong world gives.
+  EXPECT_LT(std::sqrt(sum2 / ev.records.size()), 1.0);
+}

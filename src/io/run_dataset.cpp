@@ -88,10 +88,26 @@ struct DetectorFiles {
   Detection2dDirectory boxes_2d;
   std::map<int, std::string> bad_frames;   // frame → why its detection file was unreadable
   std::vector<unsigned char> onnx_model;
+  std::vector<ObjectState> truth_in_run_world;   // the oracle's truth, for a run in the odometry's world
 };
 
+// The truth carried into an odometry run's world, the body frame at the first frame's start
+// (the simulator's world is the scenario's; the two agree only for an ego starting at the origin).
+std::vector<ObjectState> TruthInOdometryWorld(const Dataset& ds) {
+  const Iso3 T_run_gt = ds.gt_ego().At(ds.frames().front().t0).inverse();
+  const Mat3 R = T_run_gt.linear();
+  std::vector<ObjectState> out = ds.gt_objects();
+  for (ObjectState& o : out) {
+    o.box.bottom_center = T_run_gt * o.box.bottom_center;
+    o.box.yaw = WrapAngle(o.box.yaw + YawOf(R));
+    o.velocity = R * o.velocity;
+  }
+  return out;
+}
+
 pipeline::DetectorInputs ReadDetectorInputs(const FrameSource& source, const DatasetSource* dataset, const pipeline::PipelineOptions& options,
-                                            double period, const PoseStream& poses, const pipeline::SensorRig& rig, DetectorFiles& files) {
+                                            double period, const PoseStream& poses, const pipeline::SensorRig& rig, bool odometry,
+                                            DetectorFiles& files) {
   pipeline::DetectorInputs in;
   in.poses = &poses;
   in.T_B_L = rig.T_B_L;
@@ -99,6 +115,10 @@ pipeline::DetectorInputs ReadDetectorInputs(const FrameSource& source, const Dat
   if (dataset) {
     const Dataset& ds = dataset->dataset();
     in.truth = &ds.gt_objects();
+    if (odometry && options.detector == "oracle" && !ds.gt_ego().empty() && !ds.frames().empty()) {
+      files.truth_in_run_world = TruthInOdometryWorld(ds);
+      in.truth = &files.truth_in_run_world;
+    }
     // Boxes on disk: detections/ (3D) and detections_2d/ (2D), whichever the file detector finds;
     // detector_2d file insists on the 2D directory.
     std::vector<std::pair<int, double>> frame_t0;
@@ -321,7 +341,8 @@ RunSummary RunInput(const std::vector<std::string>& inputs, const fs::path& out,
   EgoStream ego_stream(*source, dataset, options);
   PoseStream& poses = ego_stream.poses();
   DetectorFiles files;
-  const pipeline::DetectorInputs det_inputs = ReadDetectorInputs(*source, dataset, options, 1.0 / source->frame_rate_hz(), poses, rig, files);
+  const pipeline::DetectorInputs det_inputs = ReadDetectorInputs(*source, dataset, options, 1.0 / source->frame_rate_hz(), poses, rig,
+                                                                  ego_stream.odometry(), files);
   pipeline::Pipeline pipe(options, rig, &poses, pipeline::MakeDetector(options, det_inputs));
   RunRecord rec;
   if (files.boxes_2d.unmatched_files > 0) rec.counters["detections_2d_files_without_frame"] = files.boxes_2d.unmatched_files;
