@@ -115,3 +115,19 @@ TEST(So3, PoseFromRowMajorRefusesAMirror) {
   EXPECT_NEAR((T.linear().transpose() * T.linear() - Mat3::Identity()).norm(), 0, 1e-12);
   EXPECT_NEAR(T.linear()(1, 0), s, 1e-8);
 }
+
+TEST(Box, TransformedCarriesTheCentreAndTurnsTheHeading) {
+  // A quarter turn about z, then (1, 2, 0.5): (1, 0, 0) → (0, 1, 0) + (1, 2, 0.5) = (1, 3, 0.5).
+  Iso3 T = Iso3::Identity();
+  T.linear() = Eigen::AngleAxisd(0.5 * M_PI, Vec3::UnitZ()).toRotationMatrix();
+  T.translation() = Vec3(1, 2, 0.5);
+  Box3 b;
+  b.bottom_center = Vec3(1, 0, 0);
+  b.yaw = 3.0, b.l = 4.5, b.w = 1.8, b.h = 1.5;
+  const Box3 t = Transformed(T, b);
+  EXPECT_NEAR((t.bottom_center - Vec3(1, 3, 0.5)).norm(), 0, 1e-12);
+  EXPECT_NEAR(t.yaw, 3.0 + 0.5 * M_PI - 2 * M_PI, 1e-12);   // wrapped to (−π, π]
+  EXPECT_DOUBLE_EQ(t.l, 4.5);
+  EXPECT_DOUBLE_EQ(t.w, 1.8);
+  EXPECT_DOUBLE_EQ(t.h, 1.5);
+}

@@ -19,6 +19,13 @@ struct Projected {
   std::vector<double> depth;   // camera z
 };
 
+// The mean camera depth of the projected returns (Project keeps at least one before it is used).
+double MeanDepth(const Projected& p) {
+  double depth = 0;
+  for (double d : p.depth) depth += d;
+  return depth / static_cast<double>(p.depth.size());
+}
+
 Projected Project(const std::vector<Vec3>& pts_world, const Iso3& T_W_C, const CameraIntrinsics& K) {
   const Iso3 T_C_W = T_W_C.inverse();
   Projected out;
@@ -198,9 +205,7 @@ CameraVelocity RobustMean(const std::vector<FeatureVelocity>& f, const CameraVie
   // Standard error of the mean, floored by the flow and pose noise, plus the depth uncertainty
   // through the mean Jacobian ∂v/∂ε. The depth error is the features' mean relative depth
   // uncertainty, not divided by m: the features of one surface share it.
-  double depth = 0;
-  for (double d : pp.depth) depth += d;
-  depth /= static_cast<double>(pp.depth.size());
+  const double depth = MeanDepth(pp);
   const double flow_floor = o.flow_sigma_px * depth / std::min(K.fx, K.fy) / dt;
   const double rot = cur.relative_rotation_sigma_rad >= 0 ? cur.relative_rotation_sigma_rad
                                                            : std::sqrt(2.0) * o.pose_rotation_sigma_deg * kDegToRad;
@@ -285,11 +290,8 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   out.levels = o.lk_levels;
   if (out.valid || out.reason != "few_features" || seed_sigma_mps <= 0) return out;   // tracks lost, not no corners
   // Lost: once more with a pyramid that reaches the seed's uncertainty, if that is deeper.
-  double depth = 0;
-  for (double d : pp.depth) depth += d;
-  depth /= static_cast<double>(pp.depth.size());
   CameraVelocityOptions deeper = o;
-  deeper.lk_levels = PyramidLevels(seed_sigma_mps * dt * std::max(K.fx, K.fy) / std::max(depth, 0.5), o);
+  deeper.lk_levels = PyramidLevels(seed_sigma_mps * dt * std::max(K.fx, K.fy) / std::max(MeanDepth(pp), 0.5), o);
   if (deeper.lk_levels == o.lk_levels) return out;
   CameraVelocity second = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, deeper);
   second.levels = deeper.lk_levels;

@@ -63,6 +63,13 @@ double IouBev(const Box3& a, const Box3& b) {
   return uni > 0 ? inter / uni : 0.0;
 }
 
+Box3 Transformed(const Iso3& T, const Box3& b) {
+  Box3 out = b;
+  out.bottom_center = T * b.bottom_center;
+  out.yaw = WrapAngle(b.yaw + YawOf(T.linear()));
+  return out;
+}
+
 double Iou3d(const Box3& a, const Box3& b) {
   const double z0 = std::max(a.bottom_center.z(), b.bottom_center.z());
   const double z1 = std::min(a.bottom_center.z() + a.h, b.bottom_center.z() + b.h);

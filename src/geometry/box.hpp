@@ -24,6 +24,9 @@ struct Box3 {
   Vec3 WidthAxis() const { return Vec3(-std::sin(yaw), std::cos(yaw), 0); }
 };
 
+// `b` carried by the rigid transform T (its heading turned by T's yaw; boxes stay upright).
+Box3 Transformed(const Iso3& T, const Box3& b);
+
 // Intersection over union of two yaw-rotated boxes: polygon overlap of the footprints
 // (Boost.Geometry) times the overlap of the height intervals.
 double Iou3d(const Box3& a, const Box3& b);

@@ -66,10 +66,8 @@ void LoadRunEgo(EvalInputs& in, const RunEvaluation& ev) {
   const Mat3 R = in.T_gt_run.linear();
   for (TrackRow r : ReadTracksCsv((in.run_dir / "tracks.csv").string())) {
     if (in.odometry) {
-      r.box.bottom_center = in.T_gt_run * r.box.bottom_center;
-      r.box.yaw = WrapAngle(r.box.yaw + YawOf(R));
-      r.refit.bottom_center = in.T_gt_run * r.refit.bottom_center;
-      r.refit.yaw = WrapAngle(r.refit.yaw + YawOf(R));
+      r.box = Transformed(in.T_gt_run, r.box);
+      r.refit = Transformed(in.T_gt_run, r.refit);
       r.velocity = R * r.velocity;
       r.covariance = R * r.covariance * R.transpose();
     }

@@ -98,8 +98,7 @@ std::vector<ObjectState> TruthInOdometryWorld(const Dataset& ds) {
   const Mat3 R = T_run_gt.linear();
   std::vector<ObjectState> out = ds.gt_objects();
   for (ObjectState& o : out) {
-    o.box.bottom_center = T_run_gt * o.box.bottom_center;
-    o.box.yaw = WrapAngle(o.box.yaw + YawOf(R));
+    o.box = Transformed(T_run_gt, o.box);
     o.velocity = R * o.velocity;
   }
   return out;

@@ -77,10 +77,10 @@ std::string DetectionSection(const std::vector<RunEvaluation>& evals, const Suit
     for (const auto& e : evals) {
       if (e.method != m) continue;
       tc += e.tracking;
-      for (const auto& r : e.records)
+      for (const auto& r : e.records) {
         if (r.range_m <= o.near_range_m) near.push_back(r);
-      for (const auto& r : e.records)
         if (NearAfterWarmup(r, o)) warm.push_back(r);
+      }
       if (e.timing.contains("detect")) detect_ms += e.timing["detect"]["mean_ms"].get<double>(), ++runs;
     }
     const eval::Summary ws = eval::Summarize(warm);
