@@ -77,6 +77,36 @@ TEST(Odometry, RegistrationRecoversAKnownRigidMotion) {
   EXPECT_GT(r.planar, 0.9 * r.correspondences);
 }
 
+// The ground alone fixes only the height (and roll and pitch): along the road and across it the
+// registration has nothing but the translation prior, and in height the least-squares answer is the
+// two pulls weighed: N point residuals of weight 1 (a kernel far wider than the residuals) pulling
+// to the plane's 0.1 m, the prior's weight w to its 0: z = 0.1 N / (N + w). (The prior at the
+// origin, the registration started 0.36 m off it: the prior's rotation coupling −[t]× r is then
+// zero at the answer, t and r both vertical.)
+TEST(Odometry, TheTranslationPriorHoldsWhatTheSceneLeavesFreeAndWeighsTheRest) {
+  OdometryOptions o;
+  std::vector<Vec3> ground;
+  for (double x = -20; x < 20; x += 0.1)
+    for (double y = -10; y < 10; y += 0.1) ground.push_back(Vec3(x, y, 0));
+  VoxelHashMap map(o.map_voxel_m, o.max_points_per_voxel, o.planarity, o.min_plane_points);
+  map.Add(VoxelDownsample(ground, 0.2));
+  std::vector<Vec3> source;   // seen from 0.1 m higher
+  for (const Vec3& p : VoxelDownsample(ground, o.registration_voxel_m)) source.push_back(p - Vec3(0, 0, 0.1));
+  PosePrior prior;
+  prior.rotation_weight = 1e8;   // the rotation held at identity
+  prior.t = Vec3::Zero();
+  prior.translation_weight = 0.25 * static_cast<double>(source.size());
+  const RegistrationSummary r = Register(source, map, MakePose(Vec3(0.3, -0.2, 0.0), Mat3::Identity()), 0.5, 100.0, o, &prior);
+  ASSERT_TRUE(r.converged);
+  ASSERT_EQ(r.planar, r.correspondences);
+  const double n = r.correspondences;
+  EXPECT_NEAR(r.T.translation().x(), 0.0, 1e-6);
+  EXPECT_NEAR(r.T.translation().y(), 0.0, 1e-6);
+  // The kernel's weight at the 0.02 m residual left is 1 − 2·0.02²/100 ≈ 1 − 1e-5.
+  EXPECT_NEAR(r.T.translation().z(), 0.1 * n / (n + prior.translation_weight), 1e-5);
+  EXPECT_LT(LogSO3(r.T.linear()).norm(), 1e-6);
+}
+
 TEST(Odometry, DeskewMatchesTheClosedFormOfAConstantRateMotion) {
   // Yaw rate ω and body velocity along a straight world line: T(t) = [Rz(ω t), v t]. The
   // interpolated motion between T(0) and T(T) is exactly that (slerp of a fixed axis is the

@@ -123,21 +123,39 @@ int LidarOdometry::RemoveMoving(Points& in, double t0, double t1, const Iso3& T0
   return excluded;
 }
 
+// The registration's priors: the gyro's rotation over the frame, and the constant-velocity
+// prediction's translation. The velocity behind that prediction is the previous frame's mean, at
+// its middle; the frame's mean velocity is a·(span + gap) away under an acceleration a, so the
+// predicted end is off by a·span·(span + gap): σ accel_sigma_mps2 times that (none in the first
+// frame, which has no motion to predict from and no map to register on).
+PosePrior LidarOdometry::Prior(double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* G) const {
+  PosePrior prior;
+  const double s2 = o_.point_sigma_m * o_.point_sigma_m;
+  if (G) {
+    prior.R = T0.linear() * G->back();
+    const double sr = o_.imu_rotation_sigma_deg * kDegToRad;
+    prior.rotation_weight = s2 / (sr * sr);
+  }
+  if (o_.accel_sigma_mps2 > 0 && last_delta_ && !poses_.empty()) {
+    const double span = t1 - t0, gap = std::max(0.0, t0 - poses_.back().t);
+    const double st = o_.accel_sigma_mps2 * span * (span + gap);
+    prior.t = T1_pred.translation();
+    prior.translation_weight = st > 0 ? s2 / (st * st) : 0;
+  }
+  return prior;
+}
+
 // Deskew under the current motion and register on the map, `deskew_passes` times; the frame as
 // last deskewed to *frame.
-Iso3 LidarOdometry::RegisterDeskewed(const Points& in, double t0, double t1, const Iso3& T0, Iso3 T1, const std::vector<Mat3>* G,
+Iso3 LidarOdometry::RegisterDeskewed(const Points& in, double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* G,
                                      double tau, FrameOdometry& r, std::vector<Vec3>* frame) const {
+  Iso3 T1 = T1_pred;
   for (int pass = 0; pass < std::max(1, o_.deskew_passes); ++pass) {
     *frame = VoxelDownsample(Deskew(in.xyz, in.dt, MakeMotion(t0, t1, T0, T1, G)), o_.frame_voxel_m);
     if (map_.empty()) break;
     const std::vector<Vec3> keypoints = VoxelDownsample(*frame, o_.registration_voxel_m);
-    RotationPrior prior;
-    if (G) {
-      prior.R = T0.linear() * G->back();
-      const double sr = o_.imu_rotation_sigma_deg * kDegToRad;
-      prior.weight = o_.point_sigma_m * o_.point_sigma_m / (sr * sr);
-    }
-    const RegistrationSummary reg = Register(keypoints, map_, T1, tau, tau * o_.kernel_fraction, o_, G ? &prior : nullptr);
+    const PosePrior prior = Prior(t0, t1, T0, T1_pred, G);
+    const RegistrationSummary reg = Register(keypoints, map_, T1, tau, tau * o_.kernel_fraction, o_, &prior);
     T1 = reg.T;
     r.keypoints = static_cast<int>(keypoints.size());
     r.correspondences = reg.correspondences;

@@ -18,6 +18,7 @@
 #include "odometry/imu.hpp"
 #include "odometry/moving_objects.hpp"
 #include "odometry/odometry_options.hpp"
+#include "odometry/registration.hpp"
 #include "odometry/threshold.hpp"
 #include "odometry/voxel_map.hpp"
 
@@ -74,8 +75,9 @@ class LidarOdometry {
                   const std::vector<ImuSample>* imu, int* iterations, bool* bootstrap) const;
   int RemoveMoving(Points& in, double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* gyro,
                    const std::vector<MovingBox>& moving) const;
-  Iso3 RegisterDeskewed(const Points& in, double t0, double t1, const Iso3& T0, Iso3 T1, const std::vector<Mat3>* gyro, double tau,
-                        FrameOdometry& r, std::vector<Vec3>* frame) const;
+  PosePrior Prior(double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* gyro) const;
+  Iso3 RegisterDeskewed(const Points& in, double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* gyro,
+                        double tau, FrameOdometry& r, std::vector<Vec3>* frame) const;
   void UpdateGyroBias(const std::vector<Mat3>& gyro, const Iso3& T0, const Iso3& T1, double span);
   int AddToMap(std::vector<Vec3> world, double tau);
 

@@ -12,8 +12,13 @@ struct OdometryOptions {
   // (KISS-ICP's 1 m for a 100 m range, 20 points); each frame enters it downsampled to
   // frame_voxel_m (a quarter voxel: a plane crossing a voxel brings ~16 points, enough to fit
   // it from one frame), and registers with keypoints downsampled to registration_voxel_m.
+  // A voxel's plane is fitted to its points, so KISS-ICP's 20 (one or two scans) leave each
+  // plane with one scan's noise for good; 40 fitted on the calibration drives (ego velocity error
+  // a frame 0.124 / 0.161 / 0.102 m/s on cal_kerbs / cal_mixed / cal_turning with 20, 0.103 /
+  // 0.156 / 0.096 with 40, 0.092 / 0.152 / 0.094 with 80; fused v the best at 40:
+  // docs/odometry.md).
   double map_voxel_m = 1.0;
-  int max_points_per_voxel = 20;
+  int max_points_per_voxel = 40;
   double frame_voxel_m = 0.25;
   // Keypoints at 0.3 m and the kernel at 0.2 of the threshold were fitted without the IMU on the
   // calibration drives (RPE % cal_mixed / cal_turning: 0.5 m and 1/3 0.400 / 0.236, 0.3 m and 0.2
@@ -65,6 +70,10 @@ struct OdometryOptions {
   bool use_imu = true;
   double imu_rotation_sigma_deg = 0.01;
   double point_sigma_m = 0.03;
+  // The vehicle's inertia: a prior on the registered translation at the constant-velocity
+  // prediction, σ = accel_sigma_mps2 · span² (the acceleration the prediction leaves out, over a
+  // frame), so a direction the scene hardly constrains does not follow the points' noise; 0: none.
+  double accel_sigma_mps2 = 0;
   // The first frame has no map and no motion history: its motion is found by registering the
   // second frame on it under one constant velocity, iterated this many times.
   int bootstrap_iterations = 5;

@@ -9,11 +9,31 @@ namespace {
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 
+// The priors' normal equations. Rotation: r = log(R_pᵀ R); under R ← exp(δθ) R, r ≈ r0 + Rᵀ δθ
+// to first order. Translation: under T ← exp(δ) T the translation becomes exp(δθ) t + δt, so
+// r = t − t_p moves by δt − [t]× δθ.
+void AddPrior(const PosePrior& prior, const Iso3& T, Mat6& H, Vec6& g) {
+  if (prior.rotation_weight > 0) {
+    const Vec3 r = LogSO3(prior.R.transpose() * T.linear());
+    const Mat3 J = T.linear().transpose();
+    H.bottomRightCorner<3, 3>().noalias() += prior.rotation_weight * J.transpose() * J;
+    g.tail<3>().noalias() += prior.rotation_weight * J.transpose() * r;
+  }
+  if (prior.translation_weight > 0) {
+    const Vec3 r = T.translation() - prior.t;
+    Eigen::Matrix<double, 3, 6> J;
+    J.leftCols<3>().setIdentity();
+    J.rightCols<3>() = -Hat(T.translation());
+    H.noalias() += prior.translation_weight * J.transpose() * J;
+    g.noalias() += prior.translation_weight * J.transpose() * r;
+  }
+}
+
 }  // namespace
 
 RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap& map, const Iso3& initial,
                              double max_correspondence_m, double kernel_m, const OdometryOptions& o,
-                             const RotationPrior* prior) {
+                             const PosePrior* prior) {
   RegistrationSummary s;
   s.T = initial;
   if (source.empty() || map.empty()) return s;
@@ -48,13 +68,7 @@ RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap
       }
     }
     if (s.correspondences < 6) break;
-    if (prior && prior->weight > 0) {
-      // r = log(R_pᵀ R); under R ← exp(δθ) R, r ≈ r0 + Rᵀ δθ to first order.
-      const Vec3 r = LogSO3(prior->R.transpose() * s.T.linear());
-      const Mat3 J = s.T.linear().transpose();
-      H.bottomRightCorner<3, 3>().noalias() += prior->weight * J.transpose() * J;
-      g.tail<3>().noalias() += prior->weight * J.transpose() * r;
-    }
+    if (prior) AddPrior(*prior, s.T, H, g);
     const Vec6 d = -H.ldlt().solve(g);
     if (!d.allFinite()) break;
     const Mat3 dR = ExpSO3(d.tail<3>());

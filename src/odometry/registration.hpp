@@ -20,17 +20,23 @@ struct RegistrationSummary {
   bool converged = false;        // the update fell below the tolerance
 };
 
-// A prior on the registered rotation (the gyro's): the residual log(R_priorᵀ R) with the
-// information `weight` per axis, in the units of the point residuals' (m², their kernel weight
-// being 1 near zero): σ_point² / σ_rotation². With a forward-looking 81.7° field of view, far
-// structure ahead hardly tells a yaw from a sideways shift; the gyro does.
-struct RotationPrior {
+// Priors on the registered pose, each with the information `weight` per axis in the units of the
+// point residuals' (their kernel weight being 1 near zero): σ_point² / σ_prior²; a weight of 0 is
+// no prior.
+// - rotation (the gyro's): the residual log(R_priorᵀ R). With a forward-looking 81.7° field of
+//   view, far structure ahead hardly tells a yaw from a sideways shift; the gyro does.
+// - translation (the constant-velocity prediction's): the residual t − t_prior. Where the scene
+//   leaves a direction weak (walls seen edge-on, a few boxes in view), the registration follows its
+//   noise there; the vehicle's inertia does not.
+struct PosePrior {
   Mat3 R = Mat3::Identity();
-  double weight = 0;
+  double rotation_weight = 0;
+  Vec3 t = Vec3::Zero();
+  double translation_weight = 0;
 };
 
 RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap& map, const Iso3& initial,
                              double max_correspondence_m, double kernel_m, const OdometryOptions& o,
-                             const RotationPrior* prior = nullptr);
+                             const PosePrior* prior = nullptr);
 
 }  // namespace lidvel::odometry

@@ -149,6 +149,7 @@ void DeclareOdometry(PipelineOptions& o, Declare d) {
   d.Flag("odometry.use_imu", m.use_imu);
   d.Num("odometry.imu_rotation_sigma_deg", m.imu_rotation_sigma_deg, Positive(90));
   d.Num("odometry.point_sigma_m", m.point_sigma_m, Positive(10));
+  d.Num("odometry.accel_sigma_mps2", m.accel_sigma_mps2, In(0, 100));
   d.Int("odometry.bootstrap_iterations", m.bootstrap_iterations, In(1, 100));
   d.Int("odometry.samples_per_frame", m.samples_per_frame, In(2, 1000));
 }
