@@ -107,6 +107,38 @@ TEST(Odometry, TheTranslationPriorHoldsWhatTheSceneLeavesFreeAndWeighsTheRest) {
   EXPECT_LT(LogSO3(r.T.linear()).norm(), 1e-6);
 }
 
+// The ground and a facade across the road fix everything but the sideways position: there the
+// registration, started 0.3 m off, has only the lateral prior. The frame turned 1° (10 °/s) and
+// went 1 m ahead, with the body origin 1.5 m ahead of the rear axle (ℓ = (1.5, 0, 0)): the
+// origin's sideways displacement in the mid-frame body frame is ψ L, so with R_mid the yaw ψ/2,
+// −x sin(ψ/2) + y cos(ψ/2) = ψ L gives the true y = (ψ L + x sin(ψ/2)) / cos(ψ/2).
+TEST(Odometry, TheLateralPriorPlacesTheSidewaysPositionByTheTurnAndTheRearAxle) {
+  OdometryOptions o;
+  std::vector<Vec3> scene;
+  for (double x = -5; x < 40; x += 0.1)
+    for (double y = -10; y < 10; y += 0.1) scene.push_back(Vec3(x, y, 0));
+  for (double y = -9; y < 9; y += 0.1)
+    for (double z = 0; z < 6; z += 0.1) scene.push_back(Vec3(25, y, z));
+  VoxelHashMap map(o.map_voxel_m, o.max_points_per_voxel, o.planarity, o.min_plane_points);
+  map.Add(VoxelDownsample(scene, 0.2));
+  const double psi = 1.0 * kDegToRad, L = 1.5, x = 1.0;
+  const double y = (psi * L + x * std::sin(psi / 2)) / std::cos(psi / 2);
+  const Iso3 T_true = MakePose(Vec3(x, y, 0), RotationFromRpyDeg(0, 0, 1.0));
+  std::vector<Vec3> source;
+  for (const Vec3& p : VoxelDownsample(scene, o.registration_voxel_m)) source.push_back(T_true.inverse() * p);
+  PosePrior prior;
+  prior.T0 = Iso3::Identity();
+  prior.span_s = 0.1;
+  prior.lever_m = Vec3(L, 0, 0);
+  prior.lateral_weight = 0.03 * 0.03 / (0.05 * 0.05);
+  const Iso3 start = MakePose(Vec3(x, y + 0.3, 0), T_true.linear());
+  const RegistrationSummary r = Register(source, map, start, 0.5, 100.0, o, &prior);
+  ASSERT_TRUE(r.converged);
+  EXPECT_NEAR(r.T.translation().y(), y, 1e-5);
+  EXPECT_LT((T_true.inverse() * r.T).translation().norm(), 1e-5);
+  EXPECT_LT(LogSO3(T_true.linear().transpose() * r.T.linear()).norm(), 1e-6);
+}
+
 TEST(Odometry, DeskewMatchesTheClosedFormOfAConstantRateMotion) {
   // Yaw rate ω and body velocity along a straight world line: T(t) = [Rz(ω t), v t]. The
   // interpolated motion between T(0) and T(T) is exactly that (slerp of a fixed axis is the

@@ -123,8 +123,8 @@ int LidarOdometry::RemoveMoving(Points& in, double t0, double t1, const Iso3& T0
   return excluded;
 }
 
-// The registration's priors: the gyro's rotation over the frame, and the constant-velocity
-// prediction's translation. The velocity behind that prediction is the previous frame's mean, at
+// The registration's priors: the gyro's rotation over the frame, the constant-velocity
+// prediction's translation, and no sideways or vertical velocity. The velocity behind that prediction is the previous frame's mean, at
 // its middle; the frame's mean velocity is a·(span + gap) away under an acceleration a, so the
 // predicted end is off by a·span·(span + gap): σ accel_sigma_mps2 times that (none in the first
 // frame, which has no motion to predict from and no map to register on).
@@ -141,6 +141,12 @@ PosePrior LidarOdometry::Prior(double t0, double t1, const Iso3& T0, const Iso3&
     const double st = o_.accel_sigma_mps2 * span * (span + gap);
     prior.t = T1_pred.translation();
     prior.translation_weight = st > 0 ? s2 / (st * st) : 0;
+  }
+  if (o_.lateral_sigma_mps > 0 && t1 > t0) {
+    prior.T0 = T0;
+    prior.span_s = t1 - t0;
+    prior.lever_m = Vec3(-o_.rear_axle_x_m, 0, 0);
+    prior.lateral_weight = s2 / (o_.lateral_sigma_mps * o_.lateral_sigma_mps);
   }
   return prior;
 }

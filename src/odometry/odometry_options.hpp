@@ -74,6 +74,13 @@ struct OdometryOptions {
   // prediction, σ = accel_sigma_mps2 · span² (the acceleration the prediction leaves out, over a
   // frame), so a direction the scene hardly constrains does not follow the points' noise; 0: none.
   double accel_sigma_mps2 = 0;
+  // A wheeled vehicle: a prior of σ lateral_sigma_mps on the body's sideways and vertical velocity
+  // over a frame (in the body frame at mid-frame), less what the body origin B moves sideways in a
+  // turn for not being on the rear axle, whose x in B is rear_axle_x_m (the simulator's B is on
+  // it; a B 1.5 m ahead of it, rear_axle_x_m −1.5, moves sideways at 0.5 m/s at 20 °/s). Tyre slip
+  // and suspension are a few cm/s. 0: none (a handheld or a drone's lidar).
+  double lateral_sigma_mps = 0;
+  double rear_axle_x_m = 0;
   // The first frame has no map and no motion history: its motion is found by registering the
   // second frame on it under one constant velocity, iterated this many times.
   int bootstrap_iterations = 5;

@@ -9,6 +9,27 @@ namespace {
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 
+// The sideways and vertical velocity: r = P (R_midᵀ Δt / span − ω × ℓ), Δt = t − t0, P the body's
+// y and z rows, ω = log(R0ᵀ R) / span the frame's rate and ℓ the body origin seen from the rear
+// axle (what the origin moves sideways in a turn). Under T ← exp(δ) T, Δt moves by δt − [t]× δθ,
+// R_mid turns by about δθ/2 (turning R_midᵀ Δt by R_midᵀ ½[Δt]× δθ), and ω by R0ᵀ δθ / span.
+void AddLateralPrior(const PosePrior& prior, const Iso3& T, Mat6& H, Vec6& g) {
+  const Mat3& R0 = prior.T0.linear();
+  const Vec3 dt = T.translation() - prior.T0.translation();
+  const Vec3 phi = LogSO3(R0.transpose() * T.linear());
+  const Mat3 R_mid = R0 * ExpSO3(0.5 * phi);
+  const Vec3 omega = phi / prior.span_s;
+  const Vec3 d = R_mid.transpose() * dt / prior.span_s - omega.cross(prior.lever_m);
+  Eigen::Matrix<double, 3, 6> Jd;
+  Jd.leftCols<3>() = R_mid.transpose();
+  Jd.rightCols<3>() = R_mid.transpose() * (0.5 * Hat(dt) - Hat(T.translation())) + Hat(prior.lever_m) * R0.transpose();
+  Jd /= prior.span_s;
+  const Eigen::Matrix<double, 2, 6> J = Jd.bottomRows<2>();
+  const Eigen::Vector2d r = d.tail<2>();
+  H.noalias() += prior.lateral_weight * J.transpose() * J;
+  g.noalias() += prior.lateral_weight * J.transpose() * r;
+}
+
 // The priors' normal equations. Rotation: r = log(R_pᵀ R); under R ← exp(δθ) R, r ≈ r0 + Rᵀ δθ
 // to first order. Translation: under T ← exp(δ) T the translation becomes exp(δθ) t + δt, so
 // r = t − t_p moves by δt − [t]× δθ.
@@ -27,6 +48,7 @@ void AddPrior(const PosePrior& prior, const Iso3& T, Mat6& H, Vec6& g) {
     H.noalias() += prior.translation_weight * J.transpose() * J;
     g.noalias() += prior.translation_weight * J.transpose() * r;
   }
+  if (prior.lateral_weight > 0 && prior.span_s > 0) AddLateralPrior(prior, T, H, g);
 }
 
 }  // namespace

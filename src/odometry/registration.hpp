@@ -28,11 +28,21 @@ struct RegistrationSummary {
 // - translation (the constant-velocity prediction's): the residual t − t_prior. Where the scene
 //   leaves a direction weak (walls seen edge-on, a few boxes in view), the registration follows its
 //   noise there; the vehicle's inertia does not.
+// - sideways and vertical velocity (a wheeled vehicle's): the frame's displacement t − T0.t over
+//   `span`, in the body frame at mid-frame (R_mid = R0 exp(½ log(R0ᵀ R))), has no y and z
+//   component but the turn's ω × ℓ, ℓ the body origin seen from the rear axle (a car does not
+//   move sideways; a point ahead of its rear axle does, in a turn). Without the gyro, a narrow
+//   field of view trades a yaw for a sideways shift (structure 50 m ahead moves 8.7 cm for 0.1°
+//   or for 8.7 cm); this breaks the tie.
 struct PosePrior {
   Mat3 R = Mat3::Identity();
   double rotation_weight = 0;
   Vec3 t = Vec3::Zero();
   double translation_weight = 0;
+  Iso3 T0 = Iso3::Identity();   // the frame's start pose
+  double span_s = 0;
+  Vec3 lever_m = Vec3::Zero();  // ℓ
+  double lateral_weight = 0;
 };
 
 RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap& map, const Iso3& initial,
