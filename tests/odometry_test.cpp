@@ -52,13 +52,27 @@ std::vector<Vec3> Scene(double sigma, uint64_t stream) {
   return pts;
 }
 
+// The ground z = 0 over [x0, x1) × [y0, y1), noise-free, on a 0.1 m grid.
+std::vector<Vec3> Ground(double x0, double x1, double y0, double y1) {
+  std::vector<Vec3> pts;
+  for (double x = x0; x < x1; x += 0.1)
+    for (double y = y0; y < y1; y += 0.1) pts.push_back(Vec3(x, y, 0));
+  return pts;
+}
+
+// A map of the options' voxels holding `points` thinned to 0.2 m.
+VoxelHashMap MapOf(const std::vector<Vec3>& points, const OdometryOptions& o) {
+  VoxelHashMap map(o.map_voxel_m, o.max_points_per_voxel, o.planarity, o.min_plane_points);
+  map.Add(VoxelDownsample(points, 0.2));
+  return map;
+}
+
 }  // namespace
 
 TEST(Odometry, RegistrationRecoversAKnownRigidMotion) {
   constexpr double kSigma = 0.02;   // the simulator's range noise
   OdometryOptions o;
-  VoxelHashMap map(o.map_voxel_m, o.max_points_per_voxel, o.planarity, o.min_plane_points);
-  map.Add(VoxelDownsample(Scene(kSigma, 1), 0.2));
+  const VoxelHashMap map = MapOf(Scene(kSigma, 1), o);
   // The vehicle moved by T: the scene (a second, independent noise draw) seen from there.
   const Iso3 T = MakePose(Vec3(0.8, -0.15, 0.03), RotationFromRpyDeg(0.3, -0.2, 2.0));
   std::vector<Vec3> source;
@@ -85,11 +99,8 @@ TEST(Odometry, RegistrationRecoversAKnownRigidMotion) {
 // zero at the answer, t and r both vertical.)
 TEST(Odometry, TheTranslationPriorHoldsWhatTheSceneLeavesFreeAndWeighsTheRest) {
   OdometryOptions o;
-  std::vector<Vec3> ground;
-  for (double x = -20; x < 20; x += 0.1)
-    for (double y = -10; y < 10; y += 0.1) ground.push_back(Vec3(x, y, 0));
-  VoxelHashMap map(o.map_voxel_m, o.max_points_per_voxel, o.planarity, o.min_plane_points);
-  map.Add(VoxelDownsample(ground, 0.2));
+  const std::vector<Vec3> ground = Ground(-20, 20, -10, 10);
+  const VoxelHashMap map = MapOf(ground, o);
   std::vector<Vec3> source;   // seen from 0.1 m higher
   for (const Vec3& p : VoxelDownsample(ground, o.registration_voxel_m)) source.push_back(p - Vec3(0, 0, 0.1));
   PosePrior prior;
@@ -114,13 +125,10 @@ TEST(Odometry, TheTranslationPriorHoldsWhatTheSceneLeavesFreeAndWeighsTheRest) {
 // −x sin(ψ/2) + y cos(ψ/2) = ψ L gives the true y = (ψ L + x sin(ψ/2)) / cos(ψ/2).
 TEST(Odometry, TheLateralPriorPlacesTheSidewaysPositionByTheTurnAndTheRearAxle) {
   OdometryOptions o;
-  std::vector<Vec3> scene;
-  for (double x = -5; x < 40; x += 0.1)
-    for (double y = -10; y < 10; y += 0.1) scene.push_back(Vec3(x, y, 0));
+  std::vector<Vec3> scene = Ground(-5, 40, -10, 10);
   for (double y = -9; y < 9; y += 0.1)
     for (double z = 0; z < 6; z += 0.1) scene.push_back(Vec3(25, y, z));
-  VoxelHashMap map(o.map_voxel_m, o.max_points_per_voxel, o.planarity, o.min_plane_points);
-  map.Add(VoxelDownsample(scene, 0.2));
+  const VoxelHashMap map = MapOf(scene, o);
   const double psi = 1.0 * kDegToRad, L = 1.5, x = 1.0;
   const double y = (psi * L + x * std::sin(psi / 2)) / std::cos(psi / 2);
   const Iso3 T_true = MakePose(Vec3(x, y, 0), RotationFromRpyDeg(0, 0, 1.0));

@@ -124,10 +124,11 @@ int LidarOdometry::RemoveMoving(Points& in, double t0, double t1, const Iso3& T0
 }
 
 // The registration's priors: the gyro's rotation over the frame, the constant-velocity
-// prediction's translation, and no sideways or vertical velocity. The velocity behind that prediction is the previous frame's mean, at
-// its middle; the frame's mean velocity is a·(span + gap) away under an acceleration a, so the
-// predicted end is off by a·span·(span + gap): σ accel_sigma_mps2 times that (none in the first
-// frame, which has no motion to predict from and no map to register on).
+// prediction's translation, and no sideways or vertical velocity. The velocity behind that
+// prediction is the previous frame's mean, at its middle; the frame's mean velocity is
+// a·(span + gap) away under an acceleration a, so the predicted end is off by a·span·(span + gap):
+// σ accel_sigma_mps2 times that (none in the first frame, which has no motion to predict from and
+// no map to register on).
 PosePrior LidarOdometry::Prior(double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* G) const {
   PosePrior prior;
   const double s2 = o_.point_sigma_m * o_.point_sigma_m;
@@ -136,13 +137,13 @@ PosePrior LidarOdometry::Prior(double t0, double t1, const Iso3& T0, const Iso3&
     const double sr = o_.imu_rotation_sigma_deg * kDegToRad;
     prior.rotation_weight = s2 / (sr * sr);
   }
-  if (o_.accel_sigma_mps2 > 0 && last_delta_ && !poses_.empty()) {
+  if (o_.accel_sigma_mps2 > 0 && last_delta_) {   // a previous frame: poses_ holds its end
     const double span = t1 - t0, gap = std::max(0.0, t0 - poses_.back().t);
     const double st = o_.accel_sigma_mps2 * span * (span + gap);
     prior.t = T1_pred.translation();
     prior.translation_weight = st > 0 ? s2 / (st * st) : 0;
   }
-  if (o_.lateral_sigma_mps > 0 && t1 > t0) {
+  if (o_.lateral_sigma_mps > 0) {
     prior.T0 = T0;
     prior.span_s = t1 - t0;
     prior.lever_m = Vec3(-o_.rear_axle_x_m, 0, 0);
@@ -156,11 +157,11 @@ PosePrior LidarOdometry::Prior(double t0, double t1, const Iso3& T0, const Iso3&
 Iso3 LidarOdometry::RegisterDeskewed(const Points& in, double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* G,
                                      double tau, FrameOdometry& r, std::vector<Vec3>* frame) const {
   Iso3 T1 = T1_pred;
+  const PosePrior prior = Prior(t0, t1, T0, T1_pred, G);
   for (int pass = 0; pass < std::max(1, o_.deskew_passes); ++pass) {
     *frame = VoxelDownsample(Deskew(in.xyz, in.dt, MakeMotion(t0, t1, T0, T1, G)), o_.frame_voxel_m);
     if (map_.empty()) break;
     const std::vector<Vec3> keypoints = VoxelDownsample(*frame, o_.registration_voxel_m);
-    const PosePrior prior = Prior(t0, t1, T0, T1_pred, G);
     const RegistrationSummary reg = Register(keypoints, map_, T1, tau, tau * o_.kernel_fraction, o_, &prior);
     T1 = reg.T;
     r.keypoints = static_cast<int>(keypoints.size());

@@ -8,11 +8,21 @@ namespace {
 
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat36 = Eigen::Matrix<double, 3, 6>;
+
+// The Jacobian of T p under the left perturbation T ← exp(δ) T: [I, −[T p]×] (p here is T p).
+Mat36 PointJacobian(const Vec3& p) {
+  Mat36 J;
+  J.leftCols<3>().setIdentity();
+  J.rightCols<3>() = -Hat(p);
+  return J;
+}
 
 // The sideways and vertical velocity: r = P (R_midᵀ Δt / span − ω × ℓ), Δt = t − t0, P the body's
 // y and z rows, ω = log(R0ᵀ R) / span the frame's rate and ℓ the body origin seen from the rear
-// axle (what the origin moves sideways in a turn). Under T ← exp(δ) T, Δt moves by δt − [t]× δθ,
-// R_mid turns by about δθ/2 (turning R_midᵀ Δt by R_midᵀ ½[Δt]× δθ), and ω by R0ᵀ δθ / span.
+// axle (what the origin moves sideways in a turn). Under T ← exp(δ) T, Δt moves as the point t
+// (PointJacobian), R_mid turns by about δθ/2 (turning R_midᵀ Δt by R_midᵀ ½[Δt]× δθ), and ω by
+// R0ᵀ δθ / span.
 void AddLateralPrior(const PosePrior& prior, const Iso3& T, Mat6& H, Vec6& g) {
   const Mat3& R0 = prior.T0.linear();
   const Vec3 dt = T.translation() - prior.T0.translation();
@@ -20,9 +30,8 @@ void AddLateralPrior(const PosePrior& prior, const Iso3& T, Mat6& H, Vec6& g) {
   const Mat3 R_mid = R0 * ExpSO3(0.5 * phi);
   const Vec3 omega = phi / prior.span_s;
   const Vec3 d = R_mid.transpose() * dt / prior.span_s - omega.cross(prior.lever_m);
-  Eigen::Matrix<double, 3, 6> Jd;
-  Jd.leftCols<3>() = R_mid.transpose();
-  Jd.rightCols<3>() = R_mid.transpose() * (0.5 * Hat(dt) - Hat(T.translation())) + Hat(prior.lever_m) * R0.transpose();
+  Mat36 Jd = R_mid.transpose() * PointJacobian(T.translation());
+  Jd.rightCols<3>() += R_mid.transpose() * (0.5 * Hat(dt)) + Hat(prior.lever_m) * R0.transpose();
   Jd /= prior.span_s;
   const Eigen::Matrix<double, 2, 6> J = Jd.bottomRows<2>();
   const Eigen::Vector2d r = d.tail<2>();
@@ -31,8 +40,7 @@ void AddLateralPrior(const PosePrior& prior, const Iso3& T, Mat6& H, Vec6& g) {
 }
 
 // The priors' normal equations. Rotation: r = log(R_pᵀ R); under R ← exp(δθ) R, r ≈ r0 + Rᵀ δθ
-// to first order. Translation: under T ← exp(δ) T the translation becomes exp(δθ) t + δt, so
-// r = t − t_p moves by δt − [t]× δθ.
+// to first order. Translation: r = t − t_p, the body origin's point residual (PointJacobian).
 void AddPrior(const PosePrior& prior, const Iso3& T, Mat6& H, Vec6& g) {
   if (prior.rotation_weight > 0) {
     const Vec3 r = LogSO3(prior.R.transpose() * T.linear());
@@ -42,9 +50,7 @@ void AddPrior(const PosePrior& prior, const Iso3& T, Mat6& H, Vec6& g) {
   }
   if (prior.translation_weight > 0) {
     const Vec3 r = T.translation() - prior.t;
-    Eigen::Matrix<double, 3, 6> J;
-    J.leftCols<3>().setIdentity();
-    J.rightCols<3>() = -Hat(T.translation());
+    const Mat36 J = PointJacobian(T.translation());
     H.noalias() += prior.translation_weight * J.transpose() * J;
     g.noalias() += prior.translation_weight * J.transpose() * r;
   }
@@ -81,9 +87,7 @@ RegistrationSummary Register(const std::vector<Vec3>& source, const VoxelHashMap
         g.noalias() += w * r * J;
       } else {
         const Vec3 r = p - nb->point;
-        Eigen::Matrix<double, 3, 6> J;
-        J.leftCols<3>().setIdentity();
-        J.rightCols<3>() = -Hat(p);
+        const Mat36 J = PointJacobian(p);
         const double w = k2 / ((kernel_m + r.squaredNorm()) * (kernel_m + r.squaredNorm()));
         H.noalias() += w * J.transpose() * J;
         g.noalias() += w * J.transpose() * r;
