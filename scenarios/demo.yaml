@@ -11,11 +11,11 @@ camera: {width: 1520, height: 568, fx: 968.3, fy: 965.0, cx: 813.1, cy: 287.3, n
 ins: {rate_hz: 200, position_noise_m: 0.01, rotation_noise_deg: 0.02}
 ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 6, accel_mps2: 0, yaw_rate_dps: 0}
 objects:
-  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [24, -14, 0], yaw_deg: 90},
+  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [24, -13.6, 0], yaw_deg: 90},
      speed_mps: 8, accel_mps2: 0, yaw_rate_dps: 0}
-  - {id: 2, class: car, size: [4.6, 1.85, 1.5], start: {xyz: [50, 3.6, 0], yaw_deg: 180},
+  - {id: 2, class: car, size: [4.6, 1.85, 1.5], start: {xyz: [51, 3.6, 0], yaw_deg: 180},
      speed_mps: 9, accel_mps2: 0, yaw_rate_dps: 0}
-  - {id: 3, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [15, 0, 0], yaw_deg: 0},
+  - {id: 3, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [17, 0, 0], yaw_deg: 0},
      speed_mps: 8, accel_mps2: 0.5, yaw_rate_dps: 0}
   - {id: 4, class: cyclist, size: [1.8, 0.7, 1.7], start: {xyz: [14, -5, 0], yaw_deg: 0},
      speed_mps: 5, accel_mps2: 0, yaw_rate_dps: 0}

@@ -24,6 +24,6 @@ objects:
      speed_mps: 8, accel_mps2: 0, yaw_rate_dps: 0}
   - {id: 7, class: cyclist, size: [1.8, 0.7, 1.7], start: {xyz: [12, -6.5, 0], yaw_deg: 0},
      speed_mps: 5, accel_mps2: 0, yaw_rate_dps: 0}
-  - {id: 8, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [55, 26, 0], yaw_deg: -90},
+  - {id: 8, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [55, 9.5, 0], yaw_deg: -90},
      speed_mps: 9, accel_mps2: 0, yaw_rate_dps: 0}
 static: {random_boxes: 24, area: [-10, 120, -40, 40]}

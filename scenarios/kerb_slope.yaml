@@ -20,7 +20,7 @@ objects:
      speed_mps: 10, accel_mps2: 0, yaw_rate_dps: 0}
   - {id: 3, class: cyclist, size: [1.8, 0.7, 1.7], start: {xyz: [12, -4.4, 0], yaw_deg: 0},
      speed_mps: 4.5, accel_mps2: 0, yaw_rate_dps: 0}
-  - {id: 4, class: pedestrian, size: [0.6, 0.7, 1.75], start: {xyz: [30, 7.0, 0.15], yaw_deg: 180},
+  - {id: 4, class: pedestrian, size: [0.6, 0.7, 1.75], start: {xyz: [30, 8.2, 0.15], yaw_deg: 180},
      speed_mps: 1.4, accel_mps2: 0, yaw_rate_dps: 0}
   - {id: 5, class: car, size: [4.4, 1.8, 1.5], start: {xyz: [24, 6.8, 0.15], yaw_deg: 0},
      speed_mps: 0, accel_mps2: 0, yaw_rate_dps: 0}

@@ -9,6 +9,7 @@
 #include "io/scenario_yaml.hpp"
 #include "io/generate.hpp"
 #include "sim/motion.hpp"
+#include "sim/overlaps.hpp"
 #include "sim/simulator.hpp"
 #include "test_util.hpp"
 
@@ -196,6 +197,40 @@ TEST(Simulator, StaticClutterStaysClearOfEveryPath) {
       EXPECT_GT((b.pose.translation() - Evaluate(sc.objects[0].motion, t).xyz).head<2>().norm(), r_static + 2.4);
     }
   }
+}
+
+TEST(Overlaps, ACarDrivingThroughAParkedOneIsFoundFromContactToRelease) {
+  Scenario sc;
+  sc.duration_s = 4;
+  ObjectSpec a, b, c;
+  a.id = 1, a.size = Vec3(4, 1.8, 1.5), a.motion.speed_mps = 10;             // front at 2 + 10 t
+  b.id = 2, b.size = Vec3(4, 1.8, 1.5), b.motion.start_xyz = Vec3(20, 0, 0);  // parked, x in [18, 22]
+  c.id = 3, c.size = Vec3(4, 1.8, 1.5), c.motion.start_xyz = Vec3(20, 2.1, 0);  // parked 0.3 m beside b
+  sc.objects = {a, b, c};
+  const std::vector<Overlap> found = Overlaps(sc, 0.01);
+  // a meets b when its front reaches 18 m (t = 1.6 s) and leaves when its rear passes 22 m
+  // (t = 2.4 s); the samples are 10 ms apart. c, 0.3 m to the side of a's path, is never touched.
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0].id_a, 1);
+  EXPECT_EQ(found[0].id_b, 2);
+  EXPECT_GE(found[0].t_first, 1.6 - 1e-9);
+  EXPECT_LE(found[0].t_first, 1.61 + 1e-9);
+  EXPECT_GE(found[0].t_last, 2.39 - 1e-9);
+  EXPECT_LE(found[0].t_last, 2.4 + 1e-9);
+  // Lifted above b (a bridge), a passes over it.
+  sc.objects[0].motion.start_xyz.z() = 1.6;
+  EXPECT_TRUE(Overlaps(sc, 0.01).empty());
+}
+
+TEST(Overlaps, NoScenarioTheRepositoryShipsHasObjectsPassingThroughEachOther) {
+  size_t n = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(test::SourceDir() + "/scenarios")) {
+    if (e.path().extension() != ".yaml") continue;
+    const Scenario sc = io::LoadScenario(e.path().string());
+    for (const Overlap& o : Overlaps(sc)) ADD_FAILURE() << e.path() << ": " << Describe(o);
+    ++n;
+  }
+  EXPECT_GE(n, 10u);
 }
 
 TEST(Simulator, InsNoiseHasTheConfiguredSpread) {

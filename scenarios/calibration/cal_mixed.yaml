@@ -12,7 +12,7 @@ ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 4, accel_mps2: 0.5, yaw_ra
 objects:
   - {id: 1, class: car, size: [4.6, 1.8, 1.5], start: {xyz: [30, -20, 0], yaw_deg: 80},
      speed_mps: 9, accel_mps2: 0.5, yaw_rate_dps: 0}
-  - {id: 2, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [55, 3.5, 0], yaw_deg: 180},
+  - {id: 2, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [53, 3.5, 0], yaw_deg: 180},
      speed_mps: 11, accel_mps2: 0, yaw_rate_dps: 0}
   - {id: 3, class: cyclist, size: [1.8, 0.6, 1.7], start: {xyz: [18, 9, 0], yaw_deg: -100},
      speed_mps: 4, accel_mps2: 0, yaw_rate_dps: 0}

@@ -15,7 +15,7 @@ ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 3, accel_mps2: 0, yaw_rate
 objects:
   - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [28, -14, 0], yaw_deg: 100},
      speed_mps: 8, accel_mps2: 0, yaw_rate_dps: 20}
-  - {id: 2, class: car, size: [4.7, 1.9, 1.5], start: {xyz: [22, 9, 0], yaw_deg: -80},
+  - {id: 2, class: car, size: [4.7, 1.9, 1.5], start: {xyz: [16, 9, 0], yaw_deg: -80},
      speed_mps: 5, accel_mps2: 0, yaw_rate_dps: -35}
   - {id: 3, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [40, -20, 0], yaw_deg: 90},
      speed_mps: 9, accel_mps2: 0, yaw_rate_dps: 0}

@@ -17,8 +17,8 @@ objects:
      speed_mps: 9, accel_mps2: 0, yaw_rate_dps: 0}
   - {id: 3, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [-10, 3.5, 0], yaw_deg: 0},
      speed_mps: 11, accel_mps2: 0, yaw_rate_dps: 0}
-  - {id: 4, class: cyclist, size: [1.8, 0.6, 1.7], start: {xyz: [25, -9, 0], yaw_deg: 90},
-     speed_mps: 4, accel_mps2: 0, yaw_rate_dps: 0}
-  - {id: 5, class: pedestrian, size: [0.6, 0.6, 1.75], start: {xyz: [18, 8, 0], yaw_deg: -90},
+  - {id: 4, class: cyclist, size: [1.8, 0.6, 1.7], start: {xyz: [25, -13.25, 0], yaw_deg: 90},
+     speed_mps: 6.5, accel_mps2: 0, yaw_rate_dps: 0}
+  - {id: 5, class: pedestrian, size: [0.6, 0.6, 1.75], start: {xyz: [18, 9.1, 0], yaw_deg: -90},
      speed_mps: 1.4, accel_mps2: 0, yaw_rate_dps: 0}
 static: {random_boxes: 25, area: [-20, 80, -30, 30]}

@@ -1,15 +1,21 @@
 // Lives in io/ because it writes files; the simulation itself is sim/simulator.
 #include "io/generate.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include "common/interrupt.hpp"
 #include "common/progress.hpp"
 #include "io/dataset.hpp"
 #include "io/result_bag.hpp"
+#include "sim/overlaps.hpp"
 #include "sim/simulator.hpp"
 
 namespace lidvel::io {
 
 void GenerateDataset(const sim::Scenario& scenario, const std::filesystem::path& out, const GenerateOptions& options) {
+  for (const sim::Overlap& o : sim::Overlaps(scenario))
+    spdlog::warn("scenario {}: {}: the simulator renders both, their returns mix as on no street", scenario.name,
+                 sim::Describe(o));
   io::DatasetWriter writer(out, options.overwrite);
   const sim::Simulator sim(scenario);
   io::DatasetInfo info;
