@@ -147,8 +147,10 @@ TEST(ClusterDetector, AClusterOnATrackIsBoxedAtMidFrame) {
 
 namespace {
 
-// scenarios/kerb_slope.yaml without its camera: cars, a cyclist and a pedestrian moving among
-// four parked cars, kerbs 15 cm high and embankments rising at 10 %.
+// scenarios/kerb_slope.yaml without its camera, 2.5 s: cars, a cyclist and a pedestrian moving
+// among four parked cars, kerbs 15 cm high and embankments rising at 10 %. The pedestrian walks
+// 1.2 m nearer the kerb than there, towards a parked car's end, which it reaches at this drive's
+// end (kerb_slope's passes the car 15 cm from its side, and is one cluster with it meanwhile).
 const char* kStreet = R"(
 name: street
 seed: 61

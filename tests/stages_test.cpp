@@ -8,6 +8,8 @@
 #include "common/error.hpp"
 #include "detect/box_fit.hpp"
 #include "detect/box_refine.hpp"
+#include "detect/cluster.hpp"
+#include "detect/ground.hpp"
 #include "detect/extract.hpp"
 #include "ego/ego_motion.hpp"
 #include "eval/crispness.hpp"
@@ -245,4 +247,49 @@ TEST(BoxFit, TheLShapeFitBoxesACarSeenFromItsCornerByItsTwoFaces) {
   EXPECT_NEAR(r.length, 4.5, 0.05);
   EXPECT_NEAR(r.width, 1.8, 0.05);
   EXPECT_LT((r.centre - (2.25 * e1 + 0.9 * e2)).norm(), 0.05);
+}
+
+TEST(BoxFit, ASmallFootprintOnAMovingTrackIsBoxedAtItsDirectionOfMotion) {
+  // Two faces of a person's 0.5 m square footprint turned 30° from the direction of motion (+x),
+  // corner c = (10, 0): c + s e1 and c + s e2, s in [0, 0.5], e1 = (cos 30°, sin 30°),
+  // e2 = (−sin 30°, cos 30°). Along x the returns span [c.x − 0.25, c.x + 0.433], along y
+  // [c.y, c.y + 0.433]: at the heading of motion the box is 0.683 × 0.433 m centred at
+  // c + (0.0915, 0.2165). The minimum-area rectangle is the square itself, at 30° (mod 90°).
+  const double a = 30.0 * std::numbers::pi / 180.0;
+  const Vec3 e1(std::cos(a), std::sin(a), 0), e2(-std::sin(a), std::cos(a), 0), c(10, 0, 0);
+  std::vector<Vec3> pts;
+  for (int i = 0; i <= 10; ++i)
+    for (double z : {0.6, 1.7}) {
+      pts.push_back(c + 0.05 * i * e1 + Vec3(0, 0, z));
+      pts.push_back(c + 0.05 * i * e2 + Vec3(0, 0, z));
+    }
+  const detect::GroundModel ground(Eigen::Vector4d(0, 0, 1, 0));
+  const detect::ClusterOptions o;
+  const auto moving = detect::FootprintBox(pts, ground, 0.05, o, Vec3(1.4, 0, 0));
+  ASSERT_TRUE(moving);
+  EXPECT_NEAR(moving->box.yaw, 0.0, 1e-12);
+  EXPECT_NEAR(moving->box.l, 0.5 * (std::cos(a) + std::sin(a)), 1e-9);
+  EXPECT_NEAR(moving->box.w, 0.5 * std::cos(a), 1e-9);
+  EXPECT_NEAR(moving->box.bottom_center.x(), 10 + 0.5 * (0.5 * std::cos(a) - 0.5 * std::sin(a)), 1e-9);
+  EXPECT_NEAR(moving->box.bottom_center.y(), 0.25 * std::cos(a), 1e-9);
+  EXPECT_NEAR(moving->box.h, 1.7, 1e-12);
+  // Slower than motion_heading_min_speed_mps, or without a track: the minimum-area rectangle
+  // (of an L with equal legs, the square or the one along its hypotenuse: both 0.25 m²).
+  std::vector<Eigen::Vector2d> xy;
+  for (const Vec3& p : pts) xy.emplace_back(p.x(), p.y());
+  const detect::Rectangle r = detect::MinAreaRectangle(xy);
+  EXPECT_NEAR(r.length * r.width, 0.25, 1e-3);
+  for (const auto& d : {detect::FootprintBox(pts, ground, 0.05, o, Vec3(0.5, 0, 0)), detect::FootprintBox(pts, ground, 0.05, o)}) {
+    ASSERT_TRUE(d);
+    EXPECT_NEAR(d->box.yaw, WrapAngle(r.yaw), 1e-12);
+    EXPECT_NEAR(d->box.l, r.length, 1e-12);
+  }
+  // A car's footprint (longer than motion_heading_max_length_m) keeps its faces' heading.
+  std::vector<Vec3> car;
+  for (int i = 0; i <= 90; ++i) car.push_back(c + 0.05 * i * e1 + Vec3(0, 0, 1.2));
+  for (int i = 1; i <= 36; ++i) car.push_back(c + 0.05 * i * e2 + Vec3(0, 0, 1.2));
+  const auto boxed = detect::FootprintBox(car, ground, 0.05, o, Vec3(8, 0, 0));
+  ASSERT_TRUE(boxed);
+  EXPECT_NEAR(std::remainder(boxed->box.yaw - a, std::numbers::pi), 0.0, 1e-3);
+  EXPECT_NEAR(boxed->box.l, 4.5, 1e-3);
 }

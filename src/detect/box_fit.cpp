@@ -64,4 +64,20 @@ Rectangle LShapeRectangle(const std::vector<Eigen::Vector2d>& xy, double step_de
   return Oriented(centre, hi1 - lo1, hi2 - lo2, best_theta);
 }
 
+Rectangle RectangleAtHeading(const std::vector<Eigen::Vector2d>& xy, double yaw) {
+  Rectangle r;
+  r.yaw = yaw;
+  if (xy.empty()) return r;
+  const Eigen::Vector2d e1(std::cos(yaw), std::sin(yaw)), e2(-std::sin(yaw), std::cos(yaw));
+  double lo1 = 1e300, hi1 = -1e300, lo2 = 1e300, hi2 = -1e300;
+  for (const Eigen::Vector2d& p : xy) {
+    lo1 = std::min(lo1, e1.dot(p)), hi1 = std::max(hi1, e1.dot(p));
+    lo2 = std::min(lo2, e2.dot(p)), hi2 = std::max(hi2, e2.dot(p));
+  }
+  r.centre = 0.5 * (lo1 + hi1) * e1 + 0.5 * (lo2 + hi2) * e2;
+  r.length = hi1 - lo1;
+  r.width = hi2 - lo2;
+  return r;
+}
+
 }  // namespace lidvel::detect

@@ -38,6 +38,17 @@ struct ClusterOptions {
   // track's velocity (each by its own time): the box of the object, not of its smear along the
   // motion (issue 18). Off: the smeared cloud's box, as before.
   bool deskew_with_tracks = true;
+  // A person's or a bicycle's footprint is small, and its minimum-area rectangle turns with the
+  // view: a person's is nearly square (an L with equal legs ties with the rectangle along its
+  // hypotenuse), up to 45° off its heading, and a bicycle's side is a thin frame and a rider.
+  // A cluster whose rectangle is no longer than motion_heading_max_length_m (the detector's
+  // cyclist/pedestrian bound), on a predicted track moving at least motion_heading_min_speed_mps,
+  // and no wider across that track's direction of motion than motion_heading_max_width_m (a
+  // vehicle's face is wider: best_view.vehicle_min_width_m), is boxed at the direction of motion.
+  // motion_heading_max_length_m 0: off.
+  double motion_heading_max_length_m = 2.6;
+  double motion_heading_max_width_m = 1.4;
+  double motion_heading_min_speed_mps = 1.0;
 };
 
 // The ground plane n·p + d = 0 (n up, unit) of a frame: RANSAC on the returns below the sensor,
@@ -50,9 +61,11 @@ GroundModel FitGround(const PointCloud& points_world, const Vec3& sensor_world, 
 
 // The oriented box of one object's points (minimum-area rectangle of the footprint, standing on
 // the plane under its centre or the grid's lowest ground under its points) at time t, or nothing
-// when it fails the size gates of `options`.
+// when it fails the size gates of `options`. With `motion` (the velocity of the predicted track
+// the points lie on), a small footprint is boxed at its direction of motion
+// (ClusterOptions::motion_heading_*).
 std::optional<Detection> FootprintBox(const std::vector<Vec3>& points, const GroundModel& ground, double t,
-                                      const ClusterOptions& options);
+                                      const ClusterOptions& options, const Vec3& motion = Vec3::Zero());
 
 // The returns `idx` of `cloud` (t relative to t0) as the cluster's points: carried to time
 // t_mid − t0 with the velocity of the predicted track their centroid lies on, when there is one.

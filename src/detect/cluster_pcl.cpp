@@ -69,8 +69,12 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
     for (size_t i : idx) parts.back().push_back(in.xyz[i]);
   }
   MergeAlongRays(parts, s, options_);
-  for (const auto& pts : parts)
-    if (auto d = FootprintBox(pts, ground, 0.5 * (f.t0 + f.t1), options_)) out.push_back(*d);
+  for (const auto& pts : parts) {
+    Vec3 centroid = Vec3::Zero();
+    for (const Vec3& p : pts) centroid += p;
+    centroid /= static_cast<double>(std::max<size_t>(1, pts.size()));
+    if (auto d = FootprintBox(pts, ground, 0.5 * (f.t0 + f.t1), options_, PredictedVelocityAt(f, centroid))) out.push_back(*d);
+  }
   return out;
 }
 
@@ -84,30 +88,34 @@ GroundModel FitGround(const PointCloud& in, const Vec3& s, const ClusterOptions&
 }
 
 std::optional<Detection> FootprintBox(const std::vector<Vec3>& pts, const GroundModel& gm, double t,
-                                      const ClusterOptions& options) {
+                                      const ClusterOptions& options, const Vec3& motion) {
   if (pts.empty()) return std::nullopt;
   std::vector<Eigen::Vector2d> xy;
   for (const Vec3& p : pts) xy.emplace_back(p.x(), p.y());
-  const Rectangle r = options.box_fit == BoxFit::kLShape ? LShapeRectangle(xy) : MinAreaRectangle(xy);
-  const Vec3 c2(r.centre.x(), r.centre.y(), 0);
+  const Rectangle fit = options.box_fit == BoxFit::kLShape ? LShapeRectangle(xy) : MinAreaRectangle(xy);
+  const double l = fit.length, w = fit.width;
   // The box stands on the plane under its centre; on the grid, on the lowest ground under its
   // returns — the cells at its edges, whose ground comes from the road beside it (the grid lifts
   // the ground under an object's middle by up to max_grade × its half-width).
-  double ground = gm.grid() ? 1e9 : gm.GroundZ(c2.x(), c2.y()), z_top = -1e9;
+  double ground = 1e9, h = -1e9;
+  if (!gm.grid()) ground = gm.GroundZ(fit.centre.x(), fit.centre.y());
   if (gm.grid())
     for (const Vec3& p : pts) ground = std::min(ground, gm.GroundZ(p.x(), p.y()));
-  for (const Vec3& p : pts) z_top = std::max(z_top, gm.grid() ? p.z() - ground : gm.HeightAbove(p));
-  const double l = r.length, w = r.width, yaw = r.yaw;
-  const double h = z_top;
+  for (const Vec3& p : pts) h = std::max(h, gm.grid() ? p.z() - ground : gm.HeightAbove(p));
   if (l > options.max_length_m || w > options.max_width_m || h < options.min_height_m || h > options.max_box_height_m)
     return std::nullopt;
   if (l < 1.0 && w < 1.0 && h > 2.2) return std::nullopt;  // a pole, not a pedestrian
+  Rectangle r = fit;
+  if (l <= options.motion_heading_max_length_m && motion.head<2>().norm() >= options.motion_heading_min_speed_mps) {
+    const Rectangle along = RectangleAtHeading(xy, std::atan2(motion.y(), motion.x()));
+    if (along.width <= options.motion_heading_max_width_m) r = along;
+  }
   Detection d;
   d.t = t;
-  d.box.bottom_center = Vec3(c2.x(), c2.y(), ground);
-  d.box.yaw = WrapAngle(yaw);
-  d.box.l = std::max(l, 0.3);
-  d.box.w = std::max(w, 0.3);
+  d.box.bottom_center = Vec3(r.centre.x(), r.centre.y(), ground);
+  d.box.yaw = WrapAngle(r.yaw);
+  d.box.l = std::max(r.length, 0.3);
+  d.box.w = std::max(r.width, 0.3);
   d.box.h = h;
   d.cls = l > 6.0 ? "truck" : l > 2.6 ? "car" : l > 1.2 ? "cyclist" : "pedestrian";
   d.center_sigma_m = options.center_sigma_m;
