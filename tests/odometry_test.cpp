@@ -367,3 +367,41 @@ static: {random_boxes: 20, area: [-10, 60, -30, 40]}
   // a wrong world gives.
   EXPECT_LT(std::sqrt(sum2 / ev.records.size()), 1.0);
 }
+
+TEST(Odometry, ACarCrossingAheadAtTheStartDoesNotDragTheBootstrapSideways) {
+  // The first frame's motion comes from registering the second frame on it, before any track
+  // exists to leave a moving car out: a car crossing 30 m ahead at 10 m/s moves 1 m sideways
+  // between the two. The ego drives straight at 8 m/s, so its sideways velocity is 0; the
+  // lateral prior (σ 0.02 m/s a frame) holds it to a few σ of that.
+  const char* drive = R"(
+name: crossing_start
+seed: 7
+duration_s: 0.2
+frame_rate_hz: 10
+lidar: {model: livox_horizon, range_noise_m: 0.02, angle_noise_deg: 0.05}
+ins: {rate_hz: 200}
+ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 8}
+objects:
+  - {id: 1, class: truck, size: [9, 2.5, 3.4], start: {xyz: [30, 6, 0], yaw_deg: -90}, speed_mps: 10}
+static: {random_boxes: 12, area: [-10, 90, -40, 40]}
+)";
+  const test::TempDir tmp("crossing_start");
+  io::GenerateDataset(io::ParseScenario(drive, "crossing_start.yaml"), tmp / "ds", {false, false});
+  const io::Dataset d = io::Dataset::Open(tmp / "ds");
+  auto sideways = [&](double lateral_sigma) {
+    OdometryOptions o;
+    o.lateral_sigma_mps = lateral_sigma;
+    LidarOdometry odo(o, d.info().T_B_L);
+    const PointCloud c0 = d.LoadCloud(0), c1 = d.LoadCloud(1);
+    const auto& f = d.frames();
+    const LookAhead next{&c1, f[1].t0, f[1].t1};
+    const FrameOdometry r = odo.RegisterFrame(c0, f[0].t0, f[0].t1, &d.imu(), {}, &next);
+    EXPECT_TRUE(r.bootstrap);
+    return r.poses.back().T.translation().y() / (f[0].t1 - f[0].t0);
+  };
+  const double with_prior = sideways(OdometryOptions{}.lateral_sigma_mps);
+  const double without = sideways(0);
+  EXPECT_LT(std::abs(with_prior), 5 * OdometryOptions{}.lateral_sigma_mps) << "without the prior: " << without;
+  // The scene does drag (here 0.13 m/s without the prior, 0.03 with it).
+  EXPECT_GT(std::abs(without), 2 * std::abs(with_prior));
+}

@@ -1,6 +1,7 @@
 #include "odometry/lidar_odometry.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "odometry/registration.hpp"
 
@@ -71,7 +72,9 @@ Iso3 LidarOdometry::Bootstrap(const Points& p0, double t0, double t1, const std:
     // The threshold shrinks as the guess improves: from the initial one (at highway speed the
     // first guess, standing still, is ~2 frames' travel off) down to the floor.
     const double tau = std::max(o_.min_threshold_m, o_.bootstrap_threshold_m / (1 << it));
-    const RegistrationSummary reg = Register(keypoints, first, end1, tau, tau * o_.kernel_fraction, o_);
+    PosePrior prior;   // over both frames, from the first's start
+    AddLateral(Iso3::Identity(), end1, next.t1 - t0, prior);
+    const RegistrationSummary reg = Register(keypoints, first, end1, tau, tau * o_.kernel_fraction, o_, &prior);
     *iterations += reg.iterations;
     delta = ScaleMotion(reg.T, span0 / (next.t1 - t0));
   }
@@ -124,7 +127,8 @@ int LidarOdometry::RemoveMoving(Points& in, double t0, double t1, const Iso3& T0
 }
 
 // The registration's priors: the gyro's rotation over the frame, the constant-velocity
-// prediction's translation, and no sideways or vertical velocity. The velocity behind that
+// prediction's translation, and no sideways or vertical velocity (looser in a turn, by how well
+// the rear axle's place is known). The velocity behind that
 // prediction is the previous frame's mean, at its middle; the frame's mean velocity is
 // a·(span + gap) away under an acceleration a, so the predicted end is off by a·span·(span + gap):
 // σ accel_sigma_mps2 times that (none in the first frame, which has no motion to predict from and
@@ -143,13 +147,20 @@ PosePrior LidarOdometry::Prior(double t0, double t1, const Iso3& T0, const Iso3&
     prior.t = T1_pred.translation();
     prior.translation_weight = st > 0 ? s2 / (st * st) : 0;
   }
-  if (o_.lateral_sigma_mps > 0) {
-    prior.T0 = T0;
-    prior.span_s = t1 - t0;
-    prior.lever_m = Vec3(-o_.rear_axle_x_m, 0, 0);
-    prior.lateral_weight = s2 / (o_.lateral_sigma_mps * o_.lateral_sigma_mps);
-  }
+  AddLateral(T0, T1_pred, t1 - t0, prior);
   return prior;
+}
+
+// No sideways or vertical velocity from T0 over `span`, σ lateral_sigma_mps grown in a turn by the
+// rear axle's uncertainty; the turn rate is the prediction's (the gyro's when there is one).
+void LidarOdometry::AddLateral(const Iso3& T0, const Iso3& T1_pred, double span, PosePrior& prior) const {
+  if (o_.lateral_sigma_mps <= 0 || span <= 0) return;
+  prior.T0 = T0;
+  prior.span_s = span;
+  prior.lever_m = Vec3(-o_.rear_axle_x_m, 0, 0);
+  const double omega = LogSO3(T0.linear().transpose() * T1_pred.linear()).norm() / span;
+  const double sl = std::hypot(o_.lateral_sigma_mps, omega * o_.rear_axle_sigma_m);
+  prior.lateral_weight = o_.point_sigma_m * o_.point_sigma_m / (sl * sl);
 }
 
 // Deskew under the current motion and register on the map, `deskew_passes` times; the frame as

@@ -79,6 +79,7 @@ class LidarOdometry {
   Iso3 RegisterDeskewed(const Points& in, double t0, double t1, const Iso3& T0, const Iso3& T1_pred, const std::vector<Mat3>* gyro,
                         double tau, FrameOdometry& r, std::vector<Vec3>* frame) const;
   void UpdateGyroBias(const std::vector<Mat3>& gyro, const Iso3& T0, const Iso3& T1, double span);
+  void AddLateral(const Iso3& T0, const Iso3& T1_pred, double span, PosePrior& prior) const;
   int AddToMap(std::vector<Vec3> world, double tau);
 
   OdometryOptions o_;

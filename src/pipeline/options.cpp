@@ -152,6 +152,7 @@ void DeclareOdometry(PipelineOptions& o, Declare d) {
   d.Num("odometry.accel_sigma_mps2", m.accel_sigma_mps2, In(0, 100));
   d.Num("odometry.lateral_sigma_mps", m.lateral_sigma_mps, In(0, 100));
   d.Num("odometry.rear_axle_x_m", m.rear_axle_x_m, In(-20, 20));
+  d.Num("odometry.rear_axle_sigma_m", m.rear_axle_sigma_m, In(0, 20));
   d.Int("odometry.bootstrap_iterations", m.bootstrap_iterations, In(1, 100));
   d.Int("odometry.samples_per_frame", m.samples_per_frame, In(2, 1000));
 }
