@@ -80,11 +80,12 @@ struct OdometryOptions {
   // it; a B 1.5 m ahead of it, rear_axle_x_m −1.5, moves sideways at 0.5 m/s at 20 °/s). Where
   // the rear axle is, is known to rear_axle_sigma_m: in a turn at rate ω the σ grows to
   // hypot(lateral_sigma_mps, ω · rear_axle_sigma_m), so a B off the axle bends a turn's sideways
-  // motion by at most that. Tyre slip and suspension are a few cm/s. On the calibration drives
-  // (with the IMU) σ 0.02 brings the ego's velocity error a frame from 0.10–0.16 m/s to
-  // 0.05–0.08, the INS's level, and the fused velocity to the INS run's (pooled 0.192 against
-  // 0.193 m/s); without it, a crossing car at the start of dense_traffic drags the ego sideways
-  // for 2 s (docs/odometry.md). 0: none — a handheld or a drone's lidar must set 0.
+  // motion by at most that. Tyre slip and suspension are a few cm/s. The prior holds in the first
+  // frame's bootstrap too. On the calibration drives (with the IMU) σ 0.02 brings the ego's
+  // velocity error a frame from 0.10–0.16 m/s to 0.05–0.09, the INS's level, and the fused
+  // velocity to the INS run's (pooled 0.193 against 0.193 m/s); without it, a car crossing ahead
+  // at the start of dense_traffic drags the ego sideways for 2 s (docs/odometry.md). B must be
+  // the vehicle's frame (x forward, z up); 0: none — a handheld or a drone's lidar must set 0.
   double lateral_sigma_mps = 0.02;
   double rear_axle_x_m = 0;
   double rear_axle_sigma_m = 1.0;
