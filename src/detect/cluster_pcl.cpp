@@ -97,8 +97,7 @@ std::optional<Detection> FootprintBox(const std::vector<Vec3>& pts, const Ground
   // The box stands on the plane under its centre; on the grid, on the lowest ground under its
   // returns — the cells at its edges, whose ground comes from the road beside it (the grid lifts
   // the ground under an object's middle by up to max_grade × its half-width).
-  double ground = 1e9, h = -1e9;
-  if (!gm.grid()) ground = gm.GroundZ(fit.centre.x(), fit.centre.y());
+  double ground = gm.grid() ? 1e9 : gm.GroundZ(fit.centre.x(), fit.centre.y()), h = -1e9;
   if (gm.grid())
     for (const Vec3& p : pts) ground = std::min(ground, gm.GroundZ(p.x(), p.y()));
   for (const Vec3& p : pts) h = std::max(h, gm.grid() ? p.z() - ground : gm.HeightAbove(p));
