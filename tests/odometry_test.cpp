@@ -368,11 +368,11 @@ static: {random_boxes: 20, area: [-10, 60, -30, 40]}
   EXPECT_LT(std::sqrt(sum2 / ev.records.size()), 1.0);
 }
 
-TEST(Odometry, ACarCrossingAheadAtTheStartDoesNotDragTheBootstrapSideways) {
+TEST(Odometry, ATruckCrossingAheadAtTheStartDoesNotDragTheBootstrapSideways) {
   // The first frame's motion comes from registering the second frame on it, before any track
-  // exists to leave a moving car out: a car crossing 30 m ahead at 10 m/s moves 1 m sideways
+  // exists to leave a moving vehicle out: a truck crossing 30 m ahead at 10 m/s moves 1 m sideways
   // between the two. The ego drives straight at 8 m/s, so its sideways velocity is 0; the
-  // lateral prior (σ 0.02 m/s a frame) holds it to a few σ of that.
+  // lateral prior (σ 0.02 m/s on the sideways velocity) holds it to a few σ of that.
   const char* drive = R"(
 name: crossing_start
 seed: 7

@@ -254,7 +254,8 @@ TEST(BoxFit, ASmallFootprintOnAMovingTrackIsBoxedAtItsDirectionOfMotion) {
   // corner c = (10, 0): c + s e1 and c + s e2, s in [0, 0.5], e1 = (cos 30°, sin 30°),
   // e2 = (−sin 30°, cos 30°). Along x the returns span [c.x − 0.25, c.x + 0.433], along y
   // [c.y, c.y + 0.433]: at the heading of motion the box is 0.683 × 0.433 m centred at
-  // c + (0.0915, 0.2165). The minimum-area rectangle is the square itself, at 30° (mod 90°).
+  // c + (0.0915, 0.2165). The minimum-area rectangle may be the square, at 30° (mod 90°), or
+  // the rectangle along the L's hypotenuse, of the same area.
   const double a = 30.0 * std::numbers::pi / 180.0;
   const Vec3 e1(std::cos(a), std::sin(a), 0), e2(-std::sin(a), std::cos(a), 0), c(10, 0, 0);
   std::vector<Vec3> pts;
@@ -284,6 +285,17 @@ TEST(BoxFit, ASmallFootprintOnAMovingTrackIsBoxedAtItsDirectionOfMotion) {
     EXPECT_NEAR(d->box.yaw, WrapAngle(r.yaw), 1e-12);
     EXPECT_NEAR(d->box.l, r.length, 1e-12);
   }
+  // A car's face met head-on: 1.8 m across its motion (−x), two lines of returns at x = 20 and
+  // 20.4. Its rectangle is short enough (1.8 m ≤ 2.6) but wider across the motion than
+  // a person or a bicycle (> 1.4 m): it keeps the heading its returns give it.
+  std::vector<Vec3> face;
+  for (int i = 0; i <= 36; ++i)
+    for (double dx : {0.0, 0.4}) face.push_back(Vec3(20 + dx, -0.9 + 0.05 * i, 1.0));
+  const auto head_on = detect::FootprintBox(face, ground, 0.05, o, Vec3(-10, 0.5, 0));
+  ASSERT_TRUE(head_on);
+  EXPECT_NEAR(std::remainder(head_on->box.yaw - 0.5 * std::numbers::pi, std::numbers::pi), 0.0, 1e-3);
+  EXPECT_NEAR(head_on->box.l, 1.8, 1e-3);
+  EXPECT_NEAR(head_on->box.w, 0.4, 1e-3);
   // A car's footprint (longer than motion_heading_max_length_m) keeps its faces' heading.
   std::vector<Vec3> car;
   for (int i = 0; i <= 90; ++i) car.push_back(c + 0.05 * i * e1 + Vec3(0, 0, 1.2));

@@ -21,7 +21,7 @@ Rectangle MinAreaRectangle(const std::vector<Eigen::Vector2d>& xy);
 // `step_deg`: the heading search's step; `d0_m`: the closeness floor (the paper's 0.01 m).
 Rectangle LShapeRectangle(const std::vector<Eigen::Vector2d>& xy, double step_deg = 1.0, double d0_m = 0.01);
 // The bounding rectangle of `xy` with its length axis at heading `yaw` (rad): length along yaw,
-// width across it, whichever is longer (this one alone may have length < width).
+// width across it, whichever of the two is longer (this one alone may have length < width).
 Rectangle RectangleAtHeading(const std::vector<Eigen::Vector2d>& xy, double yaw);
 
 }  // namespace lidvel::detect

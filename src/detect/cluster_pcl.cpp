@@ -105,7 +105,9 @@ std::optional<Detection> FootprintBox(const std::vector<Vec3>& pts, const Ground
     return std::nullopt;
   if (l < 1.0 && w < 1.0 && h > 2.2) return std::nullopt;  // a pole, not a pedestrian
   Rectangle r = fit;
-  if (l <= options.motion_heading_max_length_m && motion.head<2>().norm() >= options.motion_heading_min_speed_mps) {
+  const double speed = motion.head<2>().norm();
+  if (options.motion_heading_max_length_m > 0 && l <= options.motion_heading_max_length_m && speed > 0 &&
+      speed >= options.motion_heading_min_speed_mps) {
     const Rectangle along = RectangleAtHeading(xy, std::atan2(motion.y(), motion.x()));
     if (along.width <= options.motion_heading_max_width_m) r = along;
   }

@@ -27,6 +27,7 @@ bool Intersect(const Box3& a, const Box3& b) {
 
 std::vector<Overlap> Overlaps(const Scenario& s, double step_s) {
   std::vector<Overlap> out;
+  step_s = std::max(step_s, 1e-3);
   const int steps = std::max(1, static_cast<int>(std::ceil(s.duration_s / step_s)));
   for (size_t i = 0; i < s.objects.size(); ++i)
     for (size_t j = i + 1; j < s.objects.size(); ++j) {

@@ -11,11 +11,11 @@ namespace lidvel::sim {
 
 struct Overlap {
   int id_a = 0, id_b = 0;          // object ids, id_a < id_b
-  double t_first = 0, t_last = 0;  // s, the first and last sampled times the boxes intersect
+  double t_first = 0, t_last = 0;  // s, the first and last sampled times the boxes intersect (separate contacts in between are not told apart)
 };
 
 // Every pair of objects whose boxes intersect (footprint and height) at some time of the drive,
-// sampled every step_s from 0 to duration_s; pairs in the order of the scenario's objects.
+// sampled every step_s (at least 1 ms) from 0 to duration_s; pairs in the order of the scenario's objects.
 std::vector<Overlap> Overlaps(const Scenario& s, double step_s = 0.01);
 
 std::string Describe(const Overlap& o);
