@@ -38,7 +38,7 @@ Rectangle LShapeRectangle(const std::vector<Eigen::Vector2d>& xy, double step_de
   if (xy.empty()) return {};
   const int steps = std::max(1, static_cast<int>(std::lround(90.0 / step_deg)));
   std::vector<double> c1(xy.size()), c2(xy.size());
-  double best_score = -1, best_theta = 0, lo1 = 0, hi1 = 0, lo2 = 0, hi2 = 0;
+  double best_score = -1, best_theta = 0;
   for (int k = 0; k < steps; ++k) {
     const double theta = k * (0.5 * kPi / steps);
     const Eigen::Vector2d e1(std::cos(theta), std::sin(theta)), e2(-std::sin(theta), std::cos(theta));
@@ -56,12 +56,10 @@ Rectangle LShapeRectangle(const std::vector<Eigen::Vector2d>& xy, double step_de
     if (score > best_score) {
       best_score = score;
       best_theta = theta;
-      lo1 = *a1, hi1 = *b1, lo2 = *a2, hi2 = *b2;
     }
   }
-  const Eigen::Vector2d e1(std::cos(best_theta), std::sin(best_theta)), e2(-std::sin(best_theta), std::cos(best_theta));
-  const Eigen::Vector2d centre = 0.5 * (lo1 + hi1) * e1 + 0.5 * (lo2 + hi2) * e2;
-  return Oriented(centre, hi1 - lo1, hi2 - lo2, best_theta);
+  const Rectangle r = RectangleAtHeading(xy, best_theta);
+  return Oriented(r.centre, r.length, r.width, best_theta);
 }
 
 Rectangle RectangleAtHeading(const std::vector<Eigen::Vector2d>& xy, double yaw) {

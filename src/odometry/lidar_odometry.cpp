@@ -127,9 +127,8 @@ int LidarOdometry::RemoveMoving(Points& in, double t0, double t1, const Iso3& T0
 }
 
 // The registration's priors: the gyro's rotation over the frame, the constant-velocity
-// prediction's translation, and no sideways or vertical velocity (looser in a turn, by how well
-// the rear axle's place is known). The velocity behind that
-// prediction is the previous frame's mean, at its middle; the frame's mean velocity is
+// prediction's translation, and no sideways or vertical velocity (AddLateral). The velocity behind
+// the prediction is the previous frame's mean, at its middle; the frame's mean velocity is
 // a·(span + gap) away under an acceleration a, so the predicted end is off by a·span·(span + gap):
 // σ accel_sigma_mps2 times that (none in the first frame, which has no motion to predict from and
 // no map to register on).

@@ -71,8 +71,9 @@ struct OdometryOptions {
   double imu_rotation_sigma_deg = 0.01;
   double point_sigma_m = 0.03;
   // The vehicle's inertia: a prior on the registered translation at the constant-velocity
-  // prediction, σ = accel_sigma_mps2 · span² (the acceleration the prediction leaves out, over a
-  // frame), so a direction the scene hardly constrains does not follow the points' noise; 0: none.
+  // prediction, σ = accel_sigma_mps2 · span · (span + gap) (the acceleration the prediction leaves
+  // out, over a frame and the gap before it), so a direction the scene hardly constrains does not
+  // follow the points' noise; 0: none.
   double accel_sigma_mps2 = 0;
   // A wheeled vehicle: a prior of σ lateral_sigma_mps on the body's sideways and vertical velocity
   // over a frame (in the body frame at mid-frame), less what the body origin B moves sideways in a
