@@ -445,6 +445,24 @@ TEST(Tracker, TwoPartsOfAConfirmedTrackMergeIntoOneDetectionButAStrangerDoesNot)
   EXPECT_EQ(off.MergeSplitDetections({Det(11.2, 0.1, 2.0, 1.6), Det(8.8, -0.1, 2.0, 1.6)}).size(), 2u);
 }
 
+TEST(Tracker, APartAtTheEndOfAConfirmedTrackMergesWhenItsCentreIsWithinHalfTheSlack) {
+  // The car track at (10, 0), 4.5 m long (x 7.75 … 12.25). A cyclist in front splits its cluster:
+  // the rear 3 m (centre 8.9) and the front 0.6 m, centred at 12.4, 0.15 m beyond the predicted
+  // box, well inside half the 1 m slack. Merged: x 7.4 … 12.7, 5.3 m ≤ 4.5 + 1 m. The same front
+  // part 0.6 m beyond the box (centre 12.85) is not part of the car.
+  TrackerOptions o;
+  o.min_hits = 1;
+  Tracker tr = ConfirmedTracks(o, {{10, 0}});
+  const auto out = tr.MergeSplitDetections({Det(8.9, 0, 3.0, 1.8), Det(12.4, 0, 0.6, 1.6)});
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_NEAR(out[0].box.l, 5.3, 1e-9);
+  EXPECT_NEAR(out[0].box.bottom_center.x(), 10.05, 1e-9);
+  EXPECT_EQ(tr.MergeSplitDetections({Det(8.9, 0, 3.0, 1.8), Det(12.85, 0, 0.6, 1.6)}).size(), 2u);
+  // Without the slack only centres inside the box itself merge.
+  o.merge_slack_m = 0;
+  EXPECT_EQ(ConfirmedTracks(o, {{10, 0}}).MergeSplitDetections({Det(8.9, 0, 3.0, 1.8), Det(12.4, 0, 0.6, 1.6)}).size(), 2u);
+}
+
 TEST(Tracker, OneClusterOverTwoConfirmedTracksIsSplitIntoTheirPredictions) {
   // Two confirmed cars 2.6 m apart (centres (10, 0) and (12.6, 2.6)); this frame one 7 × 5 m box
   // covers both predicted centres: it becomes the two predicted boxes. A box little larger than

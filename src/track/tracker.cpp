@@ -26,7 +26,7 @@ std::vector<Detection> Tracker::MergeSplitDetections(std::vector<Detection> dets
     const Box3 pred = tr.kf.box();
     std::vector<size_t> inside;
     for (size_t d = 0; d < dets.size(); ++d)
-      if (!used[d] && pred.Contains(dets[d].box.center())) inside.push_back(d);
+      if (!used[d] && pred.Contains(dets[d].box.center(), 0.5 * o_.merge_slack_m)) inside.push_back(d);
     if (inside.size() < 2) continue;
     // The union in the track's axes.
     const double c = std::cos(pred.yaw), s = std::sin(pred.yaw);
