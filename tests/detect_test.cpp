@@ -229,6 +229,27 @@ TEST(ClusterDetector, EuclideanClustersChainVoxelMeansWithinTheTolerance) {
   EXPECT_EQ(same[0].size(), 2u);
 }
 
+TEST(ClusterDetector, TheToleranceGrowsWithTheRangeFromTheSensor) {
+  // Returns 0.75 m apart: a far chain (40 … 42.3 m from the sensor, a truck's side seen from
+  // behind) and a near pair at 10 m. With 0.02 × range the chain's tolerance is 0.80 m (one
+  // cluster), the pair's stays 0.6 m (two); without it all six are apart. Seen from x = 30 m the
+  // chain is 10 m away and falls apart too.
+  std::vector<Vec3> pts;
+  for (int i = 0; i < 4; ++i) pts.emplace_back(40.05 + 0.75 * i, 0.05, 0.05);
+  pts.emplace_back(10.05, 0.05, 0.05);
+  pts.emplace_back(10.80, 0.05, 0.05);
+  for (double voxel : {0.0, 0.1}) {
+    const auto grown = detect::EuclideanClusters(pts, 0.6, voxel, {Vec3::Zero(), 0.02});
+    ASSERT_EQ(grown.size(), 3u) << voxel;
+    EXPECT_EQ(grown[0], (std::vector<size_t>{0, 1, 2, 3}));
+    EXPECT_EQ(detect::EuclideanClusters(pts, 0.6, voxel).size(), 6u);
+    EXPECT_EQ(detect::EuclideanClusters(pts, 0.6, voxel, {Vec3(30, 0, 0), 0.02}).size(), 6u);
+  }
+  // 1.5 m apart at 80 m (a tolerance of 1.6 m, more than two cells of 0.6 m away): joined.
+  const auto far = detect::EuclideanClusters({Vec3(80.05, 0.05, 0.05), Vec3(81.55, 0.05, 0.05)}, 0.6, 0.0, {Vec3::Zero(), 0.02});
+  EXPECT_EQ(far.size(), 1u);
+}
+
 TEST(Terrain, ScenarioGroundIsCheckedAndWrittenBack) {
   const std::string base = "name: g\nseed: 1\nduration_s: 1\nlidar: {model: livox_horizon}\nego: {speed_mps: 1}\n";
   try {

@@ -188,6 +188,22 @@ TEST(Estimators, RefuseTooFewPointsOrTooShortASpan) {
   EXPECT_FALSE(r.reason.empty());
 }
 
+TEST(PlanarEstimator, ASolutionFasterThanAnyRoadUserIsNoMeasurement) {
+  // The same rigid object at 40 m/s: within the noise under the default 70 m/s bound, refused
+  // (with its reason) under a 30 m/s one.
+  const Vec3 v_true(40, 3, 0);
+  const auto obj = sim::MakeSyntheticObject(600, v_true, 3);
+  LidarVelocityOptions o;
+  const LidarVelocity r = EstimateLidarVelocity(obj.points, obj.dt, o, v_true + Vec3(1, -1, 0));
+  ASSERT_TRUE(r.valid) << r.reason;
+  EXPECT_LT((r.v - v_true).head<2>().norm(), 0.3);   // ~4σ of the ~0.05 m/s per axis above
+  o.max_speed_mps = 30;
+  const LidarVelocity refused = EstimateLidarVelocity(obj.points, obj.dt, o, v_true + Vec3(1, -1, 0));
+  EXPECT_FALSE(refused.valid);
+  EXPECT_FALSE(refused.joint.valid);
+  EXPECT_NE(refused.reason.find("faster than any road user"), std::string::npos);
+}
+
 TEST(PlanarEstimator, APatchCrossedByTwoScanPassesCarriesNoVelocity) {
   // A face at x = 30 moving +4 m/s, crossed by two slanted scan lines at different heights and
   // times: z = 0.5 + 0.15 y at t = 20 ms and z = 0.8 − 0.15 y at t = 70 ms, the second 3 cm

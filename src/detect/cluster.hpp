@@ -19,6 +19,7 @@ struct ClusterOptions {
   double ground_threshold_m = 0.25;  // points this close above the ground plane are ground
   double max_height_m = 4.0;         // above the ground: drop (trees, signs, building tops)
   double cluster_tolerance_m = 0.6;  // Euclidean clustering neighbour distance ...
+  double cluster_tolerance_per_m = 0.02;   // ... at least this × the range (0: fixed)
   double voxel_m = 0.1;              // ... between the means of the returns in voxels this size (0: the returns themselves)
   int min_points = 15;
   int max_points = 30000;
@@ -75,7 +76,16 @@ std::vector<Vec3> DeskewedCluster(const PointCloud& cloud, const std::vector<siz
 // Euclidean clusters of `points` (indices, each cluster ascending; largest first): chains of
 // voxel means (voxel_m ≤ 0: of the points) no farther apart than tolerance_m. A dense car holds
 // a thousand returns within the tolerance of each other; its voxels a few hundred.
-std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& points, double tolerance_m, double voxel_m);
+// With range.per_m > 0 a mean's tolerance is the larger of tolerance_m and range.per_m × its
+// distance from range.sensor (the returns thin out with range, and on a surface seen at a grazing
+// angle, as a truck's side from behind, they are far apart); two means are joined within the
+// smaller of their tolerances.
+struct RangeTolerance {
+  Vec3 sensor = Vec3::Zero();
+  double per_m = 0;
+};
+std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& points, double tolerance_m, double voxel_m,
+                                                   const RangeTolerance& range = {});
 
 // Merges, nearest first, the clusters (points, world frame) that are parts of one object seen
 // along the sensor's rays (see ClusterOptions::merge_gap_m).

@@ -58,7 +58,8 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
   std::vector<Detection> out;
   if (obj.size() < static_cast<size_t>(options_.min_points)) return out;
   std::vector<std::vector<Vec3>> parts;
-  for (std::vector<size_t>& idx : EuclideanClusters(obj, options_.cluster_tolerance_m, options_.voxel_m)) {
+  const RangeTolerance by_range{s, options_.cluster_tolerance_per_m};
+  for (std::vector<size_t>& idx : EuclideanClusters(obj, options_.cluster_tolerance_m, options_.voxel_m, by_range)) {
     if (idx.size() < static_cast<size_t>(options_.min_points) || idx.size() > static_cast<size_t>(options_.max_points)) continue;
     for (size_t& i : idx) i = back[i];
     if (options_.deskew_with_tracks) {

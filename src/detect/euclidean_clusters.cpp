@@ -22,7 +22,8 @@ size_t Find(std::vector<size_t>& parent, size_t i) {
 
 }  // namespace
 
-std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts, double tolerance_m, double voxel_m) {
+std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts, double tolerance_m, double voxel_m,
+                                                   const RangeTolerance& range) {
   // The voxels' means, each voxel's members in input order (voxel_m ≤ 0: one point a voxel).
   std::vector<size_t> order(pts.size());
   std::iota(order.begin(), order.end(), size_t{0});
@@ -40,24 +41,31 @@ std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts,
     first.push_back(k + 1);
   }
   // The means in cells of the tolerance's size: two means within the tolerance lie in the same or
-  // neighbouring cells.
+  // neighbouring cells. A mean whose range stretches its tolerance looks as many cells further as
+  // it needs; two means are joined within the smaller of their tolerances (a far return does not
+  // reach into a near object further than the near one's tolerance).
   const auto cell = [&](const Eigen::Vector3f& p, int k) { return static_cast<int64_t>(std::floor(p[k] / tolerance_m)); };
   std::unordered_map<uint64_t, std::vector<size_t>> cells;
   for (size_t v = 0; v < reps.size(); ++v) cells[VoxelKey(cell(reps[v], 0), cell(reps[v], 1), cell(reps[v], 2))].push_back(v);
   std::vector<size_t> parent(reps.size());
   std::iota(parent.begin(), parent.end(), size_t{0});
-  const float tol2 = static_cast<float>(tolerance_m * tolerance_m);
+  std::vector<float> tol(reps.size(), static_cast<float>(tolerance_m));
+  if (range.per_m > 0)
+    for (size_t v = 0; v < reps.size(); ++v)
+      tol[v] = static_cast<float>(std::max(tolerance_m, range.per_m * (reps[v].cast<double>() - range.sensor).norm()));
   for (size_t v = 0; v < reps.size(); ++v) {
+    const auto reach = static_cast<int64_t>(std::ceil(tol[v] / tolerance_m - 1e-6));
     const int64_t cx = cell(reps[v], 0), cy = cell(reps[v], 1), cz = cell(reps[v], 2);
-    for (int64_t dx = -1; dx <= 1; ++dx)
-      for (int64_t dy = -1; dy <= 1; ++dy)
-        for (int64_t dz = -1; dz <= 1; ++dz) {
+    for (int64_t dx = -reach; dx <= reach; ++dx)
+      for (int64_t dy = -reach; dy <= reach; ++dy)
+        for (int64_t dz = -reach; dz <= reach; ++dz) {
           const auto it = cells.find(VoxelKey(cx + dx, cy + dy, cz + dz));
           if (it == cells.end()) continue;
           for (size_t u : it->second) {
             if (u <= v) continue;
+            const float t = std::min(tol[u], tol[v]);
             const size_t a = Find(parent, v), b = Find(parent, u);
-            if (a != b && (reps[u] - reps[v]).squaredNorm() <= tol2) parent[std::max(a, b)] = std::min(a, b);
+            if (a != b && (reps[u] - reps[v]).squaredNorm() <= t * t) parent[std::max(a, b)] = std::min(a, b);
           }
         }
   }

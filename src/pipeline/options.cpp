@@ -173,6 +173,7 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.ground_threshold_m", o.cluster.ground_threshold_m, In(0, 5));
   d.Num("cluster.max_height_m", o.cluster.max_height_m, Positive(100));
   d.Num("cluster.cluster_tolerance_m", o.cluster.cluster_tolerance_m, Positive(10));
+  d.Num("cluster.cluster_tolerance_per_m", o.cluster.cluster_tolerance_per_m, In(0, 1));
   d.Num("cluster.voxel_m", o.cluster.voxel_m, In(0, 1));
   d.Int("cluster.min_points", o.cluster.min_points, In(1, 1e6));
   d.Num("cluster.center_sigma_m", o.cluster.center_sigma_m, Positive(10));
@@ -284,6 +285,7 @@ void DeclareLidar(PipelineOptions& o, Declare d) {
   d.Num("lidar.normal_sigma_rad", l.normal_sigma_rad, In(0, 1.5));
   d.Num("lidar.covariance_speed_fraction", l.covariance_speed_fraction, In(0, 10));
   d.Num("lidar.search_max_speed_mps", l.search_max_speed_mps, Positive(100));
+  d.Num("lidar.max_speed_mps", l.max_speed_mps, In(0, 1000));
   d.Num("lidar.search_voxel_m", l.search_voxel_m, In(0.01, 10));
   d.Flag("lidar.yaw_rate", l.yaw_rate);
   d.Num("lidar.yaw_rate_prior_sigma_radps", l.yaw_rate_prior_sigma_radps, Positive(100));

@@ -77,6 +77,11 @@ struct LidarVelocityOptions {
   // velocities for the one that leaves the fewest occupied small voxels (the crispest cloud).
   double search_max_speed_mps = 30.0;
   double search_voxel_m = 0.15;
+  // A solution faster than this (horizontally) is no measurement: a few patches that leave a
+  // direction unconstrained can throw the solve far from its prior (a head-on car's front and
+  // bonnet at 45 m gave 91 m/s sideways, and its along-the-road part with a σ of 0.5 m/s, 5 m/s
+  // off). 70 m/s is 250 km/h, beyond any road user. 0: no bound.
+  double max_speed_mps = 70.0;
   // Beyond the paper: the object's yaw rate ω about the vertical through its centre (the box
   // centre at t0), estimated with v by the planar cost. A patch S moves along its normal at
   // n·v + ω ℓ_S, ℓ_S = ẑ·((x̄_S − c) × n) its lever arm about the centre, and the corrected points
