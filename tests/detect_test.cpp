@@ -351,3 +351,98 @@ TEST(BestView, TheSizeIsTheSecondLargestOfTheLastViews) {
   EXPECT_DOUBLE_EQ(v.Length(), 4.5);
   EXPECT_EQ(v.length.size(), 3u);
 }
+
+namespace {
+
+// A return at `range` m, bearing and elevation in degrees, from a sensor at the origin.
+Vec3 Return(double range, double bearing_deg, double elevation_deg) {
+  const double b = bearing_deg * kDegToRad, e = elevation_deg * kDegToRad;
+  return range * Vec3(std::cos(e) * std::cos(b), std::cos(e) * std::sin(b), std::sin(e));
+}
+
+}  // namespace
+
+// 0.4° cells from bearing −180° and elevation −90° on: the returns sit at cell centres (x.2°).
+TEST(Occlusion, TheShareOfAClustersCellsBesideSomethingNearer) {
+  std::vector<Vec3> pts;
+  std::vector<int> label;
+  auto add = [&](int l, double range, double b0, double b1, double e) {
+    for (double b = b0; b < b1 + 1e-9; b += 0.4) pts.push_back(Return(range, b, e)), label.push_back(l);
+  };
+  // Cluster 0, a car at 10 m spanning bearings −1.8° … 1.8° (cells −5 … 4).
+  add(0, 10, -1.8, 1.8, 0.2);
+  // Cluster 1 at 20 m, from 2.2° to 5.8°: ten cells, the first beside cluster 0's last.
+  add(1, 20, 2.2, 5.8, 0.2);
+  // Cluster 2 at 10.5 m beside cluster 0's other end: within the range gap, not hidden.
+  add(2, 10.5, -3.8, -2.2, 0.2);
+  // Cluster 3 at 30 m over the roof of cluster 0 (elevation rows 0.6° and 1.0° above 0.2°):
+  // its lower row (10 cells, −1.8° … 1.8°) is beside cluster 0, its upper row is not, and its
+  // lower row's end cells have clusters 2 and 1 below them, both nearer.
+  add(3, 30, -1.8, 1.8, 0.6);
+  add(3, 30, -1.8, 1.8, 1.0);
+  // A return in no cluster (a pole's, too few to box) at 5 m in front of cluster 1's last cell.
+  pts.push_back(Return(5, 5.8, 0.2)), label.push_back(-1);
+  detect::OcclusionOptions o;   // 0.4° cells
+  o.range_gap_m = 1.0;
+  const std::vector<double> f = detect::OccludedClusters(pts, label, 4, Vec3::Zero(), o);
+  ASSERT_EQ(f.size(), 4u);
+  EXPECT_DOUBLE_EQ(f[0], 0.0);          // nothing nearer beside it
+  // Its first cell (beside cluster 0's last), its last (the pole's own) and the one before (beside it).
+  EXPECT_DOUBLE_EQ(f[1], 3.0 / 10.0);
+  EXPECT_DOUBLE_EQ(f[2], 0.0);          // 0.5 m behind cluster 0: inside the range gap
+  EXPECT_DOUBLE_EQ(f[3], 10.0 / 20.0);  // its lower row
+  detect::OcclusionOptions wide = o;
+  wide.range_gap_m = 0.4;
+  EXPECT_DOUBLE_EQ(detect::OccludedClusters(pts, label, 4, Vec3::Zero(), wide)[2], 1.0 / 5.0);
+}
+
+TEST(Occlusion, BearingCellsWrapAroundBehindTheSensor) {
+  // A spinning lidar's frame has no edge: 179.8° and −179.8° are neighbouring cells.
+  const std::vector<Vec3> pts = {Return(8, 179.8, 0.2), Return(25, -179.8, 0.2), Return(25, -179.4, 0.2)};
+  const std::vector<int> label = {0, 1, 1};
+  detect::OcclusionOptions o;
+  o.range_gap_m = 1.0;
+  const std::vector<double> f = detect::OccludedClusters(pts, label, 2, Vec3::Zero(), o);
+  EXPECT_DOUBLE_EQ(f[0], 0.0);
+  EXPECT_DOUBLE_EQ(f[1], 0.5);
+  // No cluster: nothing to say.
+  EXPECT_TRUE(detect::OccludedClusters(pts, label, 0, Vec3::Zero(), o).empty());
+}
+
+TEST(Occlusion, TheClusterDetectorWidensAHiddenBoxsCentre) {
+  // From a sensor 1.8 m up: a face at 10 m (y ±1, z 0.3 … 1.2) and, behind it at 20 m, the top of
+  // a face (z 0.6 … 0.9) over the first one's shadow. Returns every 5 cm. The far cluster's lowest
+  // cells lie beside the near face: with the occlusion test on its centre is as uncertain across
+  // as along (1.5 m), the near one's stays 0.3 m across; off (the default), both are 0.3 m. The
+  // road every 0.5 m under both.
+  PointCloud cloud;
+  auto face = [&](double x, double z0, double z1) {
+    for (double y = -1; y <= 1 + 1e-9; y += 0.05)
+      for (double z = z0; z <= z1 + 1e-9; z += 0.05) cloud.xyz.emplace_back(x, y, z), cloud.t.push_back(0.05);
+  };
+  face(10, 0.3, 1.2);
+  face(20, 0.6, 0.9);
+  for (double x = 4; x <= 26 + 1e-9; x += 0.5)   // the road
+    for (double y = -3; y <= 3 + 1e-9; y += 0.5) cloud.xyz.emplace_back(x, y, 0.0), cloud.t.push_back(0.05);
+  detect::FrameContext f;
+  f.t1 = 0.1;
+  f.points_world = &cloud;
+  f.sensor_world = Vec3(0, 0, 1.8);
+  auto detect_with = [&](double gap) {
+    detect::ClusterOptions o;
+    o.occlusion.range_gap_m = gap;
+    auto dets = detect::ClusterDetector(o).Detect(f);
+    std::sort(dets.begin(), dets.end(), [](const auto& a, const auto& b) { return a.box.center().x() < b.box.center().x(); });
+    return dets;
+  };
+  const auto on = detect_with(1.0);
+  ASSERT_EQ(on.size(), 2u);
+  EXPECT_FALSE(on[0].occluded);
+  EXPECT_DOUBLE_EQ(on[0].center_sigma_m, 0.3);
+  EXPECT_TRUE(on[1].occluded);
+  EXPECT_DOUBLE_EQ(on[1].center_sigma_m, 1.5);
+  const auto off = detect_with(0.0);
+  ASSERT_EQ(off.size(), 2u);
+  EXPECT_FALSE(off[1].occluded);
+  EXPECT_DOUBLE_EQ(off[1].center_sigma_m, 0.3);
+}

@@ -7,6 +7,7 @@
 
 #include "detect/detector.hpp"
 #include "detect/ground.hpp"
+#include "detect/occlusion.hpp"
 
 namespace lidvel::detect {
 
@@ -50,6 +51,12 @@ struct ClusterOptions {
   double motion_heading_max_length_m = 2.6;
   double motion_heading_max_width_m = 1.4;
   double motion_heading_min_speed_mps = 1.0;
+  // With occlusion.range_gap_m > 0 (1 m, say), a cluster partly hidden by something nearer
+  // (detect/occlusion.hpp: at least occlusion.min_fraction of its cells beside an occluder) is
+  // boxed with its centre as uncertain across as along (center_sigma_along_m both ways), placed by
+  // its faces or not: its outline is partly a shadow's. Off by default: it helped an established
+  // track behind another car but slowed young tracks' convergence (docs/experiments.md).
+  OcclusionOptions occlusion;
 };
 
 // The ground plane n·p + d = 0 (n up, unit) of a frame: RANSAC on the returns below the sensor,
@@ -88,8 +95,10 @@ std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& poin
                                                    const RangeTolerance& range = {});
 
 // Merges, nearest first, the clusters (points, world frame) that are parts of one object seen
-// along the sensor's rays (see ClusterOptions::merge_gap_m).
-void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor_world, const ClusterOptions& options);
+// along the sensor's rays (see ClusterOptions::merge_gap_m); `members`, when given, holds each
+// cluster's point indices and is merged alike.
+void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor_world, const ClusterOptions& options,
+                    std::vector<std::vector<size_t>>* members = nullptr);
 
 class ClusterDetector final : public Detector {
  public:

@@ -49,7 +49,8 @@ std::vector<Vec3> DeskewedCluster(const PointCloud& cloud, const std::vector<siz
   return pts;
 }
 
-void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor, const ClusterOptions& o) {
+void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor, const ClusterOptions& o,
+                    std::vector<std::vector<size_t>>* members) {
   if (o.merge_gap_m <= 0) return;
   // Greedy, nearest pairs first, until no pair qualifies: a union the size gates refuse is not made.
   for (bool merged = true; merged;) {
@@ -81,6 +82,11 @@ void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor
     if (best < 1e18) {
       clusters[bi].insert(clusters[bi].end(), clusters[bj].begin(), clusters[bj].end());
       clusters.erase(clusters.begin() + static_cast<long>(bj));
+      if (members) {
+        auto& m = *members;
+        m[bi].insert(m[bi].end(), m[bj].begin(), m[bj].end());
+        m.erase(m.begin() + static_cast<long>(bj));
+      }
       merged = true;
     }
   }

@@ -58,9 +58,11 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
   std::vector<Detection> out;
   if (obj.size() < static_cast<size_t>(options_.min_points)) return out;
   std::vector<std::vector<Vec3>> parts;
+  std::vector<std::vector<size_t>> members;   // each part's indices into obj
   const RangeTolerance by_range{s, options_.cluster_tolerance_per_m};
   for (std::vector<size_t>& idx : EuclideanClusters(obj, options_.cluster_tolerance_m, options_.voxel_m, by_range)) {
     if (idx.size() < static_cast<size_t>(options_.min_points) || idx.size() > static_cast<size_t>(options_.max_points)) continue;
+    members.push_back(idx);
     for (size_t& i : idx) i = back[i];
     if (options_.deskew_with_tracks) {
       parts.push_back(DeskewedCluster(in, idx, 0.5 * (f.t1 - f.t0), f));
@@ -69,12 +71,26 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
     parts.emplace_back();
     for (size_t i : idx) parts.back().push_back(in.xyz[i]);
   }
-  MergeAlongRays(parts, s, options_);
-  for (const auto& pts : parts) {
+  MergeAlongRays(parts, s, options_, &members);
+  std::vector<double> hidden(parts.size(), 0.0);
+  if (options_.occlusion.range_gap_m > 0) {
+    std::vector<int> label(obj.size(), -1);
+    for (size_t c = 0; c < members.size(); ++c)
+      for (size_t i : members[c]) label[i] = static_cast<int>(c);
+    hidden = OccludedClusters(obj, label, static_cast<int>(parts.size()), s, options_.occlusion);
+  }
+  for (size_t c = 0; c < parts.size(); ++c) {
+    const std::vector<Vec3>& pts = parts[c];
     Vec3 centroid = Vec3::Zero();
     for (const Vec3& p : pts) centroid += p;
     centroid /= static_cast<double>(std::max<size_t>(1, pts.size()));
-    if (auto d = FootprintBox(pts, ground, 0.5 * (f.t0 + f.t1), options_, PredictedVelocityAt(f, centroid))) out.push_back(*d);
+    auto d = FootprintBox(pts, ground, 0.5 * (f.t0 + f.t1), options_, PredictedVelocityAt(f, centroid));
+    if (!d) continue;
+    if (options_.occlusion.range_gap_m > 0 && hidden[c] >= options_.occlusion.min_fraction) {
+      d->occluded = true;
+      d->center_sigma_m = std::max(d->center_sigma_m, d->center_sigma_along_m);
+    }
+    out.push_back(*d);
   }
   return out;
 }

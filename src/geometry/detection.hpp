@@ -27,6 +27,7 @@ struct Detection {
   double center_sigma_m = -1;  // this box's centre noise when the detector knows it (> 0)
   double center_sigma_along_m = -1;  // ... and along its length, when larger
   bool fitted_to_points = false;     // the box is already the extent of this frame's returns (no centre refinement)
+  bool occluded = false;             // something nearer hides part of it: its outline is partly a shadow's
   std::optional<Box2D> roi;  // the object's 2D detection in this frame's image, when associated
 };
 

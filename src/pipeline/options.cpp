@@ -191,6 +191,9 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.motion_heading_max_length_m", o.cluster.motion_heading_max_length_m, In(0, 20));
   d.Num("cluster.motion_heading_max_width_m", o.cluster.motion_heading_max_width_m, In(0, 20));
   d.Num("cluster.motion_heading_min_speed_mps", o.cluster.motion_heading_min_speed_mps, In(0, 100));
+  d.Num("cluster.occlusion.cell_deg", o.cluster.occlusion.cell_deg, In(0.01, 10));
+  d.Num("cluster.occlusion.range_gap_m", o.cluster.occlusion.range_gap_m, In(0, 100));
+  d.Num("cluster.occlusion.min_fraction", o.cluster.occlusion.min_fraction, In(0, 1));
   d.Choice<detect::GroundKind>("cluster.ground.kind", o.cluster.ground.kind, {{"plane", detect::GroundKind::kPlane}, {"grid", detect::GroundKind::kGrid}});
   d.Num("cluster.ground.cell_m", o.cluster.ground.cell_m, In(0.2, 20));   // finer: the grid and its envelope grow as 1/cell²
   d.Num("cluster.ground.max_grade", o.cluster.ground.max_grade, In(0, 10));
