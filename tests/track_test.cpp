@@ -458,6 +458,14 @@ TEST(Tracker, APartAtTheEndOfAConfirmedTrackMergesWhenItsCentreIsWithinHalfTheSl
   EXPECT_NEAR(out[0].box.l, 5.3, 1e-9);
   EXPECT_NEAR(out[0].box.bottom_center.x(), 10.05, 1e-9);
   EXPECT_EQ(tr.MergeSplitDetections({Det(8.9, 0, 3.0, 1.8), Det(12.85, 0, 0.6, 1.6)}).size(), 2u);
+  // A 0.1 m part centred at 12.8, 0.55 m past the end: its union (7.4 … 12.85, 5.45 m) would fit,
+  // its centre does not.
+  EXPECT_EQ(tr.MergeSplitDetections({Det(8.9, 0, 3.0, 1.8), Det(12.8, 0, 0.1, 1.6)}).size(), 2u);
+  // Nor a cyclist just clear of its side: a box 0.6 m wide centred 1.3 m from the car's axis
+  // (0.4 m past its side, within half the slack; union 2.5 m wide ≤ 1.8 + 1) that does not
+  // overlap it. Nudged 0.15 m in, overlapping the car's side, it is taken as a part of the car.
+  EXPECT_EQ(tr.MergeSplitDetections({Det(10, 0, 4.5, 1.8), Det(10.5, 1.3, 1.8, 0.6)}).size(), 2u);
+  EXPECT_EQ(tr.MergeSplitDetections({Det(10, 0, 4.5, 1.8), Det(10.5, 1.15, 1.8, 0.6)}).size(), 1u);
   // Without the slack only centres inside the box itself merge.
   o.merge_slack_m = 0;
   EXPECT_EQ(ConfirmedTracks(o, {{10, 0}}).MergeSplitDetections({Det(8.9, 0, 3.0, 1.8), Det(12.4, 0, 0.6, 1.6)}).size(), 2u);

@@ -198,6 +198,7 @@ TEST(PlanarEstimator, ASolutionFasterThanAnyRoadUserIsNoMeasurement) {
   ASSERT_TRUE(r.valid) << r.reason;
   EXPECT_LT((r.v - v_true).head<2>().norm(), 0.3);   // ~4σ of the ~0.05 m/s per axis above
   o.max_speed_mps = 30;
+  o.yaw_rate = true;   // the joint (v, ω) solve refused with it
   const LidarVelocity refused = EstimateLidarVelocity(obj.points, obj.dt, o, v_true + Vec3(1, -1, 0));
   EXPECT_FALSE(refused.valid);
   EXPECT_FALSE(refused.joint.valid);

@@ -1,7 +1,8 @@
 // Euclidean clustering without a search tree: voxel means hashed into cells as large as the
-// tolerance, each compared with the means in its 27 neighbouring cells, joined by union-find. The
-// same components as PCL's EuclideanClusterExtraction (the distances in float, as FLANN's), a
-// fraction of its time (docs/benchmarks.md).
+// tolerance, each compared with the means in its 27 neighbouring cells (more for a mean whose
+// range stretches its tolerance), joined by union-find. At a fixed tolerance the same components
+// as PCL's EuclideanClusterExtraction (the distances in float, as FLANN's), a fraction of its
+// time (docs/benchmarks.md).
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -44,17 +45,20 @@ std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts,
   // neighbouring cells. A mean whose range stretches its tolerance looks as many cells further as
   // it needs; two means are joined within the smaller of their tolerances (a far return does not
   // reach into a near object further than the near one's tolerance).
-  const auto cell = [&](const Eigen::Vector3f& p, int k) { return static_cast<int64_t>(std::floor(p[k] / tolerance_m)); };
-  std::unordered_map<uint64_t, std::vector<size_t>> cells;
-  for (size_t v = 0; v < reps.size(); ++v) cells[VoxelKey(cell(reps[v], 0), cell(reps[v], 1), cell(reps[v], 2))].push_back(v);
-  std::vector<size_t> parent(reps.size());
-  std::iota(parent.begin(), parent.end(), size_t{0});
   std::vector<float> tol(reps.size(), static_cast<float>(tolerance_m));
   if (range.per_m > 0)
     for (size_t v = 0; v < reps.size(); ++v)
       tol[v] = static_cast<float>(std::max(tolerance_m, range.per_m * (reps[v].cast<double>() - range.sensor).norm()));
+  // Cells of the fixed tolerance, or of half the largest one: a mean searches at most two cells
+  // out (the components do not depend on the cells, only the work does).
+  const double cell_m = std::max(tolerance_m, 0.5 * static_cast<double>(tol.empty() ? 0.f : *std::max_element(tol.begin(), tol.end())));
+  const auto cell = [&](const Eigen::Vector3f& p, int k) { return static_cast<int64_t>(std::floor(p[k] / cell_m)); };
+  std::unordered_map<uint64_t, std::vector<size_t>> cells;
+  for (size_t v = 0; v < reps.size(); ++v) cells[VoxelKey(cell(reps[v], 0), cell(reps[v], 1), cell(reps[v], 2))].push_back(v);
+  std::vector<size_t> parent(reps.size());
+  std::iota(parent.begin(), parent.end(), size_t{0});
   for (size_t v = 0; v < reps.size(); ++v) {
-    const auto reach = static_cast<int64_t>(std::ceil(tol[v] / tolerance_m - 1e-6));
+    const auto reach = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(tol[v] / cell_m - 1e-6)));
     const int64_t cx = cell(reps[v], 0), cy = cell(reps[v], 1), cz = cell(reps[v], 2);
     for (int64_t dx = -reach; dx <= reach; ++dx)
       for (int64_t dy = -reach; dy <= reach; ++dy)

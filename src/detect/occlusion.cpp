@@ -78,7 +78,7 @@ std::vector<double> OccludedClusters(const std::vector<Vec3>& points, const std:
         }
       cells_hidden += hidden;
     }
-    occluded[c] = static_cast<double>(cells_hidden) / cells_own;
+    occluded[c] = cells_own > 0 ? static_cast<double>(cells_hidden) / cells_own : 0.0;
   }
   return occluded;
 }

@@ -173,7 +173,7 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.ground_threshold_m", o.cluster.ground_threshold_m, In(0, 5));
   d.Num("cluster.max_height_m", o.cluster.max_height_m, Positive(100));
   d.Num("cluster.cluster_tolerance_m", o.cluster.cluster_tolerance_m, Positive(10));
-  d.Num("cluster.cluster_tolerance_per_m", o.cluster.cluster_tolerance_per_m, In(0, 1));
+  d.Num("cluster.cluster_tolerance_per_m", o.cluster.cluster_tolerance_per_m, In(0, 0.2));
   d.Num("cluster.voxel_m", o.cluster.voxel_m, In(0, 1));
   d.Int("cluster.min_points", o.cluster.min_points, In(1, 1e6));
   d.Num("cluster.center_sigma_m", o.cluster.center_sigma_m, Positive(10));

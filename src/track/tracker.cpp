@@ -24,9 +24,11 @@ std::vector<Detection> Tracker::MergeSplitDetections(std::vector<Detection> dets
   for (const Track& tr : tracks_) {
     if (!Reportable(tr)) continue;
     const Box3 pred = tr.kf.box();
+    // A part's centre within half the slack of the predicted box, and the part overlapping it (a
+    // cyclist riding just clear of a car's side is not part of the car).
     std::vector<size_t> inside;
     for (size_t d = 0; d < dets.size(); ++d)
-      if (!used[d] && pred.Contains(dets[d].box.center(), 0.5 * o_.merge_slack_m)) inside.push_back(d);
+      if (!used[d] && pred.Contains(dets[d].box.center(), 0.5 * o_.merge_slack_m) && Iou3d(dets[d].box, pred) > 0) inside.push_back(d);
     if (inside.size() < 2) continue;
     // The union in the track's axes.
     const double c = std::cos(pred.yaw), s = std::sin(pred.yaw);

@@ -19,11 +19,12 @@ struct TrackerOptions {
   // occluded cars and started them again at rest; 4 fitted on the calibration drives (cluster:
   // v RMSE 0.864 → 0.807 m/s, recall 0.902 → 0.917; 3 as 2, 6 as 4; the oracle's unchanged).
   int max_age = 4;
-  // Detections whose centres all lie inside one confirmed track's predicted box, grown by half
-  // merge_slack_m, are parts of that object (a cluster split at a gap in its returns, or by the
-  // shadow of something in front: the far part's centre is as near the end as its own half-length,
-  // and the prediction is off by its error): merged into one box before association, when their
-  // union is no longer nor wider than the track's box plus merge_slack_m. Conversely, one
+  // Detections that overlap one confirmed track's predicted box, their centres inside it grown by
+  // half merge_slack_m, are parts of that object (a cluster split at a gap in its returns, or by
+  // the shadow of something in front: an end part's centre is as far out as its own half-length,
+  // and the prediction is off by its error, a turning car's heading too): merged into one box
+  // before association, when their union is no longer nor wider than the track's box plus
+  // merge_slack_m. Conversely, one
   // detection holding the predicted centres of two or more confirmed, non-overlapping tracks
   // (grown by half the slack) and at least 1.5× the footprint of the largest is split into their
   // predicted boxes.

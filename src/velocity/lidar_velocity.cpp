@@ -676,8 +676,8 @@ LidarVelocity EstimateLidarVelocity(const std::vector<Vec3>& P, const std::vecto
   out.v = v;
   out.valid = v.allFinite() && out.covariance.allFinite();
   if (!out.valid) out.reason = "non-finite solution";
-  if (out.valid && o.max_speed_mps > 0 && v.head<2>().norm() > o.max_speed_mps) {
-    out.valid = out.joint.valid = false;
+  if (out.valid && o.max_speed_mps > 0 && std::max(v.head<2>().norm(), out.joint.valid ? out.joint.v.head<2>().norm() : 0.0) > o.max_speed_mps) {
+    out.valid = out.joint.valid = out.yaw_rate_valid = false;
     out.reason = "faster than any road user: patches that do not constrain the velocity";
   }
   return out;
