@@ -58,11 +58,13 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
   std::vector<Detection> out;
   if (obj.size() < static_cast<size_t>(options_.min_points)) return out;
   std::vector<std::vector<Vec3>> parts;
-  std::vector<std::vector<size_t>> members;   // each part's indices into obj
+  // Each part's indices into obj, kept only for the occlusion test.
+  const bool occlusion = options_.occlusion.range_gap_m > 0;
+  std::vector<std::vector<size_t>> members;
   const RangeTolerance by_range{s, options_.cluster_tolerance_per_m};
   for (std::vector<size_t>& idx : EuclideanClusters(obj, options_.cluster_tolerance_m, options_.voxel_m, by_range)) {
     if (idx.size() < static_cast<size_t>(options_.min_points) || idx.size() > static_cast<size_t>(options_.max_points)) continue;
-    members.push_back(idx);
+    if (occlusion) members.push_back(idx);
     for (size_t& i : idx) i = back[i];
     if (options_.deskew_with_tracks) {
       parts.push_back(DeskewedCluster(in, idx, 0.5 * (f.t1 - f.t0), f));
@@ -71,9 +73,9 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
     parts.emplace_back();
     for (size_t i : idx) parts.back().push_back(in.xyz[i]);
   }
-  MergeAlongRays(parts, s, options_, &members);
+  MergeAlongRays(parts, s, options_, occlusion ? &members : nullptr);
   std::vector<double> hidden(parts.size(), 0.0);
-  if (options_.occlusion.range_gap_m > 0) {
+  if (occlusion) {
     std::vector<int> label(obj.size(), -1);
     for (size_t c = 0; c < members.size(); ++c)
       for (size_t i : members[c]) label[i] = static_cast<int>(c);
@@ -86,7 +88,7 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
     centroid /= static_cast<double>(std::max<size_t>(1, pts.size()));
     auto d = FootprintBox(pts, ground, 0.5 * (f.t0 + f.t1), options_, PredictedVelocityAt(f, centroid));
     if (!d) continue;
-    if (options_.occlusion.range_gap_m > 0 && hidden[c] >= options_.occlusion.min_fraction) {
+    if (occlusion && hidden[c] >= options_.occlusion.min_fraction) {
       d->occluded = true;
       d->center_sigma_m = std::max(d->center_sigma_m, d->center_sigma_along_m);
     }

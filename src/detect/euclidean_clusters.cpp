@@ -1,6 +1,6 @@
 // Euclidean clustering without a search tree: voxel means hashed into cells as large as the
-// tolerance, each compared with the means in its 27 neighbouring cells (more for a mean whose
-// range stretches its tolerance), joined by union-find. At a fixed tolerance the same components
+// tolerance (or half the largest range-stretched one), each compared with the means in its 27
+// neighbouring cells (125 for a mean whose tolerance exceeds a cell), joined by union-find. At a fixed tolerance the same components
 // as PCL's EuclideanClusterExtraction (the distances in float, as FLANN's), a fraction of its
 // time (docs/benchmarks.md).
 #include <algorithm>
@@ -41,10 +41,9 @@ std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& pts,
     reps.push_back(m.cast<float>());
     first.push_back(k + 1);
   }
-  // The means in cells of the tolerance's size: two means within the tolerance lie in the same or
-  // neighbouring cells. A mean whose range stretches its tolerance looks as many cells further as
-  // it needs; two means are joined within the smaller of their tolerances (a far return does not
-  // reach into a near object further than the near one's tolerance).
+  // Two means are joined within the smaller of their tolerances (a far return does not reach into
+  // a near object further than the near one's tolerance); a mean looks as many cells out as its
+  // own tolerance needs.
   std::vector<float> tol(reps.size(), static_cast<float>(tolerance_m));
   if (range.per_m > 0)
     for (size_t v = 0; v < reps.size(); ++v)
