@@ -277,7 +277,7 @@ TEST(BestView, APartialViewIsPlacedByTheFaceTheSensorSees) {
   EXPECT_NEAR(aligned.yaw, 0.02, 1e-12);   // turned by −90°: length and width swapped
   EXPECT_DOUBLE_EQ(aligned.l, 0.3);
   EXPECT_DOUBLE_EQ(aligned.w, 1.8);
-  const Box3 placed = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(0, 0, 1.8));
+  const Box3 placed = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(0, 0, 1.8)).box;
   EXPECT_DOUBLE_EQ(placed.l, 4.5);
   EXPECT_DOUBLE_EQ(placed.w, 1.8);
   // The rear face stays at 17.9 − 0.15 along the heading; the centre moves 2.1 m away from the sensor.
@@ -285,10 +285,47 @@ TEST(BestView, APartialViewIsPlacedByTheFaceTheSensorSees) {
   EXPECT_NEAR((placed.bottom_center - rear.bottom_center).dot(axis), 2.1, 1e-12);
   EXPECT_NEAR((placed.bottom_center - rear.bottom_center).norm(), 2.1, 1e-12);
   // Seen from ahead (the sensor beyond the car) the same box grows the other way.
-  const Box3 from_ahead = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(40, 0, 1.8));
+  const Box3 from_ahead = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(40, 0, 1.8)).box;
   EXPECT_NEAR((from_ahead.bottom_center - rear.bottom_center).dot(axis), -2.1, 1e-12);
   // A box already the size is not moved.
-  EXPECT_EQ(detect::PlaceByVisibleFaces(placed, 4.5, 1.8, Vec3::Zero()).bottom_center, placed.bottom_center);
+  EXPECT_EQ(detect::PlaceByVisibleFaces(placed, 4.5, 1.8, Vec3::Zero()).box.bottom_center, placed.bottom_center);
+}
+
+// A car met head-on at x = 40 seen over the roof of a nearer car: the near end of its returns is
+// that car's shadow, the far end (its rear, at 40 + 1.2) is its own. Grown to 4.5 m, the far face
+// stays; with both ends hidden the centre is the view's, not anchored.
+TEST(BestView, AHiddenNearFaceLeavesThePlacementToTheFarOne) {
+  Box3 roof;
+  roof.bottom_center = Vec3(40, 0, 0);
+  roof.yaw = M_PI;   // aligned with the motion, towards the sensor at the origin
+  roof.l = 2.4, roof.w = 1.8, roof.h = 1.5;
+  const Vec3 sensor(0, 0, 1.8);
+  // Faces at yaw + k × 90°: k = 0 points at the sensor (−x), k = 2 away from it.
+  const HiddenFaces near_hidden{M_PI, 1u << 0}, both{M_PI, (1u << 0) | (1u << 2)};
+  EXPECT_TRUE(near_hidden.Hidden(M_PI + 0.3));
+  EXPECT_FALSE(near_hidden.Hidden(0.2));
+  EXPECT_TRUE(near_hidden.Hidden(-M_PI));   // the same bearing, wrapped
+  const detect::Placement open = detect::PlaceByVisibleFaces(roof, 4.5, 1.8, sensor);
+  EXPECT_NEAR(open.box.bottom_center.x(), 40 + 1.05, 1e-12);   // near face kept: grown away
+  EXPECT_TRUE(open.anchored);
+  const detect::Placement shadow = detect::PlaceByVisibleFaces(roof, 4.5, 1.8, sensor, near_hidden);
+  EXPECT_NEAR(shadow.box.bottom_center.x(), 40 - 1.05, 1e-12);   // far face (41.2) kept: grown towards the sensor
+  EXPECT_NEAR(shadow.box.bottom_center.x() + 0.5 * shadow.box.l, 41.2, 1e-12);
+  EXPECT_TRUE(shadow.anchored);
+  const detect::Placement neither = detect::PlaceByVisibleFaces(roof, 4.5, 1.8, sensor, both);
+  EXPECT_NEAR(neither.box.bottom_center.x(), 40 + 1.05, 1e-12);
+  EXPECT_FALSE(neither.anchored);
+  // Not anchored: the detection keeps its centre's uncertainty along.
+  Detection d;
+  d.box = roof;
+  d.center_sigma_m = 0.3, d.center_sigma_along_m = 1.5;
+  d.hidden_faces = both;
+  detect::PlaceDetection(d, {4.5, 1.8}, sensor, detect::BestViewOptions{});
+  EXPECT_DOUBLE_EQ(d.center_sigma_along_m, 1.5);
+  d.hidden_faces = near_hidden;
+  d.box = roof;
+  detect::PlaceDetection(d, {4.5, 1.8}, sensor, detect::BestViewOptions{});
+  EXPECT_DOUBLE_EQ(d.center_sigma_along_m, -1);
 }
 
 TEST(BestView, AViewAsWideAndTallAsAVehicleIsGivenAVehiclesLength) {
@@ -396,6 +433,41 @@ TEST(Occlusion, TheShareOfAClustersCellsBesideSomethingNearer) {
   EXPECT_DOUBLE_EQ(detect::OccludedClusters(pts, label, 4, Vec3::Zero(), wide)[2], 1.0 / 5.0);
 }
 
+// A car's flank facing the sensor (y = 5, x 20 … 24, z 0.5 … 1.5, every 0.1 m) behind a post at 10 m
+// whose bearings (13.0° … 14.2°) cover the flank's −x end (bearing 14.0°) but not its +x end
+// (11.8°, three 0.4° cells away). The −x face is hidden, the +x face is not (the flank's own
+// faces, whose bands are the whole flank, are: most of its cells are beside the post). The post
+// behind the flank (40 m) hides nothing; nearer than the −x end by less than the range gap, it
+// does not hide that end.
+TEST(Occlusion, AFaceBesideANearerReturnIsHidden) {
+  Box3 box;
+  box.bottom_center = Vec3(22, 5, 0);
+  box.yaw = 0;
+  box.l = 4, box.w = 0.3, box.h = 1.5;
+  auto faces_with_post_at = [&](double post_range) {
+    std::vector<Vec3> pts;
+    std::vector<int> label;
+    std::vector<size_t> idx;
+    for (double x = 20; x <= 24 + 1e-9; x += 0.1)
+      for (double z = 0.5; z <= 1.5 + 1e-9; z += 0.1) idx.push_back(pts.size()), pts.emplace_back(x, 5, z), label.push_back(1);
+    const std::vector<Vec3> flank(pts.begin(), pts.end());
+    for (double b = 13.0; b <= 14.2 + 1e-9; b += 0.2)
+      for (double e = 1.0; e <= 4.6 + 1e-9; e += 0.2) pts.push_back(Return(post_range, b, e)), label.push_back(0);
+    detect::OcclusionOptions o;   // 0.4° cells, 0.5 m range gap, 0.3 of a face's cells, 0.3 m bands
+    const detect::OcclusionGrid grid(pts, label, Vec3::Zero(), o);
+    return detect::TestFaces(grid, box, flank, idx, 1, o);
+  };
+  const HiddenFaces near = faces_with_post_at(10);
+  EXPECT_DOUBLE_EQ(near.yaw, 0.0);
+  EXPECT_TRUE(near.Hidden(M_PI));    // the −x end
+  EXPECT_FALSE(near.Hidden(0.0));    // the +x end
+  EXPECT_EQ(faces_with_post_at(40).mask, 0u);
+  EXPECT_TRUE(near.Hidden(0.5 * M_PI) && near.Hidden(-0.5 * M_PI));
+  const HiddenFaces close = faces_with_post_at(20.3);   // the −x end's returns are 20.6 … 20.9 m away
+  EXPECT_FALSE(close.Hidden(M_PI));
+  EXPECT_FALSE(close.Hidden(0.0));
+}
+
 TEST(Occlusion, BearingCellsWrapAroundBehindTheSensor) {
   // A spinning lidar's frame has no edge: 179.8° and −179.8° are neighbouring cells.
   const std::vector<Vec3> pts = {Return(8, 179.8, 0.2), Return(25, -179.8, 0.2), Return(25, -179.4, 0.2)};
@@ -428,20 +500,21 @@ TEST(Occlusion, TheClusterDetectorWidensAHiddenBoxsCentre) {
   f.t1 = 0.1;
   f.points_world = &cloud;
   f.sensor_world = Vec3(0, 0, 1.8);
-  auto detect_with = [&](double gap) {
+  auto detect_with = [&](bool widen) {
     detect::ClusterOptions o;
-    o.occlusion.range_gap_m = gap;
+    o.occlusion.range_gap_m = 1.0;
+    o.occlusion.widen_hidden = widen;
     auto dets = detect::ClusterDetector(o).Detect(f);
     std::sort(dets.begin(), dets.end(), [](const auto& a, const auto& b) { return a.box.center().x() < b.box.center().x(); });
     return dets;
   };
-  const auto on = detect_with(1.0);
+  const auto on = detect_with(true);
   ASSERT_EQ(on.size(), 2u);
   EXPECT_FALSE(on[0].occluded);
   EXPECT_DOUBLE_EQ(on[0].center_sigma_m, 0.3);
   EXPECT_TRUE(on[1].occluded);
   EXPECT_DOUBLE_EQ(on[1].center_sigma_m, 1.5);
-  const auto off = detect_with(0.0);
+  const auto off = detect_with(false);
   ASSERT_EQ(off.size(), 2u);
   EXPECT_FALSE(off[1].occluded);
   EXPECT_DOUBLE_EQ(off[1].center_sigma_m, 0.3);

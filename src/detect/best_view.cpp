@@ -53,23 +53,29 @@ Box3 AlignedToHeading(const Box3& box, double track_yaw) {
   return best;
 }
 
-Box3 PlaceByVisibleFaces(const Box3& box, double length, double width, const Vec3& sensor) {
-  Box3 out = box;
+Placement PlaceByVisibleFaces(const Box3& box, double length, double width, const Vec3& sensor,
+                              const HiddenFaces& hidden) {
+  Placement out{box, true};
   const Vec3 to_sensor = sensor - box.bottom_center;
   auto grow = [&](const Vec3& axis, double have, double want, double& extent) {
     if (want <= have) return;
-    const double side = axis.dot(to_sensor) >= 0 ? 1.0 : -1.0;   // the face towards the sensor
-    out.bottom_center -= side * 0.5 * (want - have) * axis;
+    double side = axis.dot(to_sensor) >= 0 ? 1.0 : -1.0;   // the face towards the sensor
+    const bool near_hidden = hidden.Hidden(std::atan2(side * axis.y(), side * axis.x()));
+    const bool far_hidden = hidden.Hidden(std::atan2(-side * axis.y(), -side * axis.x()));
+    if (near_hidden && !far_hidden) side = -side;
+    out.anchored = out.anchored && !(near_hidden && far_hidden);
+    out.box.bottom_center -= side * 0.5 * (want - have) * axis;
     extent = want;
   };
-  grow(box.LengthAxis(), box.l, length, out.l);
-  grow(box.WidthAxis(), box.w, width, out.w);
+  grow(box.LengthAxis(), box.l, length, out.box.l);
+  grow(box.WidthAxis(), box.w, width, out.box.w);
   return out;
 }
 
 void PlaceDetection(Detection& d, const Extents& e, const Vec3& sensor, const BestViewOptions& o) {
-  d.box = PlaceByVisibleFaces(d.box, e.length, e.width, sensor);
-  if (o.trust_placed_centre) d.center_sigma_along_m = -1;
+  const Placement p = PlaceByVisibleFaces(d.box, e.length, e.width, sensor, d.hidden_faces);
+  d.box = p.box;
+  if (o.trust_placed_centre && p.anchored) d.center_sigma_along_m = -1;
 }
 
 }  // namespace lidvel::detect

@@ -52,12 +52,23 @@ Extents GrownExtents(const ViewSizes& views, double height, const BestViewOption
 // nearest `track_yaw`: a footprint rectangle's heading is ambiguous, the track's is not.
 Box3 AlignedToHeading(const Box3& box, double track_yaw);
 
-// `box` (aligned) grown to `length` × `width` where it is smaller: along each axis the face
-// towards `sensor` stays, the centre moves away from the sensor by half the growth.
-Box3 PlaceByVisibleFaces(const Box3& box, double length, double width, const Vec3& sensor);
+// `box` (aligned) grown to `length` × `width` where it is smaller. Along each axis the face
+// towards `sensor` stays and the centre moves away from the sensor by half the growth — unless
+// `hidden` says that face is an occluder's shadow and the far one is not: then the far face stays.
+// `anchored` is false when an axis grew and both its faces are hidden: the centre along it is
+// no better than the view's.
+struct Placement {
+  Box3 box;
+  bool anchored = true;
+};
+Placement PlaceByVisibleFaces(const Box3& box, double length, double width, const Vec3& sensor,
+                              const HiddenFaces& hidden = {});
 
-// A detection's (aligned) box placed by its visible faces at the extents `e`; with
-// options.trust_placed_centre its centre is then as certain along its length as across it.
+// A detection's (aligned) box placed by its visible faces (its hidden_faces) at the extents `e`;
+// with options.trust_placed_centre and an anchored placement its centre is then as certain along
+// its length as across it; not anchored (both faces along an axis it grew on hidden: a car seen
+// over the roof of the car in front, between its shadow line and its cabin's end), it keeps the
+// detector's uncertainty along (measured: widening it further did not help, docs/experiments.md).
 void PlaceDetection(Detection& d, const Extents& e, const Vec3& sensor, const BestViewOptions& options);
 
 }  // namespace lidvel::detect

@@ -51,11 +51,9 @@ struct ClusterOptions {
   double motion_heading_max_length_m = 2.6;
   double motion_heading_max_width_m = 1.4;
   double motion_heading_min_speed_mps = 1.0;
-  // With occlusion.range_gap_m > 0 (1 m, say), a cluster partly hidden by something nearer
-  // (detect/occlusion.hpp: at least occlusion.min_fraction of its cells beside an occluder) is
-  // boxed with its centre as uncertain across as along (center_sigma_along_m both ways), placed by
-  // its faces or not: its outline is partly a shadow's. Off by default: it helped an established
-  // track behind another car but slowed young tracks' convergence (docs/experiments.md).
+  // What something nearer hides of each cluster (detect/occlusion.hpp): which of its box's faces
+  // (placements keep the others, best_view.hpp), and with occlusion.widen_hidden, whether the
+  // cluster as a whole is hidden (its centre then as uncertain across as along).
   OcclusionOptions occlusion;
 };
 

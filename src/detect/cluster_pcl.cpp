@@ -58,8 +58,9 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
   std::vector<Detection> out;
   if (obj.size() < static_cast<size_t>(options_.min_points)) return out;
   std::vector<std::vector<Vec3>> parts;
-  // Each part's indices into obj, kept only for the occlusion test.
-  const bool occlusion = options_.occlusion.range_gap_m > 0;
+  // Each part's indices into obj, kept only for the occlusion tests.
+  const OcclusionOptions& occ = options_.occlusion;
+  const bool occlusion = occ.faces || occ.widen_hidden;
   std::vector<std::vector<size_t>> members;
   const RangeTolerance by_range{s, options_.cluster_tolerance_per_m};
   for (std::vector<size_t>& idx : EuclideanClusters(obj, options_.cluster_tolerance_m, options_.voxel_m, by_range)) {
@@ -74,12 +75,12 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
     for (size_t i : idx) parts.back().push_back(in.xyz[i]);
   }
   MergeAlongRays(parts, s, options_, occlusion ? &members : nullptr);
-  std::vector<double> hidden(parts.size(), 0.0);
+  std::optional<OcclusionGrid> grid;
   if (occlusion) {
     std::vector<int> label(obj.size(), -1);
     for (size_t c = 0; c < members.size(); ++c)
       for (size_t i : members[c]) label[i] = static_cast<int>(c);
-    hidden = OccludedClusters(obj, label, static_cast<int>(parts.size()), s, options_.occlusion);
+    grid.emplace(obj, label, s, occ);
   }
   for (size_t c = 0; c < parts.size(); ++c) {
     const std::vector<Vec3>& pts = parts[c];
@@ -88,7 +89,9 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
     centroid /= static_cast<double>(std::max<size_t>(1, pts.size()));
     auto d = FootprintBox(pts, ground, 0.5 * (f.t0 + f.t1), options_, PredictedVelocityAt(f, centroid));
     if (!d) continue;
-    if (occlusion && hidden[c] >= options_.occlusion.min_fraction) {
+    const int l = static_cast<int>(c);
+    if (occ.faces) d->hidden_faces = TestFaces(*grid, d->box, pts, members[c], l, occ);
+    if (occ.widen_hidden && grid->HiddenShare(members[c], l) >= occ.min_fraction) {
       d->occluded = true;
       d->center_sigma_m = std::max(d->center_sigma_m, d->center_sigma_along_m);
     }

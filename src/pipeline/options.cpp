@@ -194,6 +194,9 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.occlusion.cell_deg", o.cluster.occlusion.cell_deg, In(0.01, 10));
   d.Num("cluster.occlusion.range_gap_m", o.cluster.occlusion.range_gap_m, In(0, 100));
   d.Num("cluster.occlusion.min_fraction", o.cluster.occlusion.min_fraction, In(0, 1));
+  d.Flag("cluster.occlusion.faces", o.cluster.occlusion.faces);
+  d.Num("cluster.occlusion.face_band_m", o.cluster.occlusion.face_band_m, In(0.01, 5));
+  d.Flag("cluster.occlusion.widen_hidden", o.cluster.occlusion.widen_hidden);
   d.Choice<detect::GroundKind>("cluster.ground.kind", o.cluster.ground.kind, {{"plane", detect::GroundKind::kPlane}, {"grid", detect::GroundKind::kGrid}});
   d.Num("cluster.ground.cell_m", o.cluster.ground.cell_m, In(0.2, 20));   // finer: the grid and its envelope grow as 1/cell²
   d.Num("cluster.ground.max_grade", o.cluster.ground.max_grade, In(0, 10));
