@@ -211,6 +211,38 @@ TEST(ClusterMerge, AFaceAndTheCabinBehindItAtTheSameBearingsAreOneCar) {
   EXPECT_EQ(apart.size(), 2u);
 }
 
+TEST(ClusterMerge, PartsOnTwoTracksMovingApartAreTwoRoadUsers) {
+  // The face and the cabin of the test above, but each lying on a predicted track: tracks moving
+  // alike (one car tracked twice) still merge; a pedestrian's track (1.4 m/s across) beside a
+  // parked car's does not; with the test off (merge_apart_speed_mps 0) they merge as before.
+  auto grid = [](double x0, double x1, double y0, double y1) {
+    std::vector<Vec3> pts;
+    for (double x = x0; x <= x1 + 1e-9; x += 0.25)
+      for (double y = y0; y <= y1 + 1e-9; y += 0.2) pts.emplace_back(x, y, 0.8);
+    return pts;
+  };
+  auto merged_with = [&](const Vec3& v_face, const Vec3& v_cabin, double apart_speed) {
+    std::vector<std::vector<Vec3>> clusters = {grid(40, 40, -0.9, 0.9), grid(41.5, 42.5, -0.8, 0.8)};
+    detect::FrameContext f;
+    f.predicted.push_back({Vec3(40, 0, 0.8), v_face, 1.0});
+    f.predicted.push_back({Vec3(42, 0, 0.8), v_cabin, 1.0});
+    detect::ClusterOptions o;
+    o.merge_apart_speed_mps = apart_speed;
+    detect::MergeAlongRays(clusters, Vec3::Zero(), o, nullptr, &f);
+    return clusters.size() == 1;
+  };
+  EXPECT_TRUE(merged_with(Vec3(8, 0, 0), Vec3(8.5, 0, 0), 1.0));    // 0.5 m/s apart: one car
+  EXPECT_FALSE(merged_with(Vec3(0, 0, 0), Vec3(0, 1.4, 0), 1.0));   // 1.4 m/s apart: two road users
+  EXPECT_TRUE(merged_with(Vec3(0, 0, 0), Vec3(0, 1.4, 0), 0.0));    // the test off
+  // Both parts nearest the same track: one object whatever the other tracks do.
+  std::vector<std::vector<Vec3>> clusters = {grid(40, 40, -0.9, 0.9), grid(41.5, 42.5, -0.8, 0.8)};
+  detect::FrameContext f;
+  f.predicted.push_back({Vec3(41, 0, 0.8), Vec3(8, 0, 0), 3.0});
+  f.predicted.push_back({Vec3(60, 0, 0.8), Vec3(0, 0, 0), 3.0});
+  detect::MergeAlongRays(clusters, Vec3::Zero(), detect::ClusterOptions{}, nullptr, &f);
+  EXPECT_EQ(clusters.size(), 1u);
+}
+
 
 namespace {
 

@@ -36,6 +36,9 @@ struct ClusterOptions {
   double merge_gap_m = 2.0;
   double merge_bearing_overlap = 0.5;
   double merge_max_length_m = 5.5, merge_max_width_m = 2.3;
+  // ... unless they lie on two tracks moving this differently (a pedestrian passing behind a
+  // parked car's corner; 0: off).
+  double merge_apart_speed_mps = 1.0;
   // A cluster lying on a predicted track is boxed with its returns carried to mid-frame by that
   // track's velocity (each by its own time): the box of the object, not of its smear along the
   // motion (issue 18). Off: the smeared cloud's box, as before.
@@ -94,9 +97,10 @@ std::vector<std::vector<size_t>> EuclideanClusters(const std::vector<Vec3>& poin
 
 // Merges, nearest first, the clusters (points, world frame) that are parts of one object seen
 // along the sensor's rays (see ClusterOptions::merge_gap_m); `members`, when given, holds each
-// cluster's point indices and is merged alike.
+// cluster's point indices and is merged alike. With `frame`, two clusters on different predicted
+// tracks whose velocities differ by merge_apart_speed_mps are two road users, not merged.
 void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor_world, const ClusterOptions& options,
-                    std::vector<std::vector<size_t>>* members = nullptr);
+                    std::vector<std::vector<size_t>>* members = nullptr, const FrameContext* frame = nullptr);
 
 class ClusterDetector final : public Detector {
  public:

@@ -50,7 +50,7 @@ std::vector<Vec3> DeskewedCluster(const PointCloud& cloud, const std::vector<siz
 }
 
 void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor, const ClusterOptions& o,
-                    std::vector<std::vector<size_t>>* members) {
+                    std::vector<std::vector<size_t>>* members, const FrameContext* frame) {
   if (o.merge_gap_m <= 0) return;
   // Greedy, nearest pairs first, until no pair qualifies: a union the size gates refuse is not made.
   for (bool merged = true; merged;) {
@@ -60,12 +60,20 @@ void MergeAlongRays(std::vector<std::vector<Vec3>>& clusters, const Vec3& sensor
       for (const Vec3& p : clusters[i]) centre[i] += p;
       centre[i] /= static_cast<double>(std::max<size_t>(1, clusters[i].size()));
     }
+    std::vector<int> track(clusters.size(), -1);
+    if (frame && o.merge_apart_speed_mps > 0)
+      for (size_t i = 0; i < clusters.size(); ++i) track[i] = NearestPredicted(*frame, centre[i]);
+    auto apart = [&](size_t i, size_t j) {
+      if (track[i] < 0 || track[j] < 0 || track[i] == track[j]) return false;
+      const Vec3 dv = frame->predicted[static_cast<size_t>(track[i])].velocity - frame->predicted[static_cast<size_t>(track[j])].velocity;
+      return dv.head<2>().norm() >= o.merge_apart_speed_mps;
+    };
     double best = 1e18;
     size_t bi = 0, bj = 0;
     for (size_t i = 0; i < clusters.size(); ++i)
       for (size_t j = i + 1; j < clusters.size(); ++j) {
         const double dc = (centre[i] - centre[j]).head<2>().norm();
-        if (dc > o.merge_max_length_m + o.merge_gap_m || dc >= best) continue;
+        if (dc > o.merge_max_length_m + o.merge_gap_m || dc >= best || apart(i, j)) continue;
         const Eigen::Vector2d d = (centre[i] - sensor).head<2>();
         const double ref = std::atan2(d.y(), d.x());
         const RayExtent a = Extent(clusters[i], sensor, ref), b = Extent(clusters[j], sensor, ref);

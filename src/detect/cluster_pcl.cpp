@@ -74,7 +74,7 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
     parts.emplace_back();
     for (size_t i : idx) parts.back().push_back(in.xyz[i]);
   }
-  MergeAlongRays(parts, s, options_, occlusion ? &members : nullptr);
+  MergeAlongRays(parts, s, options_, occlusion ? &members : nullptr, &f);
   std::optional<OcclusionGrid> grid;
   if (occlusion) {
     std::vector<int> label(obj.size(), -1);

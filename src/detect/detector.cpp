@@ -5,17 +5,23 @@
 
 namespace lidvel::detect {
 
-Vec3 PredictedVelocityAt(const FrameContext& frame, const Vec3& centre) {
-  Vec3 v = Vec3::Zero();
+int NearestPredicted(const FrameContext& frame, const Vec3& centre) {
+  int nearest = -1;
   double best = std::numeric_limits<double>::infinity();
-  for (const FrameContext::PredictedMotion& m : frame.predicted) {
+  for (size_t k = 0; k < frame.predicted.size(); ++k) {
+    const FrameContext::PredictedMotion& m = frame.predicted[k];
     const double d = (m.centre - centre).head<2>().norm();
     if (d <= m.radius_m && d < best) {
       best = d;
-      v = m.velocity;
+      nearest = static_cast<int>(k);
     }
   }
-  return v;
+  return nearest;
+}
+
+Vec3 PredictedVelocityAt(const FrameContext& frame, const Vec3& centre) {
+  const int k = NearestPredicted(frame, centre);
+  return k >= 0 ? frame.predicted[static_cast<size_t>(k)].velocity : Vec3::Zero();
 }
 
 Box3 AtImageTime(const FrameContext& frame, const Box3& box, double t) {

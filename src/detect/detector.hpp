@@ -35,6 +35,8 @@ struct FrameContext {
   std::vector<PredictedMotion> predicted;
 };
 
+// The predicted track nearest to `centre` within its radius (an index into frame.predicted), or −1.
+int NearestPredicted(const FrameContext& frame, const Vec3& centre);
 // The velocity of the predicted track nearest to `centre` within its radius; zero without one.
 Vec3 PredictedVelocityAt(const FrameContext& frame, const Vec3& centre);
 // `box`, describing time `t`, moved to the image's time with that velocity (unmoved when the

@@ -185,6 +185,7 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.merge_bearing_overlap", o.cluster.merge_bearing_overlap, In(0, 1));
   d.Num("cluster.merge_max_length_m", o.cluster.merge_max_length_m, Positive(100));
   d.Num("cluster.merge_max_width_m", o.cluster.merge_max_width_m, Positive(100));
+  d.Num("cluster.merge_apart_speed_mps", o.cluster.merge_apart_speed_mps, In(0, 100));
   d.Num("cluster.min_height_m", o.cluster.min_height_m, In(0, 20));
   d.Num("cluster.max_box_height_m", o.cluster.max_box_height_m, Positive(100));
   d.Flag("cluster.deskew_with_tracks", o.cluster.deskew_with_tracks);
