@@ -188,25 +188,31 @@ TEST(CameraAided, FrustumKeepsTheDominantNearCluster) {
   EXPECT_EQ(wall.size(), 60u);
 }
 
+namespace {
+
+// Returns every 0.25 m along x and 0.2 m along y over a rectangle, 0.8 m up.
+std::vector<Vec3> Patch(double x0, double x1, double y0, double y1) {
+  std::vector<Vec3> pts;
+  for (double x = x0; x <= x1 + 1e-9; x += 0.25)
+    for (double y = y0; y <= y1 + 1e-9; y += 0.2) pts.emplace_back(x, y, 0.8);
+  return pts;
+}
+
+}  // namespace
+
 TEST(ClusterMerge, AFaceAndTheCabinBehindItAtTheSameBearingsAreOneCar) {
   // Sensor at the origin. A car seen head-on at 40 m: its front face (x = 40, y ±0.9) and, 1.5 m
   // behind across the unlit hood, its cabin (x = 41.5 … 42.5, y ±0.8) — one object. A car in the
   // next lane (y = 3.5) at the same range is at other bearings, and a wall 10 m behind is too far
   // back: both stay apart.
-  auto grid = [](double x0, double x1, double y0, double y1) {
-    std::vector<Vec3> pts;
-    for (double x = x0; x <= x1 + 1e-9; x += 0.25)
-      for (double y = y0; y <= y1 + 1e-9; y += 0.2) pts.emplace_back(x, y, 0.8);
-    return pts;
-  };
-  std::vector<std::vector<Vec3>> clusters = {grid(40, 40, -0.9, 0.9), grid(41.5, 42.5, -0.8, 0.8),
-                                             grid(40, 41, 2.6, 4.4), grid(52, 52, -1.2, 1.2)};
+  std::vector<std::vector<Vec3>> clusters = {Patch(40, 40, -0.9, 0.9), Patch(41.5, 42.5, -0.8, 0.8),
+                                             Patch(40, 41, 2.6, 4.4), Patch(52, 52, -1.2, 1.2)};
   detect::ClusterOptions o;
   detect::MergeAlongRays(clusters, Vec3::Zero(), o);
   ASSERT_EQ(clusters.size(), 3u);
   EXPECT_EQ(clusters[0].size(), 10u + 5u * 9u);   // the face (10 points) and the cabin (5 × 9)
   // The same two parts 3 m apart in range: beyond merge_gap_m, two clusters.
-  std::vector<std::vector<Vec3>> apart = {grid(40, 40, -0.9, 0.9), grid(43, 44, -0.8, 0.8)};
+  std::vector<std::vector<Vec3>> apart = {Patch(40, 40, -0.9, 0.9), Patch(43, 44, -0.8, 0.8)};
   detect::MergeAlongRays(apart, Vec3::Zero(), o);
   EXPECT_EQ(apart.size(), 2u);
 }
@@ -215,14 +221,8 @@ TEST(ClusterMerge, PartsOnTwoTracksMovingApartAreTwoRoadUsers) {
   // The face and the cabin of the test above, but each lying on a predicted track: tracks moving
   // alike (one car tracked twice) still merge; a pedestrian's track (1.4 m/s across) beside a
   // parked car's does not; with the test off (merge_apart_speed_mps 0) they merge as before.
-  auto grid = [](double x0, double x1, double y0, double y1) {
-    std::vector<Vec3> pts;
-    for (double x = x0; x <= x1 + 1e-9; x += 0.25)
-      for (double y = y0; y <= y1 + 1e-9; y += 0.2) pts.emplace_back(x, y, 0.8);
-    return pts;
-  };
   auto merged_with = [&](const Vec3& v_face, const Vec3& v_cabin, double apart_speed) {
-    std::vector<std::vector<Vec3>> clusters = {grid(40, 40, -0.9, 0.9), grid(41.5, 42.5, -0.8, 0.8)};
+    std::vector<std::vector<Vec3>> clusters = {Patch(40, 40, -0.9, 0.9), Patch(41.5, 42.5, -0.8, 0.8)};
     detect::FrameContext f;
     f.predicted.push_back({Vec3(40, 0, 0.8), v_face, 1.0});
     f.predicted.push_back({Vec3(42, 0, 0.8), v_cabin, 1.0});
@@ -234,13 +234,19 @@ TEST(ClusterMerge, PartsOnTwoTracksMovingApartAreTwoRoadUsers) {
   EXPECT_TRUE(merged_with(Vec3(8, 0, 0), Vec3(8.5, 0, 0), 1.0));    // 0.5 m/s apart: one car
   EXPECT_FALSE(merged_with(Vec3(0, 0, 0), Vec3(0, 1.4, 0), 1.0));   // 1.4 m/s apart: two road users
   EXPECT_TRUE(merged_with(Vec3(0, 0, 0), Vec3(0, 1.4, 0), 0.0));    // the test off
-  // Both parts nearest the same track: one object whatever the other tracks do.
-  std::vector<std::vector<Vec3>> clusters = {grid(40, 40, -0.9, 0.9), grid(41.5, 42.5, -0.8, 0.8)};
-  detect::FrameContext f;
-  f.predicted.push_back({Vec3(41, 0, 0.8), Vec3(8, 0, 0), 3.0});
-  f.predicted.push_back({Vec3(60, 0, 0.8), Vec3(0, 0, 0), 3.0});
-  detect::MergeAlongRays(clusters, Vec3::Zero(), detect::ClusterOptions{}, nullptr, &f);
-  EXPECT_EQ(clusters.size(), 1u);
+  // Each part goes with its nearest track: a car's track (x = 41, moving) nearer both parts than a
+  // parked car's (x = 43.5: 1.5 m from the cabin's centre at 42) is one object; the parked car's
+  // track nearer the cabin (x = 42.2) makes the cabin the parked car's.
+  auto merged_beside = [&](double parked_x) {
+    std::vector<std::vector<Vec3>> clusters = {Patch(40, 40, -0.9, 0.9), Patch(41.5, 42.5, -0.8, 0.8)};
+    detect::FrameContext f;
+    f.predicted.push_back({Vec3(41, 0, 0.8), Vec3(8, 0, 0), 3.0});
+    f.predicted.push_back({Vec3(parked_x, 0, 0.8), Vec3(0, 0, 0), 3.0});
+    detect::MergeAlongRays(clusters, Vec3::Zero(), detect::ClusterOptions{}, nullptr, &f);
+    return clusters.size() == 1;
+  };
+  EXPECT_TRUE(merged_beside(43.5));
+  EXPECT_FALSE(merged_beside(42.2));
 }
 
 

@@ -194,7 +194,7 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.motion_heading_min_speed_mps", o.cluster.motion_heading_min_speed_mps, In(0, 100));
   d.Num("cluster.occlusion.cell_deg", o.cluster.occlusion.cell_deg, In(0.01, 10));
   d.Num("cluster.occlusion.range_gap_m", o.cluster.occlusion.range_gap_m, In(0, 100));
-  d.Num("cluster.occlusion.min_fraction", o.cluster.occlusion.min_fraction, In(0, 1));
+  d.Num("cluster.occlusion.min_fraction", o.cluster.occlusion.min_fraction, In(0.01, 1));   // 0 would hide every face
   d.Flag("cluster.occlusion.faces", o.cluster.occlusion.faces);
   d.Num("cluster.occlusion.face_band_m", o.cluster.occlusion.face_band_m, In(0.01, 5));
   d.Flag("cluster.occlusion.widen_hidden", o.cluster.occlusion.widen_hidden);

@@ -52,6 +52,7 @@ std::vector<Detection> Tracker::MergeSplitDetections(std::vector<Detection> dets
     m.box.l = u1 - u0;
     m.box.w = v1 - v0;
     m.box.h = top - bottom;
+    m.hidden_faces = {};   // the parts' faces are not the union's (a cabin's near face is its own car's shadow)
     for (size_t d : inside) used[d] = true;
     merged.push_back(m);
   }
@@ -75,6 +76,7 @@ std::vector<Detection> Tracker::MergeSplitDetections(std::vector<Detection> dets
     for (const Track* tr : covered) {
       Detection part = dets[d];
       part.box = tr->kf.box();
+      part.hidden_faces = {};
       part.cls = tr->cls;
       part.roi.reset();
       merged.push_back(part);
