@@ -9,10 +9,10 @@ namespace lidvel::detect {
 
 void OcclusionGrid::Cell::Add(double r, int l) {
   if (r < r1) {
-    if (l != l1) r2 = r1, l2 = l1;
+    if (l != l1) r2 = r1;
     r1 = r, l1 = l;
   } else if (l != l1 && r < r2) {
-    r2 = r, l2 = l;
+    r2 = r;
   }
 }
 
@@ -33,7 +33,7 @@ OcclusionGrid::OcclusionGrid(const std::vector<Vec3>& points, const std::vector<
     r_[i] = d.norm();
     b_[i] = static_cast<int64_t>((std::atan2(d.y(), d.x()) + std::numbers::pi) / cell);
     e_[i] = static_cast<int64_t>((std::atan2(d.z(), d.head<2>().norm()) + 0.5 * std::numbers::pi) / cell);
-    cells_.try_emplace(Key(b_[i], e_[i]), Cell{kInf, kInf, -2, -2}).first->second.Add(r_[i], label[i]);
+    cells_.try_emplace(Key(b_[i], e_[i]), Cell{kInf, kInf, -2}).first->second.Add(r_[i], label[i]);
   }
 }
 

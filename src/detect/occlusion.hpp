@@ -43,8 +43,8 @@ class OcclusionGrid {
 
  private:
   struct Cell {
-    double r1, r2;   // the nearest return, and the nearest of another label than its
-    int l1, l2;
+    double r1, r2;   // the nearest return, and the nearest of another label than its (l1)
+    int l1;
     void Add(double r, int l);
     double NearestNotOf(int l) const { return l1 != l ? r1 : r2; }
   };
