@@ -468,6 +468,47 @@ TEST(Occlusion, AFaceBesideANearerReturnIsHidden) {
   EXPECT_FALSE(close.Hidden(0.0));
 }
 
+TEST(Occlusion, AFaceSeenOnlyAtItsTopIsHidden) {
+  // A car 4 × 1.8 × 1.5 m on the ground (z 0), seen from the −y side: its flank (y 4.1) from the
+  // sill up over its rear half (x 22 … 24), over its front half (x 20 … 22) only from 1.1 m up (the
+  // car ahead hides the rest), and its roof (z 1.5) across. No occluder in the grid: only the
+  // returns' heights decide. The −x end's band (x ≤ 20.3) lies 1.1 m up at its lowest, above half
+  // the box's 1.5 m; the +x end's band reaches 0.2 m; the far (+y) side is roof only, 1.5 m up.
+  Box3 box;
+  box.bottom_center = Vec3(22, 5, 0);
+  box.yaw = 0;
+  box.l = 4, box.w = 1.8, box.h = 1.5;
+  std::vector<Vec3> pts;
+  std::vector<size_t> idx;
+  for (double x = 20; x <= 24 + 1e-9; x += 0.1) {
+    for (double z = x < 22 ? 1.1 : 0.2; z <= 1.5 + 1e-9; z += 0.1) idx.push_back(pts.size()), pts.emplace_back(x, 4.1, z);
+    for (double y = 4.2; y <= 5.9 + 1e-9; y += 0.1) idx.push_back(pts.size()), pts.emplace_back(x, y, 1.5);
+  }
+  const std::vector<int> label(pts.size(), 1);
+  auto faces = [&](double share, double lift) {
+    std::vector<Vec3> p = pts;
+    for (Vec3& q : p) q.z() += lift;
+    Box3 b = box;
+    b.bottom_center.z() += lift;
+    detect::OcclusionOptions o;
+    o.face_min_low_share = share;
+    const detect::OcclusionGrid grid(p, label, Vec3(0, 0, 1.8 + lift), o);
+    return detect::TestFaces(grid, b, p, idx, 1, o);
+  };
+  const HiddenFaces f = faces(0.5, 0);
+  EXPECT_TRUE(f.Hidden(M_PI));            // the −x end: 1.1 m > 0.75 m
+  EXPECT_FALSE(f.Hidden(0.0));            // the +x end: 0.2 m
+  EXPECT_FALSE(f.Hidden(-0.5 * M_PI));    // the flank, down to 0.2 m
+  EXPECT_TRUE(f.Hidden(0.5 * M_PI));      // the far side: roof only
+  // The same on a road 3 m up (a ramp): heights are above the box's ground, not z = 0.
+  EXPECT_EQ(faces(0.5, 3.0).mask, f.mask);
+  // The −x end's lowest is 1.1 / 1.5 = 0.733 of the height: hidden below that share, not above;
+  // off (0), only occluders count.
+  EXPECT_TRUE(faces(0.72, 0).Hidden(M_PI));
+  EXPECT_FALSE(faces(0.74, 0).Hidden(M_PI));
+  EXPECT_EQ(faces(0, 0).mask, 0u);
+}
+
 TEST(Occlusion, BearingCellsWrapAroundBehindTheSensor) {
   // A spinning lidar's frame has no edge: 179.8° and −179.8° are neighbouring cells.
   const std::vector<Vec3> pts = {Return(8, 179.8, 0.2), Return(25, -179.8, 0.2), Return(25, -179.4, 0.2)};

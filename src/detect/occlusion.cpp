@@ -82,9 +82,15 @@ HiddenFaces TestFaces(const OcclusionGrid& grid, const Box3& box, const std::vec
   std::vector<size_t> band;
   for (unsigned k = 0; k < 4; ++k) {
     band.clear();
+    double lowest = std::numeric_limits<double>::infinity();
     for (size_t j = 0; j < pts.size() && j < idx.size(); ++j)
-      if (normal[k].dot(pts[j] - c) >= half[k] - o.face_band_m) band.push_back(idx[j]);
-    if (!band.empty() && grid.HiddenShare(band, l) >= o.min_fraction) faces.mask |= 1u << k;
+      if (normal[k].dot(pts[j] - c) >= half[k] - o.face_band_m) {
+        band.push_back(idx[j]);
+        lowest = std::min(lowest, pts[j].z() - c.z());
+      }
+    if (band.empty()) continue;
+    const bool top_only = o.face_min_low_share > 0 && lowest > o.face_min_low_share * box.h;
+    if (top_only || grid.HiddenShare(band, l) >= o.min_fraction) faces.mask |= 1u << k;
   }
   return faces;
 }

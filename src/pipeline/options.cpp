@@ -197,6 +197,7 @@ void DeclareCluster(PipelineOptions& o, Declare d) {
   d.Num("cluster.occlusion.min_fraction", o.cluster.occlusion.min_fraction, In(0.01, 1));   // 0 would hide every face
   d.Flag("cluster.occlusion.faces", o.cluster.occlusion.faces);
   d.Num("cluster.occlusion.face_band_m", o.cluster.occlusion.face_band_m, In(0.01, 5));
+  d.Num("cluster.occlusion.face_min_low_share", o.cluster.occlusion.face_min_low_share, In(0, 1));
   d.Flag("cluster.occlusion.widen_hidden", o.cluster.occlusion.widen_hidden);
   d.Choice<detect::GroundKind>("cluster.ground.kind", o.cluster.ground.kind, {{"plane", detect::GroundKind::kPlane}, {"grid", detect::GroundKind::kGrid}});
   d.Num("cluster.ground.cell_m", o.cluster.ground.cell_m, In(0.2, 20));   // finer: the grid and its envelope grow as 1/cell²
