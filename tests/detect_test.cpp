@@ -313,7 +313,8 @@ TEST(BestView, AHiddenNearFaceLeavesThePlacementToTheFarOne) {
   EXPECT_NEAR(shadow.box.bottom_center.x() + 0.5 * shadow.box.l, 41.2, 1e-12);
   EXPECT_TRUE(shadow.anchored);
   const detect::Placement neither = detect::PlaceByVisibleFaces(roof, 4.5, 1.8, sensor, both);
-  EXPECT_NEAR(neither.box.bottom_center.x(), 40 + 1.05, 1e-12);
+  EXPECT_NEAR(neither.box.bottom_center.x(), 40, 1e-12);   // neither end seen: grown both ways alike
+  EXPECT_NEAR(neither.box.l, 4.5, 1e-12);
   EXPECT_FALSE(neither.anchored);
   // Not anchored: the detection keeps its centre's uncertainty along.
   Detection d;

@@ -63,6 +63,7 @@ Placement PlaceByVisibleFaces(const Box3& box, double length, double width, cons
     const bool near_hidden = hidden.Hidden(std::atan2(side * axis.y(), side * axis.x()));
     const bool far_hidden = hidden.Hidden(std::atan2(-side * axis.y(), -side * axis.x()));
     if (near_hidden && !far_hidden) side = -side;
+    if (near_hidden && far_hidden) side = 0;   // neither end seen: grown both ways alike
     out.anchored = out.anchored && !(near_hidden && far_hidden);
     out.box.bottom_center -= side * 0.5 * (want - have) * axis;
     extent = want;

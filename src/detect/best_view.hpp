@@ -55,8 +55,8 @@ Box3 AlignedToHeading(const Box3& box, double track_yaw);
 // `box` (aligned) grown to `length` × `width` where it is smaller. Along each axis the face
 // towards `sensor` stays and the centre moves away from the sensor by half the growth — unless
 // `hidden` says that face is an occluder's shadow and the far one is not: then the far face stays.
-// `anchored` is false when an axis grew and both its faces are hidden: the centre along it is
-// no better than the view's.
+// With both hidden the view says nothing of which end is missing: it grows both ways alike (its
+// centre stays), and `anchored` is false — the centre along that axis is no better than the view's.
 struct Placement {
   Box3 box;
   bool anchored = true;
