@@ -501,8 +501,18 @@ TEST(Occlusion, AFaceSeenOnlyAtItsTopIsHidden) {
   EXPECT_FALSE(f.Hidden(0.0));            // the +x end: 0.2 m
   EXPECT_FALSE(f.Hidden(-0.5 * M_PI));    // the flank, down to 0.2 m
   EXPECT_TRUE(f.Hidden(0.5 * M_PI));      // the far side: roof only
-  // The same on a road 3 m up (a ramp): heights are above the box's ground, not z = 0.
+  // The same on a level deck 3 m up: heights are above the box's ground, not z = 0.
   EXPECT_EQ(faces(0.5, 3.0).mask, f.mask);
+  // On a 15 % grade rising with x (the box's bottom the road at its low end, x = 20) the +x end's
+  // sill is 0.2 + 0.15 × 3.7 = 0.755 m above that bottom — above 0.75 — but 0.2 m above its own
+  // road: with each return's height above its own ground the faces are those on the level.
+  std::vector<Vec3> sloped = pts;
+  std::vector<double> heights(pts.size());
+  for (size_t j = 0; j < sloped.size(); ++j) heights[j] = pts[j].z(), sloped[j].z() += 0.15 * (pts[j].x() - 20);
+  detect::OcclusionOptions o;
+  const detect::OcclusionGrid sloped_grid(sloped, label, Vec3(0, 0, 1.8), o);
+  EXPECT_EQ(detect::TestFaces(sloped_grid, box, sloped, idx, 1, o, heights).mask, f.mask);
+  EXPECT_TRUE(detect::TestFaces(sloped_grid, box, sloped, idx, 1, o).Hidden(0.0));   // against the bottom
   // The −x end's lowest is 1.1 / 1.5 = 0.733 of the height: hidden below that share, not above;
   // off (0), only occluders count.
   EXPECT_TRUE(faces(0.72, 0).Hidden(M_PI));

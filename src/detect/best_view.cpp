@@ -62,9 +62,8 @@ Placement PlaceByVisibleFaces(const Box3& box, double length, double width, cons
     double side = axis.dot(to_sensor) >= 0 ? 1.0 : -1.0;   // the face towards the sensor
     const bool near_hidden = hidden.Hidden(std::atan2(side * axis.y(), side * axis.x()));
     const bool far_hidden = hidden.Hidden(std::atan2(-side * axis.y(), -side * axis.x()));
-    if (near_hidden && !far_hidden) side = -side;
-    if (near_hidden && far_hidden) side = 0;   // neither end seen: grown both ways alike
-    out.anchored = out.anchored && !(near_hidden && far_hidden);
+    if (near_hidden) side = far_hidden ? 0.0 : -side;   // neither end seen: grown both ways alike
+    out.anchored = out.anchored && side != 0;
     out.box.bottom_center -= side * 0.5 * (want - have) * axis;
     extent = want;
   };

@@ -4,7 +4,8 @@
 // box as deep as its bonnet, one seen from the side as wide as its flank. Its centre wanders as
 // the view changes, and the tracker reads that as velocity. A car does not change size: the track
 // keeps the size of its fullest views, and each view's box is grown to it away from the sensor —
-// the faces the sensor sees stay where the returns put them.
+// the faces the sensor sees stay where the returns put them (a face that is an occluder's shadow,
+// or seen only at its top, is not one of them: detect/occlusion.hpp).
 #include <deque>
 
 #include "geometry/box.hpp"
@@ -54,7 +55,8 @@ Box3 AlignedToHeading(const Box3& box, double track_yaw);
 
 // `box` (aligned) grown to `length` × `width` where it is smaller. Along each axis the face
 // towards `sensor` stays and the centre moves away from the sensor by half the growth — unless
-// `hidden` says that face is an occluder's shadow and the far one is not: then the far face stays.
+// `hidden` says that face is hidden (an occluder's shadow, or seen only at its top) and the far one
+// is not: then the far face stays.
 // With both hidden the view says nothing of which end is missing: it grows both ways alike (its
 // centre stays), and `anchored` is false — the centre along that axis is no better than the view's.
 struct Placement {

@@ -90,7 +90,11 @@ std::vector<Detection> ClusterDetector::Detect(const FrameContext& f) {
     auto d = FootprintBox(pts, ground, 0.5 * (f.t0 + f.t1), options_, PredictedVelocityAt(f, centroid));
     if (!d) continue;
     const int l = static_cast<int>(c);
-    if (occ.faces) d->hidden_faces = TestFaces(*grid, d->box, pts, members[c], l, occ);
+    if (occ.faces) {
+      std::vector<double> heights(pts.size());
+      for (size_t j = 0; j < pts.size(); ++j) heights[j] = ground.HeightAbove(pts[j]);
+      d->hidden_faces = TestFaces(*grid, d->box, pts, members[c], l, occ, heights);
+    }
     if (occ.widen_hidden && grid->HiddenShare(members[c], l) >= occ.min_fraction) {
       d->occluded = true;
       d->center_sigma_m = std::max(d->center_sigma_m, d->center_sigma_along_m);

@@ -73,7 +73,7 @@ std::vector<double> OccludedClusters(const std::vector<Vec3>& points, const std:
 }
 
 HiddenFaces TestFaces(const OcclusionGrid& grid, const Box3& box, const std::vector<Vec3>& pts,
-                      const std::vector<size_t>& idx, int l, const OcclusionOptions& o) {
+                      const std::vector<size_t>& idx, int l, const OcclusionOptions& o, const std::vector<double>& heights) {
   HiddenFaces faces{box.yaw, 0};
   const Vec3 c = box.bottom_center, u = box.LengthAxis(), v = box.WidthAxis();
   // Face k's outward normal at yaw + k × 90°: +length, +width, −length, −width.
@@ -86,7 +86,7 @@ HiddenFaces TestFaces(const OcclusionGrid& grid, const Box3& box, const std::vec
     for (size_t j = 0; j < pts.size() && j < idx.size(); ++j)
       if (normal[k].dot(pts[j] - c) >= half[k] - o.face_band_m) {
         band.push_back(idx[j]);
-        lowest = std::min(lowest, pts[j].z() - c.z());
+        lowest = std::min(lowest, j < heights.size() ? heights[j] : pts[j].z() - c.z());
       }
     if (band.empty()) continue;
     const bool top_only = o.face_min_low_share > 0 && lowest > o.face_min_low_share * box.h;

@@ -25,7 +25,7 @@ struct OcclusionOptions {
   double face_band_m = 0.3;
   // A face seen over something (a car's front over the roof of the car ahead of it) shows only its
   // top: a windscreen, a roof's end, not the bumper. A face whose returns within face_band_m all
-  // lie higher above the box's ground than this share of the box's height is hidden too. (Against
+  // lie higher above their ground than this share of the box's height is hidden too. (Against
   // the cluster's own lowest return instead, the faces of a car seen only over a roof are not
   // singled out: measured worse, docs/experiments.md.) 0: off.
   double face_min_low_share = 0.5;
@@ -68,10 +68,13 @@ std::vector<double> OccludedClusters(const std::vector<Vec3>& points, const std:
 
 // Which faces of `box` (a cluster's footprint box) are hidden: the cells of the cluster's returns
 // within options.face_band_m of a face, at least options.min_fraction of them beside an occluder,
-// or all of them above the box's ground by options.face_min_low_share of its height.
+// or all of them above their ground by options.face_min_low_share of the box's height.
 // `pts` are the cluster's points the box was fitted to (deskewed or not), `idx` the same
-// returns' indices into the grid, of label `l`.
+// returns' indices into the grid, of label `l`; `heights` each point's height above its own
+// ground (on a slope the uphill end's road is higher than the box's bottom), or empty: above the
+// box's bottom.
 HiddenFaces TestFaces(const OcclusionGrid& grid, const Box3& box, const std::vector<Vec3>& pts,
-                      const std::vector<size_t>& idx, int l, const OcclusionOptions& options);
+                      const std::vector<size_t>& idx, int l, const OcclusionOptions& options,
+                      const std::vector<double>& heights = {});
 
 }  // namespace lidvel::detect
