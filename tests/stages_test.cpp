@@ -13,6 +13,7 @@
 #include "detect/extract.hpp"
 #include "ego/ego_motion.hpp"
 #include "eval/crispness.hpp"
+#include "undistort/static_map.hpp"
 #include "undistort/undistort.hpp"
 
 using namespace lidvel;
@@ -70,6 +71,93 @@ TEST(Undistort, RefitSlidesTheBoxOntoTheVisibleFace) {
   EXPECT_NEAR(b.bottom_center.x(), -0.5, 1e-12);
   EXPECT_NEAR(b.bottom_center.y(), 0.0, 1e-12);
   EXPECT_DOUBLE_EQ(b.l, 4.0);
+}
+
+TEST(StaticMap, AVoxelIsStaticOnceOccupiedOverTheSpanWithoutAGap) {
+  undistort::StaticMapOptions o;   // 0.5 m voxels, forgotten after 0.5 s unseen
+  o.min_span_s = 1.0;              // static after 1 s
+  o.min_points = 2;
+  undistort::StaticMap map(o);
+  const std::vector<Vec3> pole = {Vec3(10.1, 2.1, 1.1), Vec3(10.2, 2.3, 1.4)};   // one voxel
+  EXPECT_EQ(map.StaticShare({pole[0]}, 0.0), -1);                                // too few returns
+  for (double t : {0.0, 0.4, 0.8}) map.Add(pole, t);
+  EXPECT_EQ(map.StaticShare(pole, 0.9), 0.0);   // occupied over 0.8 s only
+  map.Add(pole, 1.2);
+  EXPECT_EQ(map.StaticShare(pole, 1.3), 1.0);   // over 1.2 s, last seen 0.1 s ago
+  EXPECT_EQ(map.StaticShare(pole, 1.8), 0.0);   // unseen for 0.6 s: forgotten
+  // Half the query in the static voxel, half in an empty one.
+  EXPECT_EQ(map.StaticShare({pole[0], Vec3(10.1, 2.6, 1.1)}, 1.3), 0.5);
+  // After a gap longer than forget_s the span starts afresh.
+  map.Add(pole, 1.8);   // 0.6 s after 1.2: afresh
+  map.Add(pole, 2.2);
+  map.Add(pole, 2.6);
+  EXPECT_EQ(map.StaticShare(pole, 2.7), 0.0);   // occupied since 1.8 s: 0.8 s
+  map.Add(pole, 2.9);
+  EXPECT_EQ(map.StaticShare(pole, 3.0), 1.0);
+  // Pruning drops what is forgotten and what is out of range.
+  map.Add({Vec3(200, 0, 1)}, 2.9);
+  EXPECT_EQ(map.voxel_count(), 2u);
+  map.Prune(Vec3::Zero(), 3.0);
+  EXPECT_EQ(map.voxel_count(), 1u);   // the one 200 m off: beyond keep_range_m
+  map.Prune(Vec3::Zero(), 3.5);
+  EXPECT_EQ(map.voxel_count(), 0u);
+}
+
+TEST(StaticMap, AMovingObjectKeepsTheShareItsOwnLengthCovers) {
+  // An object L long at speed v, its returns every 5 cm along it every 0.1 s: after more than
+  // min_span, the share of its returns in voxels it has occupied that long is (L − v·min_span)/L,
+  // to within a voxel of its length at each end.
+  undistort::StaticMapOptions o;
+  for (double L : {4.5, 10.0})
+    for (double v : {0.3, 1.5, 3.0}) {
+      undistort::StaticMap map(o);
+      const auto returns = [&](double t) {
+        std::vector<Vec3> p;
+        for (double x = 0; x <= L; x += 0.05) p.emplace_back(20 + v * t + x, 0.25, 1.25);
+        return p;
+      };
+      double share = 0;
+      for (int k = 0; k <= 20; ++k) {
+        const double t = 0.1 * k;
+        share = map.StaticShare(returns(t), t);
+        map.Add(returns(t), t);
+      }
+      const double expected = std::max(0.0, (L - v * o.min_span_s) / L);
+      EXPECT_NEAR(share, expected, 2 * o.voxel_m / L) << L << " m at " << v << " m/s";
+    }
+}
+
+TEST(StaticMap, AMovingObjectsVoxelsAreStaticOnlyToItself) {
+  undistort::StaticMapOptions o;
+  o.min_span_s = 1.0;
+  o.min_points = 1;
+  undistort::StaticMap map(o);
+  const std::vector<Vec3> p = {Vec3(5.1, 5.1, 1.1)};
+  for (double t : {0.0, 0.5, 1.0}) map.Add(p, t, 7, true);   // track 7, reported moving
+  EXPECT_EQ(map.StaticShare(p, 1.1, 7), 1.0);   // a falsely claimed static object still stands where it stood
+  EXPECT_EQ(map.StaticShare(p, 1.1, 8), 0.0);   // the next car in its trail does not
+  map.Add(p, 1.1, 8, false);                   // another occupant starts the span afresh
+  EXPECT_EQ(map.StaticShare(p, 1.2, 7), 0.0);
+  // Occupants not reported moving share a span.
+  undistort::StaticMap still(o);
+  still.Add(p, 0.0, 1, false);
+  still.Add(p, 0.4, 2, false);
+  still.Add(p, 0.8, 1, false);
+  still.Add(p, 1.0, 2, false);
+  EXPECT_EQ(still.StaticShare(p, 1.1, 3), 1.0);
+}
+
+TEST(StaticMap, AClaimIsStaticBeyondTheShareItsOwnMotionLeaves) {
+  undistort::StaticMapOptions o;   // margin 0.2, at most 0.95
+  o.min_span_s = 1.0;
+  EXPECT_DOUBLE_EQ(undistort::StaticShareIfMoving(4.5, 2.25, o), 0.5);   // moves half its length in 1 s
+  EXPECT_DOUBLE_EQ(undistort::StaticShareIfMoving(4.5, 9, o), 0.0);
+  EXPECT_FALSE(undistort::StandsStill(0.69, 4.5, 2.25, o));
+  EXPECT_TRUE(undistort::StandsStill(0.71, 4.5, 2.25, o));
+  EXPECT_TRUE(undistort::StandsStill(0.21, 4.5, 9, o));            // a fast claim: 0.2 suffices
+  EXPECT_FALSE(undistort::StandsStill(0.94, 4.5, 0.5, o));         // a slow one: 0.889 + 0.2, at most 0.95
+  EXPECT_TRUE(undistort::StandsStill(0.95, 4.5, 0.5, o));
+  EXPECT_FALSE(undistort::StandsStill(-1, 4.5, 9, o));             // no evidence
 }
 
 TEST(Crispness, KernelAndHandCases) {

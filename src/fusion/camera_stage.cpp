@@ -63,4 +63,15 @@ bool CameraConsistent(const CameraVelocity& c, const Eigen::Matrix<double, 2, 3>
   return passes(lidar) && (!track || passes(*track));
 }
 
+CameraVerdict JudgeMotion(const Gaussian3& scene, const VelocityEstimate& track, double still_chi2, double reject_chi2) {
+  const Vec3 e = scene.mean - track.v;
+  const double standing = scene.mean.dot(scene.covariance.ldlt().solve(scene.mean));
+  const double against_track = e.dot((scene.covariance + track.covariance).ldlt().solve(e));
+  // The camera contradicts only a motion it could have seen: the track's velocity, measured as
+  // precisely as the features' motion, would be as far from standing.
+  const double visible = track.v.dot(scene.covariance.ldlt().solve(track.v));
+  return standing < still_chi2 && against_track >= reject_chi2 && visible >= reject_chi2 ? CameraVerdict::kStill
+                                                                                         : CameraVerdict::kNone;
+}
+
 }  // namespace lidvel::fusion

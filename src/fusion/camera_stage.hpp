@@ -69,4 +69,14 @@ struct VelocityEstimate {
 bool CameraConsistent(const CameraVelocity& camera, const Eigen::Matrix<double, 2, 3>& B, const VelocityEstimate& lidar,
                       const VelocityEstimate* track, double gate_chi2);
 
+// The camera's own word on motion (issue 18): whether the object's features move against the
+// static scene's flow (CameraVelocity::v_scene, from the camera alone). kStill: they stand still
+// (v_scene within still_chi2 of zero, χ²₃) and the camera rejects the track's velocity (beyond
+// reject_chi2), a velocity it would have seen (the track's, at the camera's precision, as far from
+// standing: a far object's looming is too weak to deny its motion along the line of sight);
+// the track's motion is then the lidar's alone — a view that grows or changes as the ego
+// passes, an alias — and it is not taken as motion this frame.
+enum class CameraVerdict { kNone, kStill };
+CameraVerdict JudgeMotion(const Gaussian3& scene, const VelocityEstimate& track, double still_chi2, double reject_chi2);
+
 }  // namespace lidvel::fusion

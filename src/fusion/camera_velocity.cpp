@@ -164,6 +164,15 @@ std::optional<FeatureVelocity> FeatureWorldVelocity(const cv::Point2f& a, const 
                          fd.depth * (ray1 / cos_rays - sight) / dt};
 }
 
+// The pose noise of the two images as a velocity at depth `depth` (RobustMean's floor).
+double PoseFloor(const CameraView& cur, double depth, double dt, const CameraVelocityOptions& o) {
+  const double rot = cur.relative_rotation_sigma_rad >= 0 ? cur.relative_rotation_sigma_rad
+                                                           : std::sqrt(2.0) * o.pose_rotation_sigma_deg * kDegToRad;
+  const double trans = cur.relative_translation_sigma_m >= 0 ? cur.relative_translation_sigma_m
+                                                             : std::sqrt(2.0) * o.pose_translation_sigma_m;
+  return std::hypot(depth * rot, trans) / dt;
+}
+
 // The features' robust mean and its covariance.
 CameraVelocity RobustMean(const std::vector<FeatureVelocity>& f, const CameraView& cur, const Projected& pp,
                           const CameraIntrinsics& K, double dt, const CameraVelocityOptions& o) {
@@ -207,11 +216,7 @@ CameraVelocity RobustMean(const std::vector<FeatureVelocity>& f, const CameraVie
   // uncertainty, not divided by m: the features of one surface share it.
   const double depth = MeanDepth(pp);
   const double flow_floor = o.flow_sigma_px * depth / std::min(K.fx, K.fy) / dt;
-  const double rot = cur.relative_rotation_sigma_rad >= 0 ? cur.relative_rotation_sigma_rad
-                                                           : std::sqrt(2.0) * o.pose_rotation_sigma_deg * kDegToRad;
-  const double trans = cur.relative_translation_sigma_m >= 0 ? cur.relative_translation_sigma_m
-                                                             : std::sqrt(2.0) * o.pose_translation_sigma_m;
-  const double pose_floor = std::hypot(depth * rot, trans) / dt;
+  const double pose_floor = PoseFloor(cur, depth, dt, o);
   // The flow floor is not divided by m: errors shared by every feature (drift of the pyramid,
   // depth) do not average out.
   out.covariance = C / std::max(1, m - 1) / m + Mat3::Identity() * (flow_floor * flow_floor + pose_floor * pose_floor) +
@@ -272,10 +277,75 @@ CameraVelocity TrackAndMeasure(const CameraView& prev, const CameraView& cur, co
     if (f) features.push_back(*f);
   }
   if (static_cast<int>(features.size()) < o.min_features) return Invalid("few_features");
-  return RobustMean(features, cur, pp, K, dt, o);
+  CameraVelocity out = RobustMean(features, cur, pp, K, dt, o);
+  std::vector<SceneFeature> scene;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const FeatureDepth& fd = depth0[source[i]];
+    if (inlier[i] && fd.depth > 0) scene.push_back({a[i], b[i], fd.depth, std::max(o.depth_sigma_rel, fd.sigma / fd.depth)});
+  }
+  const SceneVelocity sv = SceneRelativeVelocity(scene, prev, cur, K, dt, o);
+  out.scene_valid = sv.valid;
+  out.v_scene = sv.v;
+  out.scene_covariance = sv.covariance;
+  return out;
 }
 
 }  // namespace
+
+SceneVelocity SceneRelativeVelocity(const std::vector<SceneFeature>& features, const CameraView& prev, const CameraView& cur,
+                                    const CameraIntrinsics& K, double dt, const CameraVelocityOptions& o) {
+  SceneVelocity out;
+  if (features.size() < 3 || dt <= 0) return out;
+  const Iso3 T_C_W = cur.T_W_C.inverse();
+  const Mat3 R_C_W = T_C_W.rotation();
+  // π_k(X) and its Jacobian ∂π_k/∂X (pixels per metre, world frame).
+  const auto project = [&](const Vec3& X, Eigen::Matrix<double, 2, 3>* J) {
+    const Vec3 c = T_C_W * X;
+    if (J) {
+      Eigen::Matrix<double, 2, 3> Jc;
+      Jc << K.fx / c.z(), 0, -K.fx * c.x() / (c.z() * c.z()), 0, K.fy / c.z(), -K.fy * c.y() / (c.z() * c.z());
+      *J = Jc * R_C_W;
+    }
+    return Eigen::Vector2d(K.fx * c.x() / c.z() + K.cx, K.fy * c.y() / c.z() + K.cy);
+  };
+  constexpr double kEps = 1e-3;   // the relative depth step of ∂v/∂ε
+  Mat3 A = Mat3::Zero();
+  Vec3 g = Vec3::Zero(), g_eps = Vec3::Zero();
+  std::vector<Eigen::Matrix<double, 2, 3>> Js;
+  std::vector<Eigen::Vector2d> rs;
+  double depth = 0, sigma_eps = 0;
+  for (const SceneFeature& f : features) {
+    const Vec3 X = BackProject(f.a, f.depth, prev.T_W_C, K);
+    if ((T_C_W * X).z() < 0.5 || (T_C_W * BackProject(f.a, f.depth * (1 + kEps), prev.T_W_C, K)).z() < 0.5) continue;
+    Eigen::Matrix<double, 2, 3> J;
+    const Eigen::Vector2d b0 = project(X, &J);
+    const Eigen::Vector2d d_b0 = (project(BackProject(f.a, f.depth * (1 + kEps), prev.T_W_C, K), nullptr) - b0) / kEps;
+    const Eigen::Vector2d r(f.b.x - b0.x(), f.b.y - b0.y());
+    A += J.transpose() * J * dt * dt;
+    g += J.transpose() * r * dt;
+    g_eps += J.transpose() * d_b0 * dt;
+    Js.push_back(J);
+    rs.push_back(r);
+    depth += f.depth;
+    sigma_eps += f.depth_sigma_rel;
+  }
+  const int n = static_cast<int>(rs.size());
+  if (n < 3) return out;
+  const Eigen::LDLT<Mat3> ldlt(A);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return out;
+  out.v = ldlt.solve(g);
+  double ss = 0;
+  for (int i = 0; i < n; ++i) ss += (rs[i] - Js[i] * out.v * dt).squaredNorm();
+  const double sigma_px2 = std::max(o.flow_sigma_px * o.flow_sigma_px, n > 2 ? ss / (2 * n - 3) : 0.0);
+  const Mat3 A_inv = ldlt.solve(Mat3::Identity());
+  const Vec3 v_eps = A_inv * g_eps;   // ∂v/∂ε: a depth error shared by the features
+  sigma_eps /= n;
+  const double pose_floor = PoseFloor(cur, depth / n, dt, o);
+  out.covariance = sigma_px2 * A_inv + sigma_eps * sigma_eps * v_eps * v_eps.transpose() +
+                   Mat3::Identity() * pose_floor * pose_floor;
+  out.valid = out.v.allFinite() && out.covariance.allFinite();
+  return out;
+}
 
 CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& cur, const CameraIntrinsics& K,
                                       double dt, const Vec3& v_depth, const CameraVelocityOptions& o,

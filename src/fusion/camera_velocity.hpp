@@ -60,6 +60,12 @@ struct CameraVelocityOptions {
   // time, then carried to mid-frame by the filter (and its process noise) before the frame's box
   // and lidar update. See the README's measurements of both.
   bool update_at_image_time = false;
+  // The camera as a cue to motion (JudgeMotion, camera_stage.hpp): a track whose features stand
+  // still against the static scene (v_scene within still_chi2 of zero, χ²₃ 99 %) while the camera
+  // rejects its velocity (beyond still_reject_chi2, χ²₃ 99.9 %) is not reported moving that frame.
+  bool still_cue = true;
+  double still_chi2 = 11.34;
+  double still_reject_chi2 = 16.27;
 };
 
 struct CameraView {
@@ -83,7 +89,31 @@ struct CameraVelocity {
   Vec3 depth_jacobian = Vec3::Zero();   // ∂v/∂ε for a relative error ε of the features' depths (see the .cpp)
   int features = 0;
   int levels = 0;                       // the pyramid's top level of the try that made it
+  // The features' motion against the static scene's flow, from the camera alone: where each
+  // feature's point would be seen in image k had it stood still, and the velocity that explains
+  // the tracked corners' offsets from there (SceneRelativeVelocity). Along the line of sight it
+  // rests on the features' spread (an approaching object looms), so it is weak there.
+  bool scene_valid = false;
+  Vec3 v_scene = Vec3::Zero();
+  Mat3 scene_covariance = Mat3::Identity() * 1e4;
 };
+
+// The least-squares velocity v of points X_i (world, seen at a_i in image k−1 at depth d_i) whose
+// corners are tracked to b_i in image k, dt later: b_i − π_k(X_i) = J_i v dt, J_i = ∂π_k/∂X at
+// X_i. Its covariance: the residuals' scatter (floored at flow_sigma_px) through (Σ JᵀJ dt²)⁻¹,
+// the relative depth error σ_ε (depth_sigma_rel, or the depth slope at the corner) through
+// ∂v/∂ε, and the poses' noise (as the camera velocity's). Fewer than 3 features: not valid.
+struct SceneFeature {
+  cv::Point2f a, b;
+  double depth = 0, depth_sigma_rel = 0;
+};
+struct SceneVelocity {
+  bool valid = false;
+  Vec3 v = Vec3::Zero();
+  Mat3 covariance = Mat3::Identity() * 1e4;
+};
+SceneVelocity SceneRelativeVelocity(const std::vector<SceneFeature>& features, const CameraView& prev, const CameraView& cur,
+                                    const CameraIntrinsics& K, double dt, const CameraVelocityOptions& o);
 
 // v_depth: a velocity (the lidar's, accurate radially) whose component along each feature's line
 // of sight places the feature's 3D point on its ray in image k; its other components only seed

@@ -358,6 +358,9 @@ void DeclareCameraEgo(PipelineOptions& o, Declare d) {
 void DeclareCameraFusion(PipelineOptions& o, Declare d) {
   d.Num("camera.gate_chi2", o.camera.gate_chi2, Positive(1e6));
   d.Flag("camera.update_at_image_time", o.camera.update_at_image_time);
+  d.Flag("camera.still_cue", o.camera.still_cue);
+  d.Num("camera.still_chi2", o.camera.still_chi2, Positive(1e6));
+  d.Num("camera.still_reject_chi2", o.camera.still_reject_chi2, Positive(1e6));
   d.Flag("camera.seed_with_prediction", o.camera.seed_with_prediction);
 }
 
@@ -396,6 +399,19 @@ void DeclareUndistort(PipelineOptions& o, Declare d) {
   d.Num("undistort.moving_speed_mps", o.undistort.moving_speed_mps, In(0, 100));
   d.Num("undistort.moving_significance_chi2", o.undistort.moving_significance_chi2, In(0, 1e6));
   d.Int("undistort.moving_frames", o.undistort.moving_frames, In(1, 1000));
+}
+
+void DeclareStaticMap(PipelineOptions& o, Declare d) {
+  auto& m = o.undistort.static_map;
+  d.Flag("undistort.static_map.enabled", m.enabled);
+  d.Num("undistort.static_map.voxel_m", m.voxel_m, Positive(10));
+  d.Num("undistort.static_map.min_span_s", m.min_span_s, In(0, 1000));
+  d.Num("undistort.static_map.forget_s", m.forget_s, In(0, 1000));
+  d.Num("undistort.static_map.min_height_m", m.min_height_m, In(-10, 10));
+  d.Int("undistort.static_map.min_points", m.min_points, In(1, 1000000));
+  d.Num("undistort.static_map.share_margin", m.share_margin, In(0, 1));
+  d.Num("undistort.static_map.max_share", m.max_share, In(0, 1));
+  d.Num("undistort.static_map.keep_range_m", m.keep_range_m, Positive(10000));
 }
 
 std::string Number(double x) {
@@ -440,6 +456,7 @@ std::vector<OptionRef> ListOptions(PipelineOptions& o) {
   DeclareTracker(o, {out, "track/tracker.hpp"});
   DeclareKalman(o, {out, "track/kalman.hpp"});
   DeclareUndistort(o, {out, "undistort/undistort.hpp"});
+  DeclareStaticMap(o, {out, "undistort/static_map.hpp"});
   return out;
 }
 

@@ -68,6 +68,7 @@ struct Pipeline::FrameState {
   std::vector<fusion::CameraRequest> camera_requests;
   std::vector<CameraPending> camera_pending;
   std::vector<int> det_track_id;     // the track id of each detection after the update
+  std::vector<std::optional<fusion::Gaussian3>> camera_cue;   // per detection: its features' motion against the scene
 };
 
 Method ParseMethod(const std::string& name) {
@@ -81,7 +82,8 @@ Method ParseMethod(const std::string& name) {
 
 Pipeline::Pipeline(PipelineOptions options, SensorRig rig, const PoseStream* poses, std::unique_ptr<detect::Detector> detector)
     : options_(std::move(options)), method_(ParseMethod(options_.method)), lidar_velocity_(method_ == Method::kLidar || method_ == Method::kFusion),
-      camera_(method_ == Method::kFusion), window_frames_(options_.lidar_window_frames), rig_(std::move(rig)), poses_(poses), detector_(std::move(detector)), tracker_(options_.tracker) {
+      camera_(method_ == Method::kFusion), window_frames_(options_.lidar_window_frames), rig_(std::move(rig)), poses_(poses), detector_(std::move(detector)), tracker_(options_.tracker),
+      static_map_(options_.undistort.static_map) {
   ValidateOptions(options_);
 }
 
@@ -434,6 +436,10 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
     track::Track& tr = tracker_.tracks()[pend.track];
     track::BoxMeasurement& m = s.meas[pend.detection];
     const auto B = fusion::TangentBasis(pend.radial);
+    if (cam.valid && cam.scene_valid) {
+      s.camera_cue.resize(s.dets.size());
+      s.camera_cue[pend.detection] = fusion::Gaussian3{cam.v_scene, cam.scene_covariance};
+    }
     const fusion::VelocityEstimate lidar{m.velocity.value(), m.velocity_covariance};
     const fusion::VelocityEstimate predicted{tr.kf.velocity(), tr.kf.velocity_covariance()};
     const bool established = tr.hits >= options_.tracker.min_hits;
@@ -494,15 +500,38 @@ void Pipeline::UpdateTracks(FrameState& s) {
 
 void Pipeline::CorrectObjects(FrameState& s, FrameResult& r) {
   r.point_track.assign(s.world.size(), -1);
+  struct Occupant {
+    std::vector<Vec3> points;
+    int track_id;
+    bool moving;
+  };
+  std::vector<Occupant> occupants;   // each object's returns for the static map
   for (size_t d = 0; d < s.dets.size(); ++d) {
     const track::Track* tr = nullptr;
     for (const auto& t : tracker_.tracks())
       if (t.id == s.det_track_id[d]) tr = &t;
     if (!tr) continue;
     if (!s.object_points[d].empty()) RememberTrack(s, d, tr->id);
-    const bool moving = MovingEvidence(*tr);
+    std::vector<Vec3> high = HighPoints(s, d);
+    const fusion::Gaussian3* cue = d < s.camera_cue.size() && s.camera_cue[d] ? &*s.camera_cue[d] : nullptr;
+    const bool moving = MovingEvidence(*tr, static_map_.StaticShare(high, s.in.t0, tr->id), cue);
     if (tracker_.Reportable(*tr)) r.tracks.push_back(Report(s, d, *tr, moving, r));
+    occupants.push_back({std::move(high), tr->id, moving});
   }
+  // The objects occupy the map from now on, after every one has been judged.
+  if (!options_.undistort.static_map.enabled) return;
+  static_map_.Prune(s.ctx.sensor_world, s.in.t0);
+  for (const Occupant& o : occupants) static_map_.Add(o.points, s.in.t0, o.track_id, o.moving);
+}
+
+// The object's returns well above its box's bottom, world frame: those the static map holds.
+std::vector<Vec3> Pipeline::HighPoints(const FrameState& s, size_t d) const {
+  std::vector<Vec3> high;
+  if (!options_.undistort.static_map.enabled) return high;
+  const double floor = s.dets[d].box.bottom_center.z() + options_.undistort.static_map.min_height_m;
+  for (int i : s.object_points[d])
+    if (s.world.xyz[i].z() >= floor) high.push_back(s.world.xyz[i]);
+  return high;
 }
 
 void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
@@ -536,12 +565,24 @@ void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
 }
 
 // This frame's test: fast enough, and significantly so (the horizontal speed beyond its own
-// uncertainty); the claim follows the tests of the last moving_frames frames.
-bool Pipeline::MovingEvidence(const track::Track& tr) {
+// uncertainty), and not standing where the map has long been occupied; the claim follows the
+// tests of the last moving_frames frames.
+bool Pipeline::MovingEvidence(const track::Track& tr, double static_share, const fusion::Gaussian3* scene) {
   if (method_ == Method::kNone) return false;
-  const Eigen::Vector2d vh = tr.kf.velocity().head<2>();
+  const undistort::UndistortOptions& u = options_.undistort;
+  const Vec3 v = tr.kf.velocity();
+  const Eigen::Vector2d vh = v.head<2>();
+  const double speed = vh.norm();
   const double significance = vh.dot(tr.kf.velocity_covariance().topLeftCorner<2, 2>().ldlt().solve(vh));
-  const bool now = vh.norm() >= options_.undistort.moving_speed_mps && significance >= options_.undistort.moving_significance_chi2;
+  const bool still = scene && options_.camera.still_cue &&
+                     fusion::JudgeMotion(*scene, {v, tr.kf.velocity_covariance()}, options_.camera.still_chi2,
+                                         options_.camera.still_reject_chi2) == fusion::CameraVerdict::kStill;
+  // The box's extent along the motion: the length a moving object keeps covering.
+  const Box3 box = tr.kf.box();
+  const double heading = std::atan2(v.y(), v.x()) - box.yaw;
+  const double length_along = std::abs(box.l * std::cos(heading)) + std::abs(box.w * std::sin(heading));
+  const bool standing = undistort::StandsStill(static_share, length_along, speed, u.static_map);
+  const bool now = !standing && !still && speed >= u.moving_speed_mps && significance >= u.moving_significance_chi2;
   const auto it = memory_.find(tr.id);
   if (it == memory_.end()) return now;
   TrackMemory::Motion& m = it->second.motion;

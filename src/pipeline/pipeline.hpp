@@ -16,6 +16,7 @@
 #include "pipeline/options.hpp"
 #include "pipeline/track_memory.hpp"
 #include "track/tracker.hpp"
+#include "undistort/static_map.hpp"
 #include "velocity/lidar_velocity.hpp"
 
 namespace lidvel::pipeline {
@@ -95,8 +96,11 @@ class Pipeline {
   void QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& v_lidar,
                    FrameResult& r);
   void RememberTrack(const FrameState& s, size_t d, int track_id);
-  // Moving, by the evidence of this track's frames (undistort.moving_frames); updates its memory.
-  bool MovingEvidence(const track::Track& tr);
+  // Moving, by the evidence of this track's frames (undistort.moving_frames) and the share of its
+  // returns in static voxels (−1: none); updates its memory.
+  // With `scene`, its features' motion against the static scene (camera.still_cue).
+  bool MovingEvidence(const track::Track& tr, double static_share, const fusion::Gaussian3* scene);
+  std::vector<Vec3> HighPoints(const FrameState& s, size_t d) const;
   TrackReport Report(const FrameState& s, size_t d, const track::Track& tr, bool moving, FrameResult& r) const;
 
   PipelineOptions options_;
@@ -110,6 +114,7 @@ class Pipeline {
   track::Tracker tracker_;
   std::map<int, TrackMemory> memory_;              // per track id, created and dropped with the track
   std::optional<fusion::FrameMemory> frame_memory_;  // the previous frame, for camera_ego
+  undistort::StaticMap static_map_;                 // where the objects not moving have stood
 };
 
 // What the detectors may need besides the frame: the truth (oracle), boxes read from disk (file).

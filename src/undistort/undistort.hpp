@@ -7,6 +7,7 @@
 
 #include "geometry/box.hpp"
 #include "geometry/point_cloud.hpp"
+#include "undistort/static_map.hpp"
 
 namespace lidvel::undistort {
 
@@ -20,6 +21,7 @@ struct UndistortOptions {
   // A track is reported moving once both tests have held in this many of its frames in a row, and
   // static again once they have failed in as many (1: each frame by itself).
   int moving_frames = 1;
+  StaticMapOptions static_map;   // … and not while it stands where the map has long been occupied
 };
 
 double ReferenceTime(const UndistortOptions& o, double t0, double t1);

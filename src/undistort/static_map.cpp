@@ -1,0 +1,56 @@
+#include "undistort/static_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace lidvel::undistort {
+
+double StaticShareIfMoving(double length_along_m, double speed_mps, const StaticMapOptions& o) {
+  if (!(length_along_m > 0)) return 0;
+  return std::max(0.0, 1 - speed_mps * o.min_span_s / length_along_m);
+}
+
+bool StandsStill(double share, double length_along_m, double speed_mps, const StaticMapOptions& o) {
+  if (share < 0) return false;
+  return share >= std::min(o.max_share, StaticShareIfMoving(length_along_m, speed_mps, o) + o.share_margin);
+}
+
+uint64_t StaticMap::Key(const Vec3& p) const {
+  // 21 bits a coordinate: ±0.5 M voxels, ±262 km at 0.5 m.
+  const auto cell = [&](double x) { return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / o_.voxel_m)) & 0x1FFFFF); };
+  return cell(p.x()) << 42 | cell(p.y()) << 21 | cell(p.z());
+}
+
+double StaticMap::StaticShare(const std::vector<Vec3>& points_world, double t, int id) const {
+  if (static_cast<int>(points_world.size()) < o_.min_points) return -1;
+  int in_static = 0;
+  for (const Vec3& p : points_world) {
+    const auto it = voxels_.find(Key(p));
+    if (it == voxels_.end()) continue;
+    const Span& s = it->second;
+    in_static += t - s.last <= o_.forget_s && s.last - s.first >= o_.min_span_s && (!s.moved || s.id == id);
+  }
+  return static_cast<double>(in_static) / static_cast<double>(points_world.size());
+}
+
+void StaticMap::Add(const std::vector<Vec3>& points_world, double t, int id, bool moving) {
+  for (const Vec3& p : points_world) {
+    auto [it, fresh] = voxels_.try_emplace(Key(p));
+    Span& s = it->second;
+    // A span with a moving occupant is its occupant's alone: another starts it afresh.
+    if (fresh || t - s.last > o_.forget_s || (s.id != id && (s.moved || moving))) s = Span{t, t, p, id, false};
+    s.last = std::max(s.last, t);
+    s.moved = s.moved || moving;
+    s.id = id;
+  }
+}
+
+void StaticMap::Prune(const Vec3& sensor_world, double t) {
+  for (auto it = voxels_.begin(); it != voxels_.end();) {
+    const Span& s = it->second;
+    const bool gone = t - s.last > o_.forget_s || (s.centre - sensor_world).norm() > o_.keep_range_m;
+    it = gone ? voxels_.erase(it) : std::next(it);
+  }
+}
+
+}  // namespace lidvel::undistort
