@@ -278,6 +278,7 @@ CameraVelocity TrackAndMeasure(const CameraView& prev, const CameraView& cur, co
   }
   if (static_cast<int>(features.size()) < o.min_features) return Invalid("few_features");
   CameraVelocity out = RobustMean(features, cur, pp, K, dt, o);
+  if (!o.still_cue) return out;   // the scene-relative velocity serves the still cue only
   std::vector<SceneFeature> scene;
   for (size_t i = 0; i < a.size(); ++i) {
     const FeatureDepth& fd = depth0[source[i]];
