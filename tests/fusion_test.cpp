@@ -410,42 +410,51 @@ TEST(CameraEgo, TheStaticSceneMeasuresTheCameraMotionBetterThanTheIns) {
   EXPECT_LT(rms_cam, 0.01);
 }
 
-// Points on an object 15–25 m ahead of the camera (camera frame = world frame at image k−1), the
-// camera advancing 0.7 m and sliding 0.1 m by image k: the corners are where the moved points are
-// seen. The velocity against the static scene comes back: exactly (to 1 mm/s) for a static
-// object, and for one moving to within the linearisation's error (5 % along the line of sight,
-// where only the features' spread sees it; across it the second-order term below).
+// Points on an object 15–25 m ahead of the camera, the camera advancing 0.7 m and sliding 0.1 m
+// by image k: the corners are where the moved points are seen. Twice: with the camera frame the
+// world's, and in the rig's orientation (camera roll −90°, yaw −90° on a body heading 30°), so a
+// rotation taken the wrong way round fails. The velocity against the static scene comes back:
+// exactly (to 1 mm/s) for a static object, and for one moving to within the linearisation's error
+// (across the line of sight the second-order term below; along it, where only the features'
+// spread sees it, 5 %).
 TEST(CameraVelocity, TheFeaturesMotionAgainstTheStaticSceneComesBack) {
   CameraIntrinsics K{1520, 568, 968.3, 965.0, 760, 284};
-  fusion::CameraView prev, cur;
-  cur.T_W_C = Iso3::Identity();
-  cur.T_W_C.translation() = Vec3(0.1, 0, 0.7);
   const double dt = 0.1;
   const auto pixel = [&](const Iso3& T_W_C, const Vec3& X) {
     const Vec3 c = T_W_C.inverse() * X;
     return cv::Point2f(static_cast<float>(K.fx * c.x() / c.z() + K.cx), static_cast<float>(K.fy * c.y() / c.z() + K.cy));
   };
   const fusion::CameraVelocityOptions o;
-  for (const Vec3& v : {Vec3(0, 0, 0), Vec3(1.0, 0.5, -3.0), Vec3(-2.0, 0.0, 2.0)}) {
-    std::vector<fusion::SceneFeature> f;
-    for (int i = 0; i < 5; ++i)
-      for (int j = 0; j < 4; ++j) {
-        const Vec3 X(-2.0 + i, -0.5 + 0.4 * j, 15 + 2.5 * i);   // a car's flank seen obliquely
-        f.push_back({pixel(prev.T_W_C, X), pixel(cur.T_W_C, X + v * dt), X.z(), 0.005});
-      }
-    const fusion::SceneVelocity s = fusion::SceneRelativeVelocity(f, prev, cur, K, dt, o);
-    ASSERT_TRUE(s.valid);
-    // Second order: a displacement δz along the line of sight changes the scale of the one across
-    // it by δz / z, at least 15 m here.
-    const double tol_across = v.head<2>().norm() * std::abs(v.z()) * dt / 15 + 1e-3;
-    const double tol_along = 0.05 * std::abs(v.z()) + 1e-3;
-    EXPECT_NEAR(s.v.x(), v.x(), tol_across) << v.transpose();
-    EXPECT_NEAR(s.v.y(), v.y(), tol_across) << v.transpose();
-    EXPECT_NEAR(s.v.z(), v.z(), tol_along) << v.transpose();
-    // Along the line of sight the camera is the weaker: its σ there is the larger.
-    EXPECT_GT(s.covariance(2, 2), s.covariance(0, 0));
+  const Mat3 R_rig = (Eigen::AngleAxisd(30 * kDegToRad, Vec3::UnitZ()) * Eigen::AngleAxisd(-90 * kDegToRad, Vec3::UnitZ()) *
+                      Eigen::AngleAxisd(-90 * kDegToRad, Vec3::UnitX())).toRotationMatrix();
+  for (const Mat3& R : {Mat3(Mat3::Identity()), R_rig}) {
+    fusion::CameraView prev, cur;
+    prev.T_W_C = MakePose(Vec3(3, -2, 1.7), R);
+    cur.T_W_C = prev.T_W_C * MakePose(Vec3(0.1, 0, 0.7), Mat3::Identity());
+    for (const Vec3& v_cam : {Vec3(0, 0, 0), Vec3(1.0, 0.5, -3.0), Vec3(-2.0, 0.0, 2.0)}) {
+      const Vec3 v = R * v_cam;   // world frame
+      std::vector<fusion::SceneFeature> f;
+      for (int i = 0; i < 5; ++i)
+        for (int j = 0; j < 4; ++j) {
+          const Vec3 X = prev.T_W_C * Vec3(-2.0 + i, -0.5 + 0.4 * j, 15 + 2.5 * i);   // a car's flank seen obliquely
+          f.push_back({pixel(prev.T_W_C, X), pixel(cur.T_W_C, X + v * dt), 15 + 2.5 * i, 0.005});
+        }
+      const fusion::SceneVelocity s = fusion::SceneRelativeVelocity(f, prev, cur, K, dt, o);
+      ASSERT_TRUE(s.valid);
+      const Vec3 got = R.transpose() * s.v;   // back in the camera frame: z along the line of sight
+      // Second order: a displacement δz along the line of sight changes the scale of the one
+      // across it by δz / z, z at least 15 − 0.7 − 0.3 = 14 m in image k.
+      const double tol_across = v_cam.head<2>().norm() * std::abs(v_cam.z()) * dt / 14 + 1e-3;
+      const double tol_along = 0.05 * std::abs(v_cam.z()) + 1e-3;
+      EXPECT_NEAR(got.x(), v_cam.x(), tol_across) << v_cam.transpose();
+      EXPECT_NEAR(got.y(), v_cam.y(), tol_across) << v_cam.transpose();
+      EXPECT_NEAR(got.z(), v_cam.z(), tol_along) << v_cam.transpose();
+      // Along the line of sight the camera is the weaker: its σ there is the larger.
+      const Mat3 C = R.transpose() * s.covariance * R;
+      EXPECT_GT(C(2, 2), C(0, 0));
+    }
+    EXPECT_FALSE(fusion::SceneRelativeVelocity({{cv::Point2f(1, 1), cv::Point2f(1, 1), 10, 0.01}}, prev, cur, K, dt, o).valid);
   }
-  EXPECT_FALSE(fusion::SceneRelativeVelocity({{cv::Point2f(1, 1), cv::Point2f(1, 1), 10, 0.01}}, prev, cur, K, dt, o).valid);
 }
 
 TEST(CameraVelocity, ACameraThatSeesNoMotionAndRejectsTheTracksVetoesIt) {
@@ -454,6 +463,9 @@ TEST(CameraVelocity, ACameraThatSeesNoMotionAndRejectsTheTracksVetoesIt) {
   const fusion::VelocityEstimate slow{Vec3(0.3, 0, 0), Mat3::Identity() * 0.01};  // (0.2)² / 0.02 = 2
   EXPECT_EQ(fusion::JudgeMotion(still, fast, 11.34, 16.27), fusion::CameraVerdict::kStill);
   EXPECT_EQ(fusion::JudgeMotion(still, slow, 11.34, 16.27), fusion::CameraVerdict::kNone);
+  // A track the camera does not reject: 0.5 m/s, but its own σ 1 m/s ((0.4)² / 1.01 = 0.16).
+  const fusion::VelocityEstimate loose{Vec3(0.5, 0, 0), Mat3::Identity()};
+  EXPECT_EQ(fusion::JudgeMotion(still, loose, 11.34, 16.27), fusion::CameraVerdict::kNone);
   const fusion::Gaussian3 moving{Vec3(1, 0, 0), Mat3::Identity() * 0.01};   // χ² 100: the features move
   EXPECT_EQ(fusion::JudgeMotion(moving, fast, 11.34, 16.27), fusion::CameraVerdict::kNone);
   // A far car's looming, σ 3.4 m/s along the line of sight, one measurement 4.8 σ off: the

@@ -147,6 +147,31 @@ TEST(StaticMap, AMovingObjectsVoxelsAreStaticOnlyToItself) {
   EXPECT_EQ(still.StaticShare(p, 1.1, 3), 1.0);
 }
 
+TEST(StaticMap, VoxelsAcrossZeroSpansOfWholeFramesAndOthersPresent) {
+  undistort::StaticMapOptions o;   // 0.5 m voxels, 0.7 s
+  o.min_points = 1;
+  // Voxels either side of 0 are different, two points in [−0.5, 0) the same.
+  undistort::StaticMap map(o);
+  for (int k = 0; k <= 7; ++k) map.Add({Vec3(-0.1, -0.1, 1.1)}, 0.1 * k);
+  EXPECT_EQ(map.StaticShare({Vec3(-0.4, -0.4, 1.4)}, 0.8), 1.0);
+  EXPECT_EQ(map.StaticShare({Vec3(0.1, -0.1, 1.1)}, 0.8), 0.0);
+  EXPECT_EQ(map.StaticShare({Vec3(-0.1, 0.1, 1.1)}, 0.8), 0.0);
+  // Seven frames at 10 Hz are 0.7 s whatever the clock's rounding: times summed frame by frame.
+  for (double t0 : {0.0, 0.1, 0.3, 1.7, 1234.5}) {
+    undistort::StaticMap m(o);
+    double t = t0;
+    for (int k = 0; k <= 7; ++k, t += 0.1) m.Add({Vec3(5.1, 5.1, 1.1)}, t);
+    EXPECT_EQ(m.StaticShare({Vec3(5.1, 5.1, 1.1)}, t), 1.0) << t0;
+  }
+  // A voxel last occupied by an object still present is not static to another (a pedestrian
+  // passing a parked car); once that object is gone, it is.
+  undistort::StaticMap street(o);
+  for (int k = 0; k <= 7; ++k) street.Add({Vec3(8.1, 2.1, 1.1)}, 0.1 * k, 5, false);
+  EXPECT_EQ(street.StaticShare({Vec3(8.2, 2.2, 1.2)}, 0.8, 9, {5, 9}), 0.0);
+  EXPECT_EQ(street.StaticShare({Vec3(8.2, 2.2, 1.2)}, 0.8, 9, {9}), 1.0);
+  EXPECT_EQ(street.StaticShare({Vec3(8.2, 2.2, 1.2)}, 0.8, 5, {5, 9}), 1.0);
+}
+
 TEST(StaticMap, AClaimIsStaticBeyondTheShareItsOwnMotionLeaves) {
   undistort::StaticMapOptions o;   // margin 0.2, at most 0.95
   o.min_span_s = 1.0;

@@ -337,13 +337,16 @@ SceneVelocity SceneRelativeVelocity(const std::vector<SceneFeature>& features, c
   out.v = ldlt.solve(g);
   double ss = 0;
   for (int i = 0; i < n; ++i) ss += (rs[i] - Js[i] * out.v * dt).squaredNorm();
-  const double sigma_px2 = std::max(o.flow_sigma_px * o.flow_sigma_px, n > 2 ? ss / (2 * n - 3) : 0.0);
+  const double sigma_px2 = std::max(o.flow_sigma_px * o.flow_sigma_px, ss / (2 * n - 3));
   const Mat3 A_inv = ldlt.solve(Mat3::Identity());
-  const Vec3 v_eps = A_inv * g_eps;   // ∂v/∂ε: a depth error shared by the features
+  const Vec3 v_eps = A_inv * g_eps;   // −∂v/∂ε (a depth error shared by the features); only v_eps v_epsᵀ is used
   sigma_eps /= n;
-  const double pose_floor = PoseFloor(cur, depth / n, dt, o);
+  depth /= n;
+  // As in RobustMean: the flow floor (errors every feature shares) not divided by n, and the poses' noise.
+  const double flow_floor = o.flow_sigma_px * depth / std::min(K.fx, K.fy) / dt;
+  const double pose_floor = PoseFloor(cur, depth, dt, o);
   out.covariance = sigma_px2 * A_inv + sigma_eps * sigma_eps * v_eps * v_eps.transpose() +
-                   Mat3::Identity() * pose_floor * pose_floor;
+                   Mat3::Identity() * (flow_floor * flow_floor + pose_floor * pose_floor);
   out.valid = out.v.allFinite() && out.covariance.allFinite();
   return out;
 }

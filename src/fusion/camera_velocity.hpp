@@ -102,7 +102,8 @@ struct CameraVelocity {
 // corners are tracked to b_i in image k, dt later: b_i − π_k(X_i) = J_i v dt, J_i = ∂π_k/∂X at
 // X_i. Its covariance: the residuals' scatter (floored at flow_sigma_px) through (Σ JᵀJ dt²)⁻¹,
 // the relative depth error σ_ε (depth_sigma_rel, or the depth slope at the corner) through
-// ∂v/∂ε, and the poses' noise (as the camera velocity's). Fewer than 3 features: not valid.
+// ∂v/∂ε, and as the camera velocity's the flow floor (undivided: shared errors) and the poses'
+// noise. Fewer than 3 features: not valid.
 struct SceneFeature {
   cv::Point2f a, b;
   double depth = 0, depth_sigma_rel = 0;

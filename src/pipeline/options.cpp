@@ -404,13 +404,13 @@ void DeclareUndistort(PipelineOptions& o, Declare d) {
 void DeclareStaticMap(PipelineOptions& o, Declare d) {
   auto& m = o.undistort.static_map;
   d.Flag("undistort.static_map.enabled", m.enabled);
-  d.Num("undistort.static_map.voxel_m", m.voxel_m, Positive(10));
+  d.Num("undistort.static_map.voxel_m", m.voxel_m, In(0.01, 10));
   d.Num("undistort.static_map.min_span_s", m.min_span_s, In(0, 1000));
   d.Num("undistort.static_map.forget_s", m.forget_s, In(0, 1000));
   d.Num("undistort.static_map.min_height_m", m.min_height_m, In(-10, 10));
   d.Int("undistort.static_map.min_points", m.min_points, In(1, 1000000));
   d.Num("undistort.static_map.share_margin", m.share_margin, In(0, 1));
-  d.Num("undistort.static_map.max_share", m.max_share, In(0, 1));
+  d.Num("undistort.static_map.max_share", m.max_share, Positive(1));
   d.Num("undistort.static_map.keep_range_m", m.keep_range_m, Positive(10000));
 }
 

@@ -438,7 +438,7 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
     const auto B = fusion::TangentBasis(pend.radial);
     if (cam.valid && cam.scene_valid) {
       s.camera_cue.resize(s.dets.size());
-      s.camera_cue[pend.detection] = fusion::Gaussian3{cam.v_scene, cam.scene_covariance};
+      s.camera_cue[pend.detection] = fusion::Gaussian3{cam.v_scene - pend.yaw_rate * Vec3::UnitZ().cross(pend.lever), cam.scene_covariance};
     }
     const fusion::VelocityEstimate lidar{m.velocity.value(), m.velocity_covariance};
     const fusion::VelocityEstimate predicted{tr.kf.velocity(), tr.kf.velocity_covariance()};
@@ -506,6 +506,8 @@ void Pipeline::CorrectObjects(FrameState& s, FrameResult& r) {
     bool moving;
   };
   std::vector<Occupant> occupants;   // each object's returns for the static map
+  std::vector<int> present = s.det_track_id;   // the objects seen this frame, sorted
+  std::sort(present.begin(), present.end());
   for (size_t d = 0; d < s.dets.size(); ++d) {
     const track::Track* tr = nullptr;
     for (const auto& t : tracker_.tracks())
@@ -514,7 +516,7 @@ void Pipeline::CorrectObjects(FrameState& s, FrameResult& r) {
     if (!s.object_points[d].empty()) RememberTrack(s, d, tr->id);
     std::vector<Vec3> high = HighPoints(s, d);
     const fusion::Gaussian3* cue = d < s.camera_cue.size() && s.camera_cue[d] ? &*s.camera_cue[d] : nullptr;
-    const bool moving = MovingEvidence(*tr, static_map_.StaticShare(high, s.in.t0, tr->id), cue);
+    const bool moving = MovingEvidence(*tr, static_map_.StaticShare(high, s.in.t0, tr->id, present), cue);
     if (tracker_.Reportable(*tr)) r.tracks.push_back(Report(s, d, *tr, moving, r));
     occupants.push_back({std::move(high), tr->id, moving});
   }
@@ -582,15 +584,17 @@ bool Pipeline::MovingEvidence(const track::Track& tr, double static_share, const
   const double heading = std::atan2(v.y(), v.x()) - box.yaw;
   const double length_along = std::abs(box.l * std::cos(heading)) + std::abs(box.w * std::sin(heading));
   const bool standing = undistort::StandsStill(static_share, length_along, speed, u.static_map);
-  const bool now = !standing && !still && speed >= u.moving_speed_mps && significance >= u.moving_significance_chi2;
+  // The speed's test feeds the claim's hysteresis; a veto holds for its own frame.
+  const bool now = speed >= u.moving_speed_mps && significance >= u.moving_significance_chi2;
+  const bool vetoed = standing || still;
   const auto it = memory_.find(tr.id);
-  if (it == memory_.end()) return now;
+  if (it == memory_.end()) return now && !vetoed;
   TrackMemory::Motion& m = it->second.motion;
   m.run_on = now ? m.run_on + 1 : 0;
   m.run_off = now ? 0 : m.run_off + 1;
   const int k = options_.undistort.moving_frames;
   m.claimed = m.claimed ? m.run_off < k : m.run_on >= k;
-  return m.claimed;
+  return m.claimed && !vetoed;
 }
 
 TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& tr, bool moving, FrameResult& r) const {

@@ -15,20 +15,26 @@ bool StandsStill(double share, double length_along_m, double speed_mps, const St
   return share >= std::min(o.max_share, StaticShareIfMoving(length_along_m, speed_mps, o) + o.share_margin);
 }
 
+// Frame times are sums of floating-point steps: a span of exactly 7 frames may come out a hair
+// short of 0.7 s. Time comparisons allow this much.
+constexpr double kClockRounding = 1e-6;
+
 uint64_t StaticMap::Key(const Vec3& p) const {
-  // 21 bits a coordinate: ±0.5 M voxels, ±262 km at 0.5 m.
+  // 21 bits a coordinate, wrapping: voxels 2²¹ apart (1048 km at 0.5 m) share a key.
   const auto cell = [&](double x) { return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / o_.voxel_m)) & 0x1FFFFF); };
   return cell(p.x()) << 42 | cell(p.y()) << 21 | cell(p.z());
 }
 
-double StaticMap::StaticShare(const std::vector<Vec3>& points_world, double t, int id) const {
+double StaticMap::StaticShare(const std::vector<Vec3>& points_world, double t, int id, const std::vector<int>& present) const {
   if (static_cast<int>(points_world.size()) < o_.min_points) return -1;
   int in_static = 0;
   for (const Vec3& p : points_world) {
     const auto it = voxels_.find(Key(p));
     if (it == voxels_.end()) continue;
     const Span& s = it->second;
-    in_static += t - s.last <= o_.forget_s && s.last - s.first >= o_.min_span_s && (!s.moved || s.id == id);
+    const bool other_here = s.id != id && std::binary_search(present.begin(), present.end(), s.id);
+    in_static += t - s.last <= o_.forget_s + kClockRounding && s.last - s.first >= o_.min_span_s - kClockRounding &&
+                 (!s.moved || s.id == id) && !other_here;
   }
   return static_cast<double>(in_static) / static_cast<double>(points_world.size());
 }
@@ -38,7 +44,7 @@ void StaticMap::Add(const std::vector<Vec3>& points_world, double t, int id, boo
     auto [it, fresh] = voxels_.try_emplace(Key(p));
     Span& s = it->second;
     // A span with a moving occupant is its occupant's alone: another starts it afresh.
-    if (fresh || t - s.last > o_.forget_s || (s.id != id && (s.moved || moving))) s = Span{t, t, p, id, false};
+    if (fresh || t - s.last > o_.forget_s + kClockRounding || (s.id != id && (s.moved || moving))) s = Span{t, t, p, id, false};
     s.last = std::max(s.last, t);
     s.moved = s.moved || moving;
     s.id = id;
@@ -48,7 +54,7 @@ void StaticMap::Add(const std::vector<Vec3>& points_world, double t, int id, boo
 void StaticMap::Prune(const Vec3& sensor_world, double t) {
   for (auto it = voxels_.begin(); it != voxels_.end();) {
     const Span& s = it->second;
-    const bool gone = t - s.last > o_.forget_s || (s.centre - sensor_world).norm() > o_.keep_range_m;
+    const bool gone = t - s.last > o_.forget_s + kClockRounding || (s.centre - sensor_world).norm() > o_.keep_range_m;
     it = gone ? voxels_.erase(it) : std::next(it);
   }
 }

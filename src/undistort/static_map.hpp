@@ -40,8 +40,10 @@ class StaticMap {
   explicit StaticMap(const StaticMapOptions& o) : o_(o) {}
   // The share of the points of object `id` in voxels that were static at time t (before this
   // frame's Add); −1 with fewer than min_points points. A voxel an object reported moving has
-  // occupied is static only to that object itself (a car's trail is no place to stand for the next).
-  double StaticShare(const std::vector<Vec3>& points_world, double t, int id = -1) const;
+  // occupied is static only to that object itself (a car's trail is no place to stand for the
+  // next), and one last occupied by another object still `present` (sorted ids) is that object's
+  // (a pedestrian passing a parked car does not stand where the car stands).
+  double StaticShare(const std::vector<Vec3>& points_world, double t, int id = -1, const std::vector<int>& present = {}) const;
   // Marks the points' voxels occupied at time t by object `id`, reported moving or not.
   void Add(const std::vector<Vec3>& points_world, double t, int id = -1, bool moving = false);
   // Drops the voxels forgotten by time t or farther than keep_range_m from the sensor.
