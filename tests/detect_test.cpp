@@ -2,6 +2,7 @@
 // model, the cluster boxed without its smear, and the detector end to end on a street with kerbs.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "common/error.hpp"
@@ -208,6 +209,62 @@ TEST(ClusterDetector, OnAStreetWithKerbsAndSlopesKeepsTheMovingAndNoParkedCarMov
   EXPECT_EQ(grid.tracking.moving_claims_false, 0);
   const io::RunEvaluation plane = RunStreet(tmp, detect::GroundKind::kPlane);
   EXPECT_GT(plane.tracking.moving_claims_false, 5);
+}
+
+namespace {
+
+// scenarios/calibration/cal_park_turn.yaml without its camera, 3 s, the INS rotation noise
+// raised to 0.3°: the ego turning at 12°/s past seven parked cars and 30 static boxes, whose
+// pose noise moves them by up to 15 cm a frame at 30 m — velocities a frame's test can call
+// significant.
+const char* kCarPark = R"(
+name: car_park
+seed: 302
+duration_s: 3.0
+frame_rate_hz: 10
+lidar: {model: livox_horizon, range_noise_m: 0.02, angle_noise_deg: 0.05, mount: {xyz: [0, 0, 1.8], rpy_deg: [0, 0, 0]}}
+ins: {rate_hz: 200, position_noise_m: 0.02, rotation_noise_deg: 0.3}
+ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 5, yaw_rate_dps: 12}
+objects:
+  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [28, 12, 0], yaw_deg: -90}, speed_mps: 6}
+  - {id: 2, class: car, size: [4.6, 1.85, 1.45], start: {xyz: [10, 30, 0], yaw_deg: 0}, speed_mps: 3}
+  - {id: 3, class: pedestrian, size: [0.6, 0.7, 1.75], start: {xyz: [14, 6, 0], yaw_deg: 180}, speed_mps: 1.4}
+  - {id: 4, class: car, size: [4.4, 1.8, 1.5], start: {xyz: [18, -6, 0], yaw_deg: 90}, speed_mps: 0}
+  - {id: 5, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [21, -6, 0], yaw_deg: 90}, speed_mps: 0}
+  - {id: 6, class: car, size: [4.7, 1.9, 1.55], start: {xyz: [24, -6.2, 0], yaw_deg: 92}, speed_mps: 0}
+  - {id: 7, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [30, 20, 0], yaw_deg: 0}, speed_mps: 0}
+  - {id: 8, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [20, 20, 0], yaw_deg: 0}, speed_mps: 0}
+  - {id: 9, class: car, size: [4.6, 1.8, 1.5], start: {xyz: [8, 16, 0], yaw_deg: 90}, speed_mps: 0}
+  - {id: 10, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [35, 5, 0], yaw_deg: 85}, speed_mps: 0}
+static: {random_boxes: 30, area: [-20, 60, -30, 50]}
+)";
+
+}  // namespace
+
+// The static map in the pipeline: with it, fewer static objects are called moving, and every
+// moving object's claim is kept (it is queried before the frame's own returns are added, and a
+// moving object's returns keep only the share its motion leaves).
+TEST(ClusterDetector, TheStaticMapCallsFewerStandingObjectsMovingAndKeepsTheMoving) {
+  const test::TempDir tmp("car_park");
+  const auto ds = tmp.path() / "dataset";
+  io::GenerateDataset(io::ParseScenario(kCarPark, "car_park.yaml"), ds, {false, false});
+  io::RunSettings rs;
+  rs.progress = false;
+  std::array<io::RunEvaluation, 2> ev;
+  for (int map = 0; map < 2; ++map) {
+    pipeline::PipelineOptions o;
+    o.method = "lidar";
+    o.detector = "cluster";
+    o.undistort.static_map.enabled = map == 1;
+    const auto out = tmp.path() / (map ? "map" : "no_map");
+    io::RunDataset(ds, out, o, rs);
+    ev[static_cast<size_t>(map)] = io::EvaluateRun(ds, out);
+  }
+  const auto& off = ev[0].tracking;
+  const auto& on = ev[1].tracking;
+  ASSERT_GT(off.moving_claims_false, 0);   // the drive's point: pose noise makes standing objects move
+  EXPECT_LT(on.moving_claims_false, off.moving_claims_false);
+  EXPECT_EQ(on.moving_claims - on.moving_claims_false, off.moving_claims - off.moving_claims_false);
 }
 
 TEST(ClusterDetector, EuclideanClustersChainVoxelMeansWithinTheTolerance) {
