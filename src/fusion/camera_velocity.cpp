@@ -317,10 +317,11 @@ SceneVelocity SceneRelativeVelocity(const std::vector<SceneFeature>& features, c
   double depth = 0, sigma_eps = 0;
   for (const SceneFeature& f : features) {
     const Vec3 X = BackProject(f.a, f.depth, prev.T_W_C, K);
-    if ((T_C_W * X).z() < 0.5 || (T_C_W * BackProject(f.a, f.depth * (1 + kEps), prev.T_W_C, K)).z() < 0.5) continue;
+    const Vec3 X_eps = BackProject(f.a, f.depth * (1 + kEps), prev.T_W_C, K);
+    if ((T_C_W * X).z() < 0.5 || (T_C_W * X_eps).z() < 0.5) continue;
     Eigen::Matrix<double, 2, 3> J;
     const Eigen::Vector2d b0 = project(X, &J);
-    const Eigen::Vector2d d_b0 = (project(BackProject(f.a, f.depth * (1 + kEps), prev.T_W_C, K), nullptr) - b0) / kEps;
+    const Eigen::Vector2d d_b0 = (project(X_eps, nullptr) - b0) / kEps;
     const Eigen::Vector2d r(f.b.x - b0.x(), f.b.y - b0.y());
     A += J.transpose() * J * dt * dt;
     g += J.transpose() * r * dt;

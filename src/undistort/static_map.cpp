@@ -1,5 +1,7 @@
 #include "undistort/static_map.hpp"
 
+#include "geometry/voxel_key.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -19,17 +21,11 @@ bool StandsStill(double share, double length_along_m, double speed_mps, const St
 // short of 0.7 s. Time comparisons allow this much.
 constexpr double kClockRounding = 1e-6;
 
-uint64_t StaticMap::Key(const Vec3& p) const {
-  // 21 bits a coordinate, wrapping: voxels 2²¹ apart (1048 km at 0.5 m) share a key.
-  const auto cell = [&](double x) { return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / o_.voxel_m)) & 0x1FFFFF); };
-  return cell(p.x()) << 42 | cell(p.y()) << 21 | cell(p.z());
-}
-
 double StaticMap::StaticShare(const std::vector<Vec3>& points_world, double t, int id, const std::vector<int>& present) const {
   if (static_cast<int>(points_world.size()) < o_.min_points) return -1;
   int in_static = 0;
   for (const Vec3& p : points_world) {
-    const auto it = voxels_.find(Key(p));
+    const auto it = voxels_.find(VoxelKey(p, o_.voxel_m));
     if (it == voxels_.end()) continue;
     const Span& s = it->second;
     const bool other_here = s.id != id && std::binary_search(present.begin(), present.end(), s.id);
@@ -41,7 +37,7 @@ double StaticMap::StaticShare(const std::vector<Vec3>& points_world, double t, i
 
 void StaticMap::Add(const std::vector<Vec3>& points_world, double t, int id, bool moving) {
   for (const Vec3& p : points_world) {
-    auto [it, fresh] = voxels_.try_emplace(Key(p));
+    auto [it, fresh] = voxels_.try_emplace(VoxelKey(p, o_.voxel_m));
     Span& s = it->second;
     // A span with a moving occupant is its occupant's alone: another starts it afresh.
     if (fresh || t - s.last > o_.forget_s + kClockRounding || (s.id != id && (s.moved || moving))) s = Span{t, t, p, id, false};

@@ -57,7 +57,6 @@ class StaticMap {
     int id = -1;          // its last occupant
     bool moved = false;   // occupied by an object reported moving during the span
   };
-  uint64_t Key(const Vec3& p) const;
 
   StaticMapOptions o_;
   std::unordered_map<uint64_t, Span> voxels_;
