@@ -164,6 +164,11 @@ std::optional<FeatureVelocity> FeatureWorldVelocity(const cv::Point2f& a, const 
                          fd.depth * (ray1 / cos_rays - sight) / dt};
 }
 
+// The flow noise every feature shares, as a velocity at depth `depth`: not divided by the features' count.
+double FlowFloor(double depth, double dt, const CameraIntrinsics& K, const CameraVelocityOptions& o) {
+  return o.flow_sigma_px * depth / std::min(K.fx, K.fy) / dt;
+}
+
 // The pose noise of the two images as a velocity at depth `depth` (RobustMean's floor).
 double PoseFloor(const CameraView& cur, double depth, double dt, const CameraVelocityOptions& o) {
   const double rot = cur.relative_rotation_sigma_rad >= 0 ? cur.relative_rotation_sigma_rad
@@ -215,7 +220,7 @@ CameraVelocity RobustMean(const std::vector<FeatureVelocity>& f, const CameraVie
   // through the mean Jacobian ∂v/∂ε. The depth error is the features' mean relative depth
   // uncertainty, not divided by m: the features of one surface share it.
   const double depth = MeanDepth(pp);
-  const double flow_floor = o.flow_sigma_px * depth / std::min(K.fx, K.fy) / dt;
+  const double flow_floor = FlowFloor(depth, dt, K, o);
   const double pose_floor = PoseFloor(cur, depth, dt, o);
   // The flow floor is not divided by m: errors shared by every feature (drift of the pyramid,
   // depth) do not average out.
@@ -344,7 +349,7 @@ SceneVelocity SceneRelativeVelocity(const std::vector<SceneFeature>& features, c
   sigma_eps /= n;
   depth /= n;
   // As in RobustMean: the flow floor (errors every feature shares) not divided by n, and the poses' noise.
-  const double flow_floor = o.flow_sigma_px * depth / std::min(K.fx, K.fy) / dt;
+  const double flow_floor = FlowFloor(depth, dt, K, o);
   const double pose_floor = PoseFloor(cur, depth, dt, o);
   out.covariance = sigma_px2 * A_inv + sigma_eps * sigma_eps * v_eps * v_eps.transpose() +
                    Mat3::Identity() * (flow_floor * flow_floor + pose_floor * pose_floor);
