@@ -9,6 +9,7 @@
 #include "sim/simulator.hpp"
 #include "sim/synthetic.hpp"
 #include "velocity/lidar_velocity.hpp"
+#include "velocity/searches.hpp"
 
 using namespace lidvel;
 using namespace lidvel::velocity;
@@ -445,4 +446,38 @@ TEST(YawRate, AStraightObjectIsNotGivenARotationAndItsSigmasHold) {
   // The horizontal velocity's: χ²(2) per object, mean over 24 in [1.1, 3.2] (χ²(48)/24, 0.1–99.9 %).
   EXPECT_GT(nees_v / n, 1.1);
   EXPECT_LT(nees_v / n, 3.2);
+}
+
+TEST(Crispness, OccupiedVoxelsCountsTheCorrectedPoints) {
+  // Three returns on the x axis, the second 0.1 s after the others: at rest they fill the 5 cm
+  // voxels 0, 2 and 20; corrected with 1 m/s the second lands on the first (voxels 0 and 20).
+  const std::vector<Vec3> P{Vec3(0.01, 0.01, 0.01), Vec3(0.11, 0.01, 0.01), Vec3(1.01, 0.01, 0.01)};
+  const std::vector<double> dt{0, 0.1, 0};
+  EXPECT_EQ(OccupiedVoxels(P, dt, Vec3::Zero(), 0.05), 3);
+  EXPECT_EQ(OccupiedVoxels(P, dt, Vec3(1, 0, 0), 0.05), 2);
+  EXPECT_EQ(OccupiedVoxels(P, dt, Vec3(1, 0, 0), 2.0), 1);
+}
+
+TEST(YoungTrackSearch, TakesTheSearchOnlyWhenItIsCrisperThanThePrediction) {
+  LidarVelocityOptions o;
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    const Vec3 v_true(9.0 - seed, 0.3 * seed, 0);
+    const auto obj = sim::MakeSyntheticObject(600, v_true, seed);
+    // A prediction 5 m/s off along the motion, as boxes of a growing view gave, and an estimate
+    // that stayed with it: the search's correction is crisper by far, and it is taken.
+    const Vec3 wrong = v_true + Vec3(5, 0, 0);
+    LidarVelocity stuck;
+    stuck.valid = true;
+    stuck.v = wrong;
+    bool taken = false;
+    const LidarVelocity r = YoungTrackSearch(obj.points, obj.dt, o, stuck, wrong, std::nullopt, 0.05, &taken);
+    EXPECT_TRUE(taken) << "seed " << seed;
+    EXPECT_LT((r.v - v_true).head<2>().norm(), 0.3) << "seed " << seed;   // ~4σ, as above
+    // A right prediction and its estimate: the search is no crisper by 5 %, the estimate stands.
+    const LidarVelocity good = EstimateLidarVelocity(obj.points, obj.dt, o, v_true);
+    ASSERT_TRUE(good.valid) << good.reason;
+    const LidarVelocity kept = YoungTrackSearch(obj.points, obj.dt, o, good, v_true, std::nullopt, 0.05, &taken);
+    EXPECT_FALSE(taken) << "seed " << seed;
+    EXPECT_EQ(kept.v, good.v);
+  }
 }

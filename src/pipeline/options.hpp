@@ -28,6 +28,10 @@ struct PipelineOptions {
   std::string detector = "oracle";   // oracle | cluster | file | onnx (2D only, 3D boxes from the frustum)
   std::string detector_2d = "none";  // none | file | onnx: 2D boxes joined to the 3D ones (camera ROI)
   bool second_sighting_search = true;   // a track's second lidar velocity may come from the crispest-velocity search
+  // While a track has fewer than this many updates, the search also runs and is taken when crisper
+  // than the prediction and the estimate from it by young_search_margin (0: off).
+  int young_search_updates = 6;
+  double young_search_margin = 0.05;
   bool recovery_search = true;          // ... and a later one, when two searches agree against the prediction
   int recovery_window_updates = 5;      // ... the two searches at most this many track updates apart
   double centroid_velocity_sigma_mps = 1.5;  // measurement noise of the centroid-difference velocity

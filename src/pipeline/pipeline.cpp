@@ -285,6 +285,10 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
     const double span = std::max(1e-3, s.t_meas - tr.last_update_t);
     const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(s.meas[d], options_.tracker.kalman.box_center_sigma_m) / (span * span);
     lv = velocity::SecondSightingSearch(Pe, dte, options_.lidar, lv, *q.velocity, S);
+  } else if (tr.hits < options_.young_search_updates) {
+    bool taken = false;
+    lv = velocity::YoungTrackSearch(Pe, dte, options_.lidar, lv, *q.velocity, centre_t0, options_.young_search_margin, &taken);
+    if (taken) ++r.counters["lidar_young_track_search"];
   } else if (options_.recovery_search) {
     bool recovered = false;
     lv = velocity::RecoverySearch(Pe, dte, options_.lidar, lv, tr.kf.velocity(), tr.kf.velocity_covariance(), tr.hits,

@@ -206,13 +206,25 @@ void PartitionPlanar(const std::vector<Vec3>& q, const std::vector<double>& w, s
 
 }  // namespace
 
+namespace {
+
+int CountOccupied(const std::vector<Vec3>& P, const std::vector<double>& dt, const Vec3& v, double h, std::vector<uint64_t>& keys) {
+  keys.resize(P.size());
+  for (size_t i = 0; i < P.size(); ++i) keys[i] = VoxelKey(P[i] - dt[i] * v, h);
+  std::sort(keys.begin(), keys.end());
+  return static_cast<int>(std::unique(keys.begin(), keys.end()) - keys.begin());
+}
+
+}  // namespace
+
+int OccupiedVoxels(const std::vector<Vec3>& P, const std::vector<double>& dt, const Vec3& v, double voxel_m) {
+  std::vector<uint64_t> keys;
+  return CountOccupied(P, dt, v, voxel_m, keys);
+}
+
 Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt, double vmax, double h) {
   std::vector<uint64_t> keys(P.size());
-  auto occupied = [&](const Vec3& v) {
-    for (size_t i = 0; i < P.size(); ++i) keys[i] = VoxelKey(P[i] - dt[i] * v, h);
-    std::sort(keys.begin(), keys.end());
-    return static_cast<double>(std::unique(keys.begin(), keys.end()) - keys.begin());
-  };
+  auto occupied = [&](const Vec3& v) { return static_cast<double>(CountOccupied(P, dt, v, h, keys)); };
   Vec3 best = Vec3::Zero();
   double best_score = occupied(best);
   // Steps of 2, 0.5 and 0.125 m/s: each level searches ±2 steps of the level above around the best.

@@ -140,6 +140,10 @@ inline Vec3 RigidCorrection(const Vec3& P, double dt, const Vec3& v, double omeg
   return c + Vec3(ca * r.x() - sa * r.y(), sa * r.x() + ca * r.y(), r.z());
 }
 
+// How many voxels of size `voxel_m` the points corrected with v (P_i − Δt_i v) occupy: the
+// crispness of a candidate velocity, fewer is crisper.
+int OccupiedVoxels(const std::vector<Vec3>& P, const std::vector<double>& dt, const Vec3& v, double voxel_m);
+
 // The horizontal velocity (v_z = 0) whose correction leaves the fewest occupied voxels of size
 // `voxel_m`: coarse-to-fine grid over |v_x|, |v_y| ≤ max_speed.
 Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt, double max_speed_mps, double voxel_m);

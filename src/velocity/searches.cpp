@@ -1,5 +1,7 @@
 #include "velocity/searches.hpp"
 
+#include <algorithm>
+
 #include "geometry/mahalanobis.hpp"
 
 namespace lidvel::velocity {
@@ -21,6 +23,18 @@ LidarVelocity SecondSightingSearch(const std::vector<Vec3>& P, const std::vector
   const Eigen::Vector2d e = (searched.v - guess).head<2>();
   if (searched.valid && Mahalanobis2(e, S) <= kChi2TwoDof999) return searched;
   return from_guess;
+}
+
+LidarVelocity YoungTrackSearch(const std::vector<Vec3>& P, const std::vector<double>& dt, const LidarVelocityOptions& o,
+                               const LidarVelocity& from_guess, const Vec3& guess, const std::optional<Vec3>& centre,
+                               double margin, bool* taken) {
+  *taken = false;
+  const LidarVelocity searched = EstimateLidarVelocity(P, dt, o, std::nullopt, centre);
+  if (!searched.valid || searched.planes_used == 0) return from_guess;
+  int reference = OccupiedVoxels(P, dt, guess, o.search_voxel_m);
+  if (from_guess.valid) reference = std::min(reference, OccupiedVoxels(P, dt, from_guess.v, o.search_voxel_m));
+  *taken = OccupiedVoxels(P, dt, searched.v, o.search_voxel_m) < (1 - margin) * reference;
+  return *taken ? searched : from_guess;
 }
 
 LidarVelocity RecoverySearch(const std::vector<Vec3>& P, const std::vector<double>& dt, const LidarVelocityOptions& o,

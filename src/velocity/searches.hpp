@@ -1,6 +1,6 @@
 #pragma once
 // When the lidar estimate started from a track's velocity guess cannot be trusted, the guess-free
-// crispest-velocity search (EstimateLidarVelocity without a guess) may find the right basin. Two
+// crispest-velocity search (EstimateLidarVelocity without a guess) may find the right basin. Three
 // such moments, each with its own rule for when the search's result is taken.
 #include <optional>
 #include <vector>
@@ -15,6 +15,16 @@ namespace lidvel::velocity {
 LidarVelocity SecondSightingSearch(const std::vector<Vec3>& points_world, const std::vector<double>& dt_s,
                                    const LidarVelocityOptions& options, const LidarVelocity& from_guess, const Vec3& guess,
                                    const Eigen::Matrix2d& guess_covariance_xy);
+
+// A young track's prediction rests on a few boxes, and a partial view that grows (a car seen from
+// behind whose roof and bonnet come into view) moves their centres by more than the object moved:
+// the estimate started from such a prediction can settle in the wrong basin, which then feeds the
+// prediction. While the track is young the search runs too, and is taken when its correction is
+// crisper — leaves fewer occupied voxels of `options.search_voxel_m` — than both the prediction's
+// (`guess`) and `from_guess`'s by the fraction `margin`. *taken tells whether it was.
+LidarVelocity YoungTrackSearch(const std::vector<Vec3>& points_world, const std::vector<double>& dt_s,
+                               const LidarVelocityOptions& options, const LidarVelocity& from_guess, const Vec3& guess,
+                               const std::optional<Vec3>& centre, double margin, bool* taken);
 
 // What the recovery search remembers of a track: its last search result and when it was made.
 struct SearchMemory {
