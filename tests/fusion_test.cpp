@@ -56,6 +56,31 @@ TEST(Fusion, HandSolvedScalarCase) {
   EXPECT_NEAR(f.covariance(1, 1), (1 - 0.8) * 4, 1e-12);  // (I − K) Σ_l⊥, the sign the published code gets wrong
 }
 
+TEST(Fusion, TheCameraAloneMeasuresOnlyAcrossTheLineOfSight) {
+  // Line of sight along x: the camera's y–z block is kept as measured, x gets σ 100 m/s, and the
+  // cross terms between x and the plane vanish.
+  Gaussian3 camera;
+  camera.mean = Vec3(5, 1, 0.2);
+  camera.covariance << 9, 0.3, 0.1, 0.3, 0.04, 0.01, 0.1, 0.01, 0.02;
+  const Gaussian3 f = AcrossTheLineOfSight(camera, Vec3(30, 0, 0));
+  EXPECT_EQ(f.mean, camera.mean);
+  EXPECT_NEAR(f.covariance(0, 0), 1e4, 1e-9);
+  EXPECT_NEAR(f.covariance(1, 1), 0.04, 1e-12);
+  EXPECT_NEAR(f.covariance(2, 2), 0.02, 1e-12);
+  EXPECT_NEAR(f.covariance(1, 2), 0.01, 1e-12);
+  EXPECT_NEAR(f.covariance(0, 1), 0.0, 1e-12);
+  EXPECT_NEAR(f.covariance(0, 2), 0.0, 1e-12);
+  // An oblique line of sight: fused with a lidar that knows nothing (σ 10⁴ m/s), the information
+  // form gives the same across the line of sight.
+  const Vec3 r(20, -12, 1.5);
+  const Gaussian3 g = AcrossTheLineOfSight(camera, r);
+  const Gaussian3 h = FuseInformation({Vec3(-3, 2, 0), Mat3::Identity() * 1e8}, camera, r);
+  const auto B = TangentBasis(r);
+  EXPECT_LT((B * (g.mean - h.mean)).norm(), 1e-6);
+  EXPECT_LT((B * (g.covariance - h.covariance) * B.transpose()).norm(), 1e-6);
+  EXPECT_NEAR(r.normalized().dot(g.covariance * r.normalized()), 1e4, 1e-6);
+}
+
 TEST(Fusion, WithoutALeverArmTheYawRateFusionIsTheVelocityFusion) {
   Gaussian3 l{Vec3(5, 1, 0.1), Mat3::Identity() * 0.3}, c{Vec3(5.4, 0.6, -0.2), Mat3::Identity() * 0.05};
   l.covariance(0, 1) = l.covariance(1, 0) = 0.1;

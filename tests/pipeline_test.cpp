@@ -395,3 +395,68 @@ TEST_F(EndToEnd, TwoDimensionalDetectionsAloneTrackThroughTheFrustum) {
   }
   EXPECT_FALSE(fs::exists(tmp_->path() / "run_2d_missing"));
 }
+
+namespace {
+
+// A queue ahead of the ego (cal_following's drive at another seed): the car 30 m ahead is seen
+// over the roof of the one at 14 m, a few dozen returns that rarely give a lidar velocity.
+const char* kQueue = R"(
+name: queue
+seed: 5151
+duration_s: 3.0
+frame_rate_hz: 10
+lidar: {model: livox_horizon, range_noise_m: 0.02, angle_noise_deg: 0.05, mount: {xyz: [0, 0, 1.8], rpy_deg: [0, 0, 0]}}
+camera: {width: 1520, height: 568, fx: 968.3, fy: 965.0, cx: 813.1, cy: 287.3, noise_std: 2.0,
+         mount: {xyz: [0.1, 0, 1.7], rpy_deg: [-90, 0, -90]}}
+ins: {rate_hz: 200, position_noise_m: 0.01, rotation_noise_deg: 0.02}
+ego: {start: {xyz: [0, 0, 0], yaw_deg: 0}, speed_mps: 8}
+objects:
+  - {id: 1, class: car, size: [4.5, 1.8, 1.5], start: {xyz: [46, 3.6, 0], yaw_deg: 180}, speed_mps: 10}
+  - {id: 2, class: car, size: [4.7, 1.9, 1.55], start: {xyz: [62, 3.5, 0], yaw_deg: 180}, speed_mps: 10}
+  - {id: 3, class: truck, size: [5.8, 2.1, 2.4], start: {xyz: [70, 7.2, 0], yaw_deg: 180}, speed_mps: 8}
+  - {id: 4, class: car, size: [4.4, 1.8, 1.45], start: {xyz: [84, 7.0, 0], yaw_deg: 180}, speed_mps: 8}
+  - {id: 5, class: car, size: [4.5, 1.8, 1.45], start: {xyz: [14, 0, 0], yaw_deg: 0}, speed_mps: 9}
+  - {id: 6, class: car, size: [4.6, 1.8, 1.5], start: {xyz: [30, 0.2, 0], yaw_deg: 0}, speed_mps: 9}
+static: {random_boxes: 12, area: [-10, 100, -40, 40]}
+)";
+
+}  // namespace
+
+// camera.without_lidar: the far car's frames without a lidar velocity still get the camera's
+// velocity across the line of sight, seeded and gated by the prediction.
+TEST(CameraWithoutLidar, ACarSeenOverTheRoofOfTheOneInFrontKeepsItsVelocityAcrossTheLineOfSight) {
+  const test::TempDir tmp("queue");
+  const auto ds = tmp.path() / "dataset";
+  io::GenerateDataset(io::ParseScenario(kQueue, "queue.yaml"), ds, {false, false});
+  io::RunSettings rs;
+  rs.progress = false;
+  std::array<double, 2> tangential{};
+  std::array<int, 2> asked{};
+  for (int with = 0; with < 2; ++with) {
+    pipeline::PipelineOptions o;
+    o.method = "fusion";
+    o.detector = "cluster";
+    o.camera.without_lidar = with == 1;
+    const auto out = tmp.path() / (with ? "with" : "without");
+    io::RunDataset(ds, out, o, rs);
+    const io::RunEvaluation e = io::EvaluateRun(ds, out);
+    double se = 0;
+    int n = 0;
+    for (const auto& r : e.records)
+      if (r.gt_id == 6 && r.track_age >= o.camera.without_lidar_min_updates) {
+        se += r.tangential_error() * r.tangential_error();
+        ++n;
+      }
+    ASSERT_GT(n, 10);
+    tangential[static_cast<size_t>(with)] = std::sqrt(se / n);
+    std::ifstream in(out / "run.json");
+    asked[static_cast<size_t>(with)] = nlohmann::json::parse(in)["camera"].value("camera_asked_without_lidar", 0);
+  }
+  EXPECT_EQ(asked[0], 0);
+  EXPECT_GT(asked[1], 5);
+  // Measured at seeds 4242, 5151, 6262: 0.051 → 0.047, 0.062 → 0.051, 0.083 → 0.063 m/s.
+  EXPECT_LT(tangential[1], tangential[0]);
+  // One camera velocity at 30 m: 0.2 px of flow floor (0.06 m/s at f = 968 px over 0.1 s) and
+  // 0.02° of pose noise per image (0.15 m/s), σ ≈ 0.16 m/s; the filter averages several.
+  EXPECT_LT(tangential[1], 0.16);
+}

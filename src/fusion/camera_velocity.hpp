@@ -60,6 +60,15 @@ struct CameraVelocityOptions {
   // time, then carried to mid-frame by the filter (and its process noise) before the frame's box
   // and lidar update. See the README's measurements of both.
   bool update_at_image_time = false;
+  // An established track whose returns give no lidar velocity this frame (a car seen over the roof
+  // of the one in front, a face seen edge-on) still asks the camera, seeded and gated by its
+  // prediction: the camera's velocity across the line of sight is then the frame's velocity
+  // measurement, its radial part left unconstrained.
+  // From this many track updates on: a young track's filter correlates its velocity's components
+  // (and ω) through a few noisy boxes, and a precise tangential measurement alone moves its radial
+  // velocity through them (a car over a roof turned 4 m/s backwards in cal_park_queue).
+  bool without_lidar = true;
+  int without_lidar_min_updates = 6;
   // The camera as a cue to motion (JudgeMotion, camera_stage.hpp): a track whose features stand
   // still against the static scene (v_scene within still_chi2 of zero, χ²₃ 99 %) while the camera
   // rejects its velocity (beyond still_reject_chi2, χ²₃ 99.9 %) is not reported moving that frame.

@@ -28,6 +28,15 @@ Gaussian3 FuseInformation(const Gaussian3& l, const Gaussian3& c, const Vec3& ra
   return f;
 }
 
+Gaussian3 AcrossTheLineOfSight(const Gaussian3& c, const Vec3& radial, double radial_sigma_mps) {
+  const Eigen::Matrix<double, 2, 3> B = TangentBasis(radial);
+  const Vec3 r = radial.normalized();
+  Gaussian3 f;
+  f.mean = c.mean;
+  f.covariance = B.transpose() * (B * c.covariance * B.transpose()) * B + radial_sigma_mps * radial_sigma_mps * r * r.transpose();
+  return f;
+}
+
 Gaussian4 FuseWithYawRate(const Gaussian4& l, const Gaussian3& c, const Vec3& radial, const Vec3& lever) {
   const Eigen::Matrix<double, 2, 3> B = TangentBasis(radial);
   Eigen::Matrix<double, 2, 4> H;

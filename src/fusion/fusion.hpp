@@ -20,6 +20,10 @@ struct Gaussian3 {
 Eigen::Matrix<double, 2, 3> TangentBasis(const Vec3& r);
 
 Gaussian3 FuseInformation(const Gaussian3& lidar, const Gaussian3& camera, const Vec3& radial);
+// The camera alone as a 3-D measurement: its tangential part B v_c with covariance BΣ_cBᵀ, and
+// along the line of sight its seed with σ `radial_sigma_mps` (100 m/s: no information) — the
+// limit of FuseInformation as the lidar's information goes to zero, kept finite for the filter.
+Gaussian3 AcrossTheLineOfSight(const Gaussian3& camera, const Vec3& radial, double radial_sigma_mps = 100.0);
 // The lidar's joint (v, ω) — ω the turn rate about the vertical through the box centre — with the
 // camera's velocity of the surface its features lie on, r (horizontal) from the centre: the camera
 // sees B (v + ω ẑ×r). Information form as above with H = [B, B ẑ×r]; with r = 0 it is the above

@@ -360,6 +360,8 @@ void DeclareCameraEgo(PipelineOptions& o, Declare d) {
 void DeclareCameraFusion(PipelineOptions& o, Declare d) {
   d.Num("camera.gate_chi2", o.camera.gate_chi2, Positive(1e6));
   d.Flag("camera.update_at_image_time", o.camera.update_at_image_time);
+  d.Flag("camera.without_lidar", o.camera.without_lidar);
+  d.Int("camera.without_lidar_min_updates", o.camera.without_lidar_min_updates, In(0, 1000));
   d.Flag("camera.still_cue", o.camera.still_cue);
   d.Num("camera.still_chi2", o.camera.still_chi2, Positive(1e6));
   d.Num("camera.still_reject_chi2", o.camera.still_reject_chi2, Positive(1e6));

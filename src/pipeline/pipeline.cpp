@@ -40,6 +40,7 @@ struct CameraPending {
   // centroid from the box centre) and ω (the lidar's) take it back to the centre's velocity.
   Vec3 lever = Vec3::Zero();
   double yaw_rate = 0;
+  bool without_lidar = false;   // seeded and gated by the track's prediction (camera.without_lidar)
 };
 
 }  // namespace
@@ -295,7 +296,12 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
                                   options_.recovery_window_updates, mem.search, &recovered);
     if (recovered) ++r.counters["lidar_recovery_search"];
   }
-  if (!lv.valid) return;
+  if (!lv.valid) {
+    if (camera_ && options_.camera.without_lidar && q.velocity && !q.velocity_rough &&
+        tr.hits >= std::max(options_.tracker.min_hits, options_.camera.without_lidar_min_updates))
+      QueueCameraWithoutLidar(s, d, P, dt, *q.velocity, centre_t0, r);
+    return;
+  }
   if (window_used > 0) {
     // Consecutive windows share their frames: each point enters up to N measurements, which the
     // filter takes as independent. The covariance is scaled by the frames used to account for it.
@@ -323,7 +329,7 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   s.centroid_t[d] = s.in.t0;
   if (options_.refine.enabled && !s.dets[d].fitted_to_points) RefineCentre(s, d, pts_t0, lv.v, r);
   if (camera_) {
-    QueueCamera(s, d, std::move(pts_t0), c_now, lv.v, r);
+    QueueCamera(s, d, std::move(pts_t0), c_now, lv.v, {*s.meas[d].velocity, s.meas[d].velocity_covariance}, r);
     if (!s.camera_pending.empty() && s.camera_pending.back().detection == d) {
       CameraPending& pend = s.camera_pending.back();
       pend.lever = c_now - centre_t0;
@@ -338,6 +344,29 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
       else if (lv.yaw_rate_valid) pend.yaw_rate = lv.yaw_rate;
     }
   }
+}
+
+// The camera asked without a lidar velocity: the returns corrected to t0 with the track's
+// prediction, which also seeds the features and stands in for the lidar in the gate.
+void Pipeline::QueueCameraWithoutLidar(FrameState& s, size_t d, const std::vector<Vec3>& P, const std::vector<double>& dt,
+                                       const Vec3& v_predicted, const Vec3& centre_t0, FrameResult& r) {
+  const track::Track& tr = tracker_.tracks()[static_cast<size_t>(s.assoc[d])];
+  std::vector<Vec3> pts_t0(P.size());
+  Vec3 c_now = Vec3::Zero();
+  for (size_t k = 0; k < P.size(); ++k) {
+    pts_t0[k] = P[k] - dt[k] * v_predicted;
+    c_now += pts_t0[k];
+  }
+  c_now /= static_cast<double>(std::max<size_t>(1, P.size()));
+  const size_t queued = s.camera_pending.size();
+  QueueCamera(s, d, std::move(pts_t0), c_now, v_predicted, {v_predicted, tr.kf.velocity_covariance()}, r);
+  if (s.camera_pending.size() == queued) return;
+  CameraPending& pend = s.camera_pending.back();
+  pend.without_lidar = true;
+  pend.lever = c_now - centre_t0;
+  pend.lever.z() = 0;
+  if (options_.tracker.kalman.turn_model) pend.yaw_rate = tr.kf.yaw_rate();
+  ++r.counters["camera_asked_without_lidar"];
 }
 
 // The turning filter's measurement: (v, ω) of the centre together whenever the returns constrain
@@ -394,7 +423,7 @@ void Pipeline::RefineCentre(FrameState& s, size_t d, const std::vector<Vec3>& po
 }
 
 void Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& v_lidar,
-                           FrameResult& r) {
+                           const fusion::Gaussian3& lidar, FrameResult& r) {
   const track::Track& tr = tracker_.tracks()[static_cast<size_t>(s.assoc[d])];
   const TrackMemory& mem = memory_.at(tr.id);
   const char* reason = !rig_.camera ? "no_camera" : s.gray.empty() ? "no_image" : !mem.camera ? "no_previous" : nullptr;
@@ -407,7 +436,6 @@ void Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0,
   const bool established = q.velocity && !q.velocity_rough && tr.hits >= options_.tracker.min_hits;
   // Across the line of sight: the established track's velocity, else the lidar's (or the lidar's
   // and the track's prediction combined, camera.seed_with_prediction); along it, the lidar's.
-  const fusion::Gaussian3 lidar{*s.meas[d].velocity, s.meas[d].velocity_covariance};
   const bool combined = !established && options_.camera.seed_with_prediction;
   const fusion::Gaussian3 across = established ? fusion::Gaussian3{*q.velocity, tr.kf.velocity_covariance()}
                                    : combined ? fusion::CombinedSeed(lidar, {tr.kf.velocity(), tr.kf.velocity_covariance()})
@@ -444,10 +472,12 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
       s.camera_cue.resize(s.dets.size());
       s.camera_cue[pend.detection] = fusion::Gaussian3{cam.v_scene - pend.yaw_rate * Vec3::UnitZ().cross(pend.lever), cam.scene_covariance};
     }
-    const fusion::VelocityEstimate lidar{m.velocity.value(), m.velocity_covariance};
     const fusion::VelocityEstimate predicted{tr.kf.velocity(), tr.kf.velocity_covariance()};
+    // Without a lidar velocity the prediction stands in for it, in the gate and in the fusion
+    // (where its radial part is left unconstrained: the camera measures across the line of sight).
+    const fusion::VelocityEstimate lidar = pend.without_lidar ? predicted : fusion::VelocityEstimate{m.velocity.value(), m.velocity_covariance};
     const bool established = tr.hits >= options_.tracker.min_hits;
-    if (!fusion::CameraConsistent(cam, B, lidar, established ? &predicted : nullptr, options_.camera.gate_chi2)) {
+    if (!fusion::CameraConsistent(cam, B, lidar, established && !pend.without_lidar ? &predicted : nullptr, options_.camera.gate_chi2)) {
       const std::string reason = cam.valid ? "inconsistent" : cam.reason;
       if (!reason.empty()) ++r.counters["camera_fallback_" + reason];
       continue;
@@ -463,7 +493,8 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
                                       track::SurfaceVelocity{surface, pend.lever});
       continue;
     }
-    const fusion::Gaussian3 f = fusion::FuseInformation({lidar.v, lidar.covariance}, {cam.v, cam.covariance}, pend.radial);
+    const fusion::Gaussian3 f = pend.without_lidar ? fusion::AcrossTheLineOfSight({cam.v, cam.covariance}, pend.radial)
+                                                   : fusion::FuseInformation({lidar.v, lidar.covariance}, {cam.v, cam.covariance}, pend.radial);
     m.velocity = f.mean;
     m.velocity_covariance = f.covariance;
     if (turn_model && m.turn_velocity && m.yaw_rate) {

@@ -94,7 +94,9 @@ class Pipeline {
   void MeasureBaseline(FrameState& s, size_t d) const;
   void RefineCentre(FrameState& s, size_t d, const std::vector<Vec3>& points_t0, const Vec3& v, FrameResult& r);
   void QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& v_lidar,
-                   FrameResult& r);
+                   const fusion::Gaussian3& lidar, FrameResult& r);
+  void QueueCameraWithoutLidar(FrameState& s, size_t d, const std::vector<Vec3>& P, const std::vector<double>& dt,
+                               const Vec3& v_predicted, const Vec3& centre_t0, FrameResult& r);
   void RememberTrack(const FrameState& s, size_t d, int track_id);
   // Moving, by the evidence of this track's frames (undistort.moving_frames) and the share of its
   // returns in static voxels (−1: none); updates its memory.
