@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <Eigen/Eigenvalues>
+
 #include "geometry/mahalanobis.hpp"
 
 namespace lidvel::velocity {
@@ -31,6 +33,12 @@ LidarVelocity YoungTrackSearch(const std::vector<Vec3>& P, const std::vector<dou
   *taken = false;
   const LidarVelocity searched = EstimateLidarVelocity(P, dt, o, std::nullopt, centre);
   if (!searched.valid || searched.planes_used == 0) return from_guess;
+  // The right basin collapses the returns onto their patches: its best-constrained horizontal
+  // direction is better constrained than the wrong basin's.
+  auto best_sigma2 = [](const LidarVelocity& l) {
+    return Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(l.covariance.topLeftCorner<2, 2>()).eigenvalues()(0);
+  };
+  if (from_guess.valid && !(best_sigma2(searched) < best_sigma2(from_guess))) return from_guess;
   int reference = OccupiedVoxels(P, dt, guess, o.search_voxel_m);
   if (from_guess.valid) reference = std::min(reference, OccupiedVoxels(P, dt, from_guess.v, o.search_voxel_m));
   *taken = OccupiedVoxels(P, dt, searched.v, o.search_voxel_m) < (1 - margin) * reference;

@@ -21,7 +21,11 @@ LidarVelocity SecondSightingSearch(const std::vector<Vec3>& points_world, const 
 // the estimate started from such a prediction can settle in the wrong basin, which then feeds the
 // prediction. While the track is young the search runs too, and is taken when its correction is
 // crisper — leaves fewer occupied voxels of `options.search_voxel_m` — than both the prediction's
-// (`guess`) and `from_guess`'s by the fraction `margin`. *taken tells whether it was.
+// (`guess`) and `from_guess`'s by the fraction `margin`, and its best-constrained horizontal
+// direction (the smallest eigenvalue of its horizontal covariance) is better constrained than
+// `from_guess`'s: the right basin collapses the returns onto their patches, and crispness along a
+// face the motion slides along (a car's side) is the scan pattern's, not the motion's — a turning
+// car or a walking person is no rigid translation either. *taken tells whether it was.
 LidarVelocity YoungTrackSearch(const std::vector<Vec3>& points_world, const std::vector<double>& dt_s,
                                const LidarVelocityOptions& options, const LidarVelocity& from_guess, const Vec3& guess,
                                const std::optional<Vec3>& centre, double margin, bool* taken);
