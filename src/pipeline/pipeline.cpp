@@ -282,20 +282,7 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   const Vec3 centre_t0 = axis_box.center() - (q.t_box - s.in.t0) * q.velocity.value_or(Vec3::Zero());
   velocity::LidarVelocity lv = velocity::EstimateLidarVelocity(Pe, dte, options_.lidar, q.velocity, centre_t0);
   const Vec3 v_first = lv.v;   // a search's result is solved about the points' centroid, not centre_t0
-  if (q.velocity_rough && options_.second_sighting_search) {
-    const double span = std::max(1e-3, s.t_meas - tr.last_update_t);
-    const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(s.meas[d], options_.tracker.kalman.box_center_sigma_m) / (span * span);
-    lv = velocity::SecondSightingSearch(Pe, dte, options_.lidar, lv, *q.velocity, S);
-  } else if (tr.hits < options_.young_search_updates) {
-    bool taken = false;
-    lv = velocity::YoungTrackSearch(Pe, dte, options_.lidar, lv, *q.velocity, centre_t0, options_.young_search_margin, &taken);
-    if (taken) ++r.counters["lidar_young_track_search"];
-  } else if (options_.recovery_search) {
-    bool recovered = false;
-    lv = velocity::RecoverySearch(Pe, dte, options_.lidar, lv, tr.kf.velocity(), tr.kf.velocity_covariance(), tr.hits,
-                                  options_.recovery_window_updates, mem.search, &recovered);
-    if (recovered) ++r.counters["lidar_recovery_search"];
-  }
+  lv = SearchWhenDoubtful(s, d, Pe, dte, centre_t0, std::move(lv), r);
   if (!lv.valid) {
     if (camera_ && options_.camera.without_lidar && q.velocity && !q.velocity_rough &&
         tr.hits >= std::max(options_.tracker.min_hits, options_.camera.without_lidar_min_updates))
@@ -344,6 +331,34 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
       else if (lv.yaw_rate_valid) pend.yaw_rate = lv.yaw_rate;
     }
   }
+}
+
+// The guess-free search, at the moments the estimate started from the prediction may be in the
+// wrong basin (velocity/searches.hpp): a track's second sighting, its young updates, and later
+// when the estimate contradicts the prediction.
+velocity::LidarVelocity Pipeline::SearchWhenDoubtful(const FrameState& s, size_t d, const std::vector<Vec3>& Pe,
+                                                     const std::vector<double>& dte, const Vec3& centre_t0,
+                                                     velocity::LidarVelocity lv, FrameResult& r) {
+  const detect::ObjectQuery& q = s.queries[d];
+  const track::Track& tr = tracker_.tracks()[static_cast<size_t>(s.assoc[d])];
+  if (q.velocity_rough && options_.second_sighting_search) {
+    const double span = std::max(1e-3, s.t_meas - tr.last_update_t);
+    const Eigen::Matrix2d S = 2 * track::CenterCovarianceXY(s.meas[d], options_.tracker.kalman.box_center_sigma_m) / (span * span);
+    return velocity::SecondSightingSearch(Pe, dte, options_.lidar, lv, *q.velocity, S);
+  }
+  if (tr.hits < options_.young_search_updates) {
+    bool taken = false;
+    lv = velocity::YoungTrackSearch(Pe, dte, options_.lidar, lv, *q.velocity, centre_t0, options_.young_search_margin, &taken);
+    if (taken) ++r.counters["lidar_young_track_search"];
+    return lv;
+  }
+  if (options_.recovery_search) {
+    bool recovered = false;
+    lv = velocity::RecoverySearch(Pe, dte, options_.lidar, lv, tr.kf.velocity(), tr.kf.velocity_covariance(), tr.hits,
+                                  options_.recovery_window_updates, memory_.at(tr.id).search, &recovered);
+    if (recovered) ++r.counters["lidar_recovery_search"];
+  }
+  return lv;
 }
 
 // The camera asked without a lidar velocity: the returns corrected to t0 with the track's

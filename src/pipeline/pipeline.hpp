@@ -95,6 +95,8 @@ class Pipeline {
   void RefineCentre(FrameState& s, size_t d, const std::vector<Vec3>& points_t0, const Vec3& v, FrameResult& r);
   void QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& v_lidar,
                    const fusion::Gaussian3& lidar, FrameResult& r);
+  velocity::LidarVelocity SearchWhenDoubtful(const FrameState& s, size_t d, const std::vector<Vec3>& Pe, const std::vector<double>& dte,
+                                             const Vec3& centre_t0, velocity::LidarVelocity lv, FrameResult& r);
   void QueueCameraWithoutLidar(FrameState& s, size_t d, const std::vector<Vec3>& P, const std::vector<double>& dt,
                                const Vec3& v_predicted, const Vec3& centre_t0, FrameResult& r);
   void RememberTrack(const FrameState& s, size_t d, int track_id);
