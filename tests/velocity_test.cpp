@@ -470,19 +470,19 @@ TEST(YoungTrackSearch, TakesTheSearchOnlyWhenItIsCrisperAndBetterConstrained) {
     stuck.valid = true;
     stuck.v = wrong;
     bool taken = false;
-    const LidarVelocity r = YoungTrackSearch(obj.points, obj.dt, o, stuck, wrong, std::nullopt, 0.05, &taken);
+    const LidarVelocity r = YoungTrackSearch(obj.points, obj.dt, o, stuck, wrong, std::nullopt, 8.0, 0.05, &taken);
     EXPECT_TRUE(taken) << "seed " << seed;
     EXPECT_LT((r.v - v_true).head<2>().norm(), 0.3) << "seed " << seed;   // ~4σ, as above
     // The same estimate claiming to be more precise than the search in every direction stands:
     // crispness alone does not overrule returns that constrain the velocity better.
     LidarVelocity precise = stuck;
     precise.covariance = Mat3::Identity() * 1e-6;
-    EXPECT_EQ(YoungTrackSearch(obj.points, obj.dt, o, precise, wrong, std::nullopt, 0.05, &taken).v, wrong);
+    EXPECT_EQ(YoungTrackSearch(obj.points, obj.dt, o, precise, wrong, std::nullopt, 8.0, 0.05, &taken).v, wrong);
     EXPECT_FALSE(taken) << "seed " << seed;
     // A right prediction and its estimate: the search is no crisper by 5 %, the estimate stands.
     const LidarVelocity good = EstimateLidarVelocity(obj.points, obj.dt, o, v_true);
     ASSERT_TRUE(good.valid) << good.reason;
-    const LidarVelocity kept = YoungTrackSearch(obj.points, obj.dt, o, good, v_true, std::nullopt, 0.05, &taken);
+    const LidarVelocity kept = YoungTrackSearch(obj.points, obj.dt, o, good, v_true, std::nullopt, 8.0, 0.05, &taken);
     EXPECT_FALSE(taken) << "seed " << seed;
     EXPECT_EQ(kept.v, good.v);
   }

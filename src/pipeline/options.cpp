@@ -112,6 +112,7 @@ void DeclarePipeline(PipelineOptions& o, Declare d) {
   d.Num("centroid_velocity_sigma_mps", o.centroid_velocity_sigma_mps, Positive(100));
   d.Flag("second_sighting_search", o.second_sighting_search);
   d.Int("young_search_updates", o.young_search_updates, In(0, 1000));
+  d.Num("young_search_reach_mps", o.young_search_reach_mps, Positive(100));
   d.Num("young_search_margin", o.young_search_margin, In(0, 0.9));
   d.Flag("recovery_search", o.recovery_search);
   d.Int("recovery_window_updates", o.recovery_window_updates, In(1, 1000));

@@ -31,6 +31,7 @@ struct PipelineOptions {
   // While a track has fewer than this many updates, the search also runs and is taken when crisper
   // than the prediction and the estimate from it by young_search_margin (0: off).
   int young_search_updates = 6;
+  double young_search_reach_mps = 8.0;   // ... within this of the prediction (cal_following's was 5 m/s off)
   double young_search_margin = 0.05;
   bool recovery_search = true;          // ... and a later one, when two searches agree against the prediction
   int recovery_window_updates = 5;      // ... the two searches at most this many track updates apart

@@ -348,7 +348,8 @@ velocity::LidarVelocity Pipeline::SearchWhenDoubtful(const FrameState& s, size_t
   }
   if (tr.hits < options_.young_search_updates) {
     bool taken = false;
-    lv = velocity::YoungTrackSearch(Pe, dte, options_.lidar, lv, *q.velocity, centre_t0, options_.young_search_margin, &taken);
+    lv = velocity::YoungTrackSearch(Pe, dte, options_.lidar, lv, *q.velocity, centre_t0, options_.young_search_reach_mps,
+                                    options_.young_search_margin, &taken);
     if (taken) ++r.counters["lidar_young_track_search"];
     return lv;
   }

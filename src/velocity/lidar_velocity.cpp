@@ -222,19 +222,20 @@ int OccupiedVoxels(const std::vector<Vec3>& P, const std::vector<double>& dt, co
   return CountOccupied(P, dt, v, voxel_m, keys);
 }
 
-Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt, double vmax, double h) {
+Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt, double vmax, double h, const Vec3& centre,
+                            int levels) {
   std::vector<uint64_t> keys(P.size());
   auto occupied = [&](const Vec3& v) { return static_cast<double>(CountOccupied(P, dt, v, h, keys)); };
-  Vec3 best = Vec3::Zero();
+  Vec3 best(centre.x(), centre.y(), 0);
   double best_score = occupied(best);
   // Steps of 2, 0.5 and 0.125 m/s: each level searches ±2 steps of the level above around the best.
   double step = 2.0, reach = vmax;
-  for (int level = 0; level < 3; ++level) {
-    const Vec3 centre = best;
+  for (int level = 0; level < levels; ++level) {
+    const Vec3 around = best;
     const int k = static_cast<int>(std::ceil(reach / step));
     for (int ix = -k; ix <= k; ++ix)
       for (int iy = -k; iy <= k; ++iy) {
-        const Vec3 v = centre + Vec3(ix * step, iy * step, 0);
+        const Vec3 v = around + Vec3(ix * step, iy * step, 0);
         const double score = occupied(v);
         // Ties go to the slower candidate: no evidence of motion is no motion.
         if (score < best_score || (score == best_score && v.norm() < best.norm())) {

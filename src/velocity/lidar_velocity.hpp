@@ -145,8 +145,10 @@ inline Vec3 RigidCorrection(const Vec3& P, double dt, const Vec3& v, double omeg
 int OccupiedVoxels(const std::vector<Vec3>& P, const std::vector<double>& dt, const Vec3& v, double voxel_m);
 
 // The horizontal velocity (v_z = 0) whose correction leaves the fewest occupied voxels of size
-// `voxel_m`: coarse-to-fine grid over |v_x|, |v_y| ≤ max_speed.
-Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt, double max_speed_mps, double voxel_m);
+// `voxel_m`: coarse-to-fine grid over |v_x − c_x|, |v_y − c_y| ≤ max_speed (c: `centre`'s
+// horizontal part; ties go to the slower candidate), to 2, 0.5, 0.125 m/s with `levels` 1, 2, 3.
+Vec3 SearchCrispestVelocity(const std::vector<Vec3>& P, const std::vector<double>& dt, double max_speed_mps, double voxel_m,
+                            const Vec3& centre = Vec3::Zero(), int levels = 3);
 
 // One solve of the paper's variance cost for a fixed partition into sets, with fixed per-point
 // weights: the closed form and the Ceres (autodiff) formulation of the same cost, the reference

@@ -29,9 +29,25 @@ LidarVelocity SecondSightingSearch(const std::vector<Vec3>& P, const std::vector
 
 LidarVelocity YoungTrackSearch(const std::vector<Vec3>& P, const std::vector<double>& dt, const LidarVelocityOptions& o,
                                const LidarVelocity& from_guess, const Vec3& guess, const std::optional<Vec3>& centre,
-                               double margin, bool* taken) {
+                               double reach_mps, double margin, bool* taken) {
   *taken = false;
-  const LidarVelocity searched = EstimateLidarVelocity(P, dt, o, std::nullopt, centre);
+  // The crispest velocity on a 2 m/s grid within `reach` of the prediction, on at most
+  // kSearchPoints of the returns (every k-th); the estimate started there, as a guess-free one is,
+  // only when that start is already crisper than the references.
+  constexpr size_t kSearchPoints = 512;
+  const size_t every = (P.size() + kSearchPoints - 1) / kSearchPoints;
+  std::vector<Vec3> Ps;
+  std::vector<double> dts;
+  for (size_t i = 0; i < P.size(); i += every) {
+    Ps.push_back(P[i]);
+    dts.push_back(dt[i]);
+  }
+  const Vec3 start = SearchCrispestVelocity(Ps, dts, reach_mps, o.search_voxel_m, guess, 1);
+  int reference = OccupiedVoxels(P, dt, guess, o.search_voxel_m);
+  if (from_guess.valid) reference = std::min(reference, OccupiedVoxels(P, dt, from_guess.v, o.search_voxel_m));
+  auto crisper = [&](const Vec3& v, double by) { return OccupiedVoxels(P, dt, v, o.search_voxel_m) < (1 - by) * reference; };
+  if (!crisper(start, 0)) return from_guess;   // nothing crisper nearby: no second estimate
+  const LidarVelocity searched = EstimateLidarVelocity(P, dt, o, start, centre);
   if (!searched.valid || searched.planes_used == 0) return from_guess;
   // The right basin collapses the returns onto their patches: its best-constrained horizontal
   // direction is better constrained than the wrong basin's.
@@ -39,9 +55,7 @@ LidarVelocity YoungTrackSearch(const std::vector<Vec3>& P, const std::vector<dou
     return Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(l.covariance.topLeftCorner<2, 2>()).eigenvalues()(0);
   };
   if (from_guess.valid && !(best_sigma2(searched) < best_sigma2(from_guess))) return from_guess;
-  int reference = OccupiedVoxels(P, dt, guess, o.search_voxel_m);
-  if (from_guess.valid) reference = std::min(reference, OccupiedVoxels(P, dt, from_guess.v, o.search_voxel_m));
-  *taken = OccupiedVoxels(P, dt, searched.v, o.search_voxel_m) < (1 - margin) * reference;
+  *taken = crisper(searched.v, margin);
   return *taken ? searched : from_guess;
 }
 

@@ -19,8 +19,11 @@ LidarVelocity SecondSightingSearch(const std::vector<Vec3>& points_world, const 
 // A young track's prediction rests on a few boxes, and a partial view that grows (a car seen from
 // behind whose roof and bonnet come into view) moves their centres by more than the object moved:
 // the estimate started from such a prediction can settle in the wrong basin, which then feeds the
-// prediction. While the track is young the search runs too, and is taken when its correction is
-// crisper — leaves fewer occupied voxels of `options.search_voxel_m` — than both the prediction's
+// prediction. While the track is young the search runs too — on a 2 m/s grid within `reach_mps`
+// of the prediction and at most 512 of the returns, estimated from there only when that start is
+// already crisper (the whole speed range to 0.125 m/s on every return, and an estimate each time,
+// made the lidar frame 80 % slower) — and is taken when its correction is crisper — leaves fewer
+// occupied voxels of `options.search_voxel_m` — than both the prediction's
 // (`guess`) and `from_guess`'s by the fraction `margin`, and its best-constrained horizontal
 // direction (the smallest eigenvalue of its horizontal covariance) is better constrained than
 // `from_guess`'s: the right basin collapses the returns onto their patches, and crispness along a
@@ -28,7 +31,7 @@ LidarVelocity SecondSightingSearch(const std::vector<Vec3>& points_world, const 
 // car or a walking person is no rigid translation either. *taken tells whether it was.
 LidarVelocity YoungTrackSearch(const std::vector<Vec3>& points_world, const std::vector<double>& dt_s,
                                const LidarVelocityOptions& options, const LidarVelocity& from_guess, const Vec3& guess,
-                               const std::optional<Vec3>& centre, double margin, bool* taken);
+                               const std::optional<Vec3>& centre, double reach_mps, double margin, bool* taken);
 
 // What the recovery search remembers of a track: its last search result and when it was made.
 struct SearchMemory {
