@@ -28,8 +28,9 @@ struct PipelineOptions {
   std::string detector = "oracle";   // oracle | cluster | file | onnx (2D only, 3D boxes from the frustum)
   std::string detector_2d = "none";  // none | file | onnx: 2D boxes joined to the 3D ones (camera ROI)
   bool second_sighting_search = true;   // a track's second lidar velocity may come from the crispest-velocity search
-  // While a track has fewer than this many updates, the search also runs and is taken when crisper
-  // than the prediction and the estimate from it by young_search_margin (0: off).
+  // While a track has fewer than this many updates (0: never), the search also runs and is taken
+  // when crisper than the prediction and the estimate from it by young_search_margin, and better
+  // constrained (velocity/searches.hpp).
   int young_search_updates = 6;
   double young_search_reach_mps = 8.0;   // ... within this of the prediction (cal_following's was 5 m/s off)
   double young_search_margin = 0.05;
