@@ -316,11 +316,8 @@ void Pipeline::MeasureLidar(FrameState& s, size_t d, FrameResult& r) {
   s.centroid_t[d] = s.in.t0;
   if (options_.refine.enabled && !s.dets[d].fitted_to_points) RefineCentre(s, d, pts_t0, lv.v, r);
   if (camera_) {
-    QueueCamera(s, d, std::move(pts_t0), c_now, lv.v, {*s.meas[d].velocity, s.meas[d].velocity_covariance}, r);
-    if (!s.camera_pending.empty() && s.camera_pending.back().detection == d) {
+    if (QueueCamera(s, d, std::move(pts_t0), c_now, centre_t0, lv.v, {*s.meas[d].velocity, s.meas[d].velocity_covariance}, r)) {
       CameraPending& pend = s.camera_pending.back();
-      pend.lever = c_now - centre_t0;
-      pend.lever.z() = 0;
       // The turn rate that takes the features' surface velocity to the centre for the consistency
       // check and the constant-velocity filter's fusion: with the turn model the track's (0 while
       // it is not turning), else the lidar's when significant. The turning filter reads the
@@ -374,13 +371,9 @@ void Pipeline::QueueCameraWithoutLidar(FrameState& s, size_t d, const std::vecto
     c_now += pts_t0[k];
   }
   c_now /= static_cast<double>(std::max<size_t>(1, P.size()));
-  const size_t queued = s.camera_pending.size();
-  QueueCamera(s, d, std::move(pts_t0), c_now, v_predicted, {v_predicted, tr.kf.velocity_covariance()}, r);
-  if (s.camera_pending.size() == queued) return;
+  if (!QueueCamera(s, d, std::move(pts_t0), c_now, centre_t0, v_predicted, {v_predicted, tr.kf.velocity_covariance()}, r)) return;
   CameraPending& pend = s.camera_pending.back();
   pend.without_lidar = true;
-  pend.lever = c_now - centre_t0;
-  pend.lever.z() = 0;
   if (options_.tracker.kalman.turn_model) pend.yaw_rate = tr.kf.yaw_rate();
   ++r.counters["camera_asked_without_lidar"];
 }
@@ -438,14 +431,14 @@ void Pipeline::RefineCentre(FrameState& s, size_t d, const std::vector<Vec3>& po
     ++r.counters["box_centre_refined"];
 }
 
-void Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& v_lidar,
-                           const fusion::Gaussian3& lidar, FrameResult& r) {
+bool Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& centre_t0,
+                           const Vec3& v_lidar, const fusion::Gaussian3& lidar, FrameResult& r) {
   const track::Track& tr = tracker_.tracks()[static_cast<size_t>(s.assoc[d])];
   const TrackMemory& mem = memory_.at(tr.id);
   const char* reason = !rig_.camera ? "no_camera" : s.gray.empty() ? "no_image" : !mem.camera ? "no_previous" : nullptr;
   if (reason) {
     ++r.counters[std::string("camera_fallback_") + reason];
-    return;
+    return false;
   }
   const Vec3 radial = centroid_t0 - s.ctx.sensor_world;
   const detect::ObjectQuery& q = s.queries[d];
@@ -469,6 +462,10 @@ void Pipeline::QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0,
                                                         fusion::RoiRect(s.dets[d].roi), v_seed, seed_sigma,
                                                         same_pair ? &*s.ego_motion : nullptr, options_.camera_ego));
   s.camera_pending.push_back({d, radial, static_cast<size_t>(s.assoc[d]), 0.5 * (s.t_image + mem.camera->t)});
+  Vec3& lever = s.camera_pending.back().lever;
+  lever = centroid_t0 - centre_t0;
+  lever.z() = 0;
+  return true;
 }
 
 void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {

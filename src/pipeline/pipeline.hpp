@@ -93,8 +93,10 @@ class Pipeline {
                    const std::vector<double>& dt, const Vec3& centre_t0, int window_used, FrameResult& r) const;
   void MeasureBaseline(FrameState& s, size_t d) const;
   void RefineCentre(FrameState& s, size_t d, const std::vector<Vec3>& points_t0, const Vec3& v, FrameResult& r);
-  void QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& v_lidar,
-                   const fusion::Gaussian3& lidar, FrameResult& r);
+  // Queues the camera request of detection d (its pending entry last in s.camera_pending, the lever
+  // arm from the box centre centre_t0 to the returns' centroid set); false: none, counted why.
+  bool QueueCamera(FrameState& s, size_t d, std::vector<Vec3> points_t0, const Vec3& centroid_t0, const Vec3& centre_t0,
+                   const Vec3& v_lidar, const fusion::Gaussian3& lidar, FrameResult& r);
   velocity::LidarVelocity SearchWhenDoubtful(const FrameState& s, size_t d, const std::vector<Vec3>& Pe, const std::vector<double>& dte,
                                              const Vec3& centre_t0, velocity::LidarVelocity lv, FrameResult& r);
   void QueueCameraWithoutLidar(FrameState& s, size_t d, const std::vector<Vec3>& P, const std::vector<double>& dt,
