@@ -256,6 +256,10 @@ TEST(ClusterDetector, TheStaticMapCallsFewerStandingObjectsMovingAndKeepsTheMovi
     o.method = "lidar";
     o.detector = "cluster";
     o.undistort.static_map.enabled = map == 1;
+    // One frame's estimate, whose pose noise the drive is made for: two frames (the default) average
+    // it and leave the map nothing to catch within 40 m here (3 false claims with it or without,
+    // each in a track's first second, before the map has seen it long).
+    o.lidar_window_frames = 1;
     const auto out = tmp.path() / (map ? "map" : "no_map");
     io::RunDataset(ds, out, o, rs);
     ev[static_cast<size_t>(map)] = io::EvaluateRun(ds, out);

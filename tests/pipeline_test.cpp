@@ -437,6 +437,7 @@ TEST(CameraWithoutLidar, ACarSeenOverTheRoofOfTheOneInFrontKeepsItsVelocityAcros
     o.method = "fusion";
     o.detector = "cluster";
     o.camera.without_lidar = with == 1;
+    o.lidar_window_frames = 1;   // two frames give most of these frames a lidar velocity (next test)
     const auto out = tmp.path() / (with ? "with" : "without");
     io::RunDataset(ds, out, o, rs);
     const io::RunEvaluation e = io::EvaluateRun(ds, out);
@@ -459,4 +460,45 @@ TEST(CameraWithoutLidar, ACarSeenOverTheRoofOfTheOneInFrontKeepsItsVelocityAcros
   // One camera velocity at 30 m: 0.2 px of flow floor (0.06 m/s at f = 968 px over 0.1 s) and
   // 0.02° of pose noise per image (0.15 m/s), σ ≈ 0.16 m/s; the filter averages several.
   EXPECT_LT(tangential[1], 0.16);
+}
+
+// lidar_window_frames: on an oscillating lidar the estimate takes this frame's returns and the
+// previous frame's (2, the default decided from the first frame) rather than one frame's. The far
+// car's few dozen returns then measure its velocity along the line of sight (the camera measures it
+// across; the boxes of its partial views hardly at all).
+TEST(LidarWindow, ACarSeenOverTheRoofOfTheOneInFrontGetsItsRadialVelocityFromTwoFrames) {
+  const test::TempDir tmp("queue_window");
+  const auto ds = tmp.path() / "dataset";
+  io::GenerateDataset(io::ParseScenario(kQueue, "queue.yaml"), ds, {false, false});
+  io::RunSettings rs;
+  rs.progress = false;
+  std::array<double, 2> radial{};
+  std::array<int, 2> window{};
+  for (int two = 0; two < 2; ++two) {
+    pipeline::PipelineOptions o;
+    o.method = "fusion";
+    o.detector = "cluster";
+    o.lidar_window_frames = two ? 0 : 1;
+    const auto out = tmp.path() / (two ? "two" : "one");
+    io::RunDataset(ds, out, o, rs);
+    const io::RunEvaluation e = io::EvaluateRun(ds, out);
+    double se = 0;
+    int n = 0;
+    for (const auto& r : e.records)
+      if (r.gt_id == 6 && r.track_age >= 6) {
+        se += r.radial_error() * r.radial_error();
+        ++n;
+      }
+    ASSERT_GT(n, 10);
+    radial[static_cast<size_t>(two)] = std::sqrt(se / n);
+    std::ifstream in(out / "run.json");
+    window[static_cast<size_t>(two)] = nlohmann::json::parse(in).value("lidar_window_frames", 0);
+  }
+  EXPECT_EQ(window[0], 1);
+  EXPECT_EQ(window[1], 2);
+  // Measured at seeds 4242, 5151, 6262: 0.37 → 0.039, 0.24 → 0.047, 0.21 → 0.063 m/s.
+  EXPECT_LT(radial[1], 0.5 * radial[0]);
+  // One two-frame estimate: 0.02 m of range noise on a face seen 0.1 s apart, 0.28 m/s a pair of
+  // returns, ≈ 0.06 m/s on a patch's 20 or more; the filter averages several.
+  EXPECT_LT(radial[1], 0.15);
 }

@@ -40,7 +40,9 @@ struct PipelineOptions {
   bool lidar_with_centroid = false;          // lidar: fuse the inter-frame centroid displacement too
   // lidar/fusion: the object points of this many frames (the current and the previous ones) enter
   // the lidar velocity together (velocity/scan_window.hpp). 0: decided from the first frame — 3 for
-  // a rotating lidar, which sees a car once per turn, 1 for an oscillating one.
+  // a rotating lidar, which sees a car once per turn, 2 for an oscillating one (the paper's is 1:
+  // a second frame measures the faces' motion along their normals over twice the time, and
+  // doubles the returns of a car seen over another's roof; docs/experiments.md).
   int lidar_window_frames = 0;
   ego::EgoOptions ego;
   odometry::OdometryOptions odometry;   // with ego.source odometry

@@ -105,7 +105,7 @@ FrameResult Pipeline::Process(const FrameInput& in) {
     ++r.counters["camera_image_time_outside_poses"];
     s.t_image = in.t0;
   }
-  if (window_frames_ == 0) window_frames_ = velocity::LooksRotating(*in.cloud_lidar, in.t1 - in.t0) ? 3 : 1;
+  if (window_frames_ == 0) window_frames_ = velocity::LooksRotating(*in.cloud_lidar, in.t1 - in.t0) ? 3 : 2;
   StageTimer timer(r.stage_ms);
   UndistortEgo(s, r);          // 1. ego-motion undistortion
   timer.Lap("ego");
