@@ -420,46 +420,65 @@ objects:
 static: {random_boxes: 12, area: [-10, 100, -40, 40]}
 )";
 
+// The queue drive run twice with the cluster detector and `fusion`, configure(k, options) setting
+// run k's options: each run's RMS of `error` over the far car's (object 6's) records from its
+// track's camera.without_lidar_min_updates-th update (where the camera without a lidar velocity
+// may be asked), and its run.json.
+struct QueueRuns {
+  std::array<double, 2> rms{};
+  std::array<nlohmann::json, 2> run;
+};
+
+template <class Configure, class Error>
+QueueRuns RunTheQueueTwice(const char* name, Configure configure, Error error) {
+  const test::TempDir tmp(name);
+  const auto ds = tmp.path() / "dataset";
+  io::GenerateDataset(io::ParseScenario(kQueue, "queue.yaml"), ds, {false, false});
+  io::RunSettings rs;
+  rs.progress = false;
+  QueueRuns out;
+  for (size_t k = 0; k < 2; ++k) {
+    pipeline::PipelineOptions o;
+    o.method = "fusion";
+    o.detector = "cluster";
+    configure(k, o);
+    const auto dir = tmp.path() / ("run" + std::to_string(k));
+    io::RunDataset(ds, dir, o, rs);
+    const io::RunEvaluation e = io::EvaluateRun(ds, dir);
+    double se = 0;
+    int n = 0;
+    for (const auto& r : e.records)
+      if (r.gt_id == 6 && r.track_age >= o.camera.without_lidar_min_updates) {
+        se += error(r) * error(r);
+        ++n;
+      }
+    EXPECT_GT(n, 10);
+    out.rms[k] = std::sqrt(se / std::max(n, 1));
+    std::ifstream in(dir / "run.json");
+    out.run[k] = nlohmann::json::parse(in);
+  }
+  return out;
+}
+
 }  // namespace
 
 // camera.without_lidar: the far car's frames without a lidar velocity still get the camera's
 // velocity across the line of sight, seeded and gated by the prediction.
 TEST(CameraWithoutLidar, ACarSeenOverTheRoofOfTheOneInFrontKeepsItsVelocityAcrossTheLineOfSight) {
-  const test::TempDir tmp("queue");
-  const auto ds = tmp.path() / "dataset";
-  io::GenerateDataset(io::ParseScenario(kQueue, "queue.yaml"), ds, {false, false});
-  io::RunSettings rs;
-  rs.progress = false;
-  std::array<double, 2> tangential{};
-  std::array<int, 2> asked{};
-  for (int with = 0; with < 2; ++with) {
-    pipeline::PipelineOptions o;
-    o.method = "fusion";
-    o.detector = "cluster";
-    o.camera.without_lidar = with == 1;
-    o.lidar_window_frames = 1;   // two frames give most of these frames a lidar velocity (next test)
-    const auto out = tmp.path() / (with ? "with" : "without");
-    io::RunDataset(ds, out, o, rs);
-    const io::RunEvaluation e = io::EvaluateRun(ds, out);
-    double se = 0;
-    int n = 0;
-    for (const auto& r : e.records)
-      if (r.gt_id == 6 && r.track_age >= o.camera.without_lidar_min_updates) {
-        se += r.tangential_error() * r.tangential_error();
-        ++n;
-      }
-    ASSERT_GT(n, 10);
-    tangential[static_cast<size_t>(with)] = std::sqrt(se / n);
-    std::ifstream in(out / "run.json");
-    asked[static_cast<size_t>(with)] = nlohmann::json::parse(in)["camera"].value("camera_asked_without_lidar", 0);
-  }
-  EXPECT_EQ(asked[0], 0);
-  EXPECT_GT(asked[1], 5);
+  const QueueRuns q = RunTheQueueTwice(
+      "queue",
+      [](size_t k, pipeline::PipelineOptions& o) {
+        o.camera.without_lidar = k == 1;
+        o.lidar_window_frames = 1;   // two frames give most of these frames a lidar velocity (next test)
+      },
+      [](const eval::ObjectFrameRecord& r) { return r.tangential_error(); });
+  EXPECT_EQ(q.run[0]["camera"].value("camera_asked_without_lidar", 0), 0);
+  EXPECT_GT(q.run[1]["camera"].value("camera_asked_without_lidar", 0), 5);
   // Measured at seeds 4242, 5151, 6262: 0.051 → 0.047, 0.062 → 0.051, 0.083 → 0.063 m/s.
-  EXPECT_LT(tangential[1], tangential[0]);
+  EXPECT_LT(q.rms[1], q.rms[0]);
   // One camera velocity at 30 m: 0.2 px of flow floor (0.06 m/s at f = 968 px over 0.1 s) and
   // 0.02° of pose noise per image (0.15 m/s), σ ≈ 0.16 m/s; the filter averages several.
-  EXPECT_LT(tangential[1], 0.16);
+  EXPECT_LT(q.rms[1], 0.16);
 }
 
 // lidar_window_frames: on an oscillating lidar the estimate takes this frame's returns and the
@@ -467,38 +486,14 @@ TEST(CameraWithoutLidar, ACarSeenOverTheRoofOfTheOneInFrontKeepsItsVelocityAcros
 // car's few dozen returns then measure its velocity along the line of sight (the camera measures it
 // across; the boxes of its partial views hardly at all).
 TEST(LidarWindow, ACarSeenOverTheRoofOfTheOneInFrontGetsItsRadialVelocityFromTwoFrames) {
-  const test::TempDir tmp("queue_window");
-  const auto ds = tmp.path() / "dataset";
-  io::GenerateDataset(io::ParseScenario(kQueue, "queue.yaml"), ds, {false, false});
-  io::RunSettings rs;
-  rs.progress = false;
-  std::array<double, 2> radial{};
-  std::array<int, 2> window{};
-  for (int two = 0; two < 2; ++two) {
-    pipeline::PipelineOptions o;
-    o.method = "fusion";
-    o.detector = "cluster";
-    o.lidar_window_frames = two ? 0 : 1;
-    const auto out = tmp.path() / (two ? "two" : "one");
-    io::RunDataset(ds, out, o, rs);
-    const io::RunEvaluation e = io::EvaluateRun(ds, out);
-    double se = 0;
-    int n = 0;
-    for (const auto& r : e.records)
-      if (r.gt_id == 6 && r.track_age >= 6) {
-        se += r.radial_error() * r.radial_error();
-        ++n;
-      }
-    ASSERT_GT(n, 10);
-    radial[static_cast<size_t>(two)] = std::sqrt(se / n);
-    std::ifstream in(out / "run.json");
-    window[static_cast<size_t>(two)] = nlohmann::json::parse(in).value("lidar_window_frames", 0);
-  }
-  EXPECT_EQ(window[0], 1);
-  EXPECT_EQ(window[1], 2);
+  const QueueRuns q = RunTheQueueTwice(
+      "queue_window", [](size_t k, pipeline::PipelineOptions& o) { o.lidar_window_frames = k == 1 ? 0 : 1; },
+      [](const eval::ObjectFrameRecord& r) { return r.radial_error(); });
+  EXPECT_EQ(q.run[0].value("lidar_window_frames", 0), 1);
+  EXPECT_EQ(q.run[1].value("lidar_window_frames", 0), 2);
   // Measured at seeds 4242, 5151, 6262: 0.37 → 0.039, 0.24 → 0.047, 0.21 → 0.063 m/s.
-  EXPECT_LT(radial[1], 0.5 * radial[0]);
+  EXPECT_LT(q.rms[1], 0.5 * q.rms[0]);
   // One two-frame estimate: 0.02 m of range noise on a face seen 0.1 s apart, 0.28 m/s a pair of
   // returns, ≈ 0.06 m/s on a patch's 20 or more; the filter averages several.
-  EXPECT_LT(radial[1], 0.15);
+  EXPECT_LT(q.rms[1], 0.15);
 }
