@@ -73,10 +73,12 @@ namespace {
 // The tracks' mean NEES against a consistent 3-D covariance (E = 3 per record). The records of one
 // track are correlated frame to frame, so take the most conservative view — each of the drive's
 // two cars one independent draw: the mean of two χ²₃ is χ²₆ / 2, whose 0.1 % and 99.9 % quantiles
-// are 0.381 / 2 and 22.46 / 2. The lidar measurement's covariance is inflated by `inflation` (the
-// box centres' is not), so a track's NEES may sit up to that factor below.
+// are 0.381 / 2 and 22.46 / 2. The lidar measurement's covariance is inflated by `inflation` and
+// by the frames of its window (2 on this oscillating lidar: consecutive windows share a frame; the
+// box centres' is not), so a track's NEES may sit up to that product below.
 void ExpectNeesOfTwoTracks(double nees, const std::string& method, double inflation) {
-  EXPECT_GT(nees, 0.381 / 2 / inflation) << method << ": the covariance is far too wide";
+  const double window_frames = 2;
+  EXPECT_GT(nees, 0.381 / 2 / (inflation * window_frames)) << method << ": the covariance is far too wide";
   EXPECT_LT(nees, 22.46 / 2) << method << ": the covariance is overconfident";
 }
 

@@ -40,7 +40,7 @@ struct PipelineOptions {
   bool lidar_with_centroid = false;          // lidar: fuse the inter-frame centroid displacement too
   // lidar/fusion: the object points of this many frames (the current and the previous ones) enter
   // the lidar velocity together (velocity/scan_window.hpp). 0: decided from the first frame — 3 for
-  // a rotating lidar, which sees a car once per turn, 2 for an oscillating one (the paper's is 1:
+  // a rotating lidar, which sees a car once per turn, 2 for an oscillating one (the paper's is 1 on a Livox:
   // a second frame measures the faces' motion along their normals over twice the time, and
   // doubles the returns of a car seen over another's roof; docs/experiments.md).
   int lidar_window_frames = 0;

@@ -2,7 +2,8 @@
 // The lidar estimate over several frames (the paper's §IV-D, for rotating lidars): a spinning
 // scanner sees a car once per turn, within a few milliseconds, so one frame holds no intra-frame
 // motion to measure. The object points of the last N frames, each with its absolute time, enter
-// the velocity estimator together; the current frame alone is corrected.
+// the velocity estimator together; the current frame alone is corrected. On an oscillating lidar
+// two frames (beyond the paper) double the returns and the time the faces are seen to move.
 #include <deque>
 #include <vector>
 
