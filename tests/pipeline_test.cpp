@@ -74,10 +74,12 @@ namespace {
 // track are correlated frame to frame, so take the most conservative view — each of the drive's
 // two cars one independent draw: the mean of two χ²₃ is χ²₆ / 2, whose 0.1 % and 99.9 % quantiles
 // are 0.381 / 2 and 22.46 / 2. The lidar measurement's covariance is inflated by `inflation` and
-// by the frames of its window (2 on this oscillating lidar: consecutive windows share a frame; the
+// by the frames of its window (the run's lidar_window_frames: consecutive windows share frames; the
 // box centres' is not), so a track's NEES may sit up to that product below.
-void ExpectNeesOfTwoTracks(double nees, const std::string& method, double inflation) {
-  const double window_frames = 2;
+void ExpectNeesOfTwoTracks(double nees, const std::string& method, double inflation, const fs::path& run_dir) {
+  std::ifstream in(run_dir / "run.json");
+  const int window_frames = nlohmann::json::parse(in).value("lidar_window_frames", 0);
+  ASSERT_GE(window_frames, 1) << method;
   EXPECT_GT(nees, 0.381 / 2 / (inflation * window_frames)) << method << ": the covariance is far too wide";
   EXPECT_LT(nees, 22.46 / 2) << method << ": the covariance is overconfident";
 }
@@ -112,7 +114,7 @@ TEST_F(EndToEnd, LidarVelocityCorrectsTheSmear) {
   EXPECT_LT(lidar.mpe, 0.2 * lidar.mpe_raw);
   EXPECT_LT(lidar.mpe, 0.05);
   EXPECT_LT(lidar.v_median, 0.5);
-  ExpectNeesOfTwoTracks(lidar.nees, "lidar", velocity::LidarVelocityOptions{}.covariance_inflation);
+  ExpectNeesOfTwoTracks(lidar.nees, "lidar", velocity::LidarVelocityOptions{}.covariance_inflation, run("lidar"));
   ExpectPointErrorFromTheVelocityError(evals_["lidar"].records, "lidar");
   for (const auto& o : evals_["lidar"].objects) {
     if (o.frames_tracked < 5) continue;
@@ -132,7 +134,7 @@ TEST_F(EndToEnd, ThePapersCostCorrectsTheSmearWithAnHonestCovariance) {
   const auto s = eval::Summarize(e.records);
   ASSERT_GT(s.n, 30);
   EXPECT_LT(s.mpe, 0.2 * s.mpe_raw);
-  ExpectNeesOfTwoTracks(s.nees, "variance", o.lidar.variance_covariance_inflation);
+  ExpectNeesOfTwoTracks(s.nees, "variance", o.lidar.variance_covariance_inflation, tmp_->path() / "run_variance");
   ExpectPointErrorFromTheVelocityError(e.records, "variance");
   EXPECT_EQ(e.tracking.id_switches, 0);
 }
@@ -142,7 +144,7 @@ TEST_F(EndToEnd, TheCameraSharpensTheTangentialVelocity) {
   const auto fused = eval::Summarize(evals_["fusion"].records);
   ASSERT_EQ(fused.n, lidar.n);
   EXPECT_LE(fused.v_rmse_tangential, lidar.v_rmse_tangential);
-  ExpectNeesOfTwoTracks(fused.nees, "fusion", velocity::LidarVelocityOptions{}.covariance_inflation);
+  ExpectNeesOfTwoTracks(fused.nees, "fusion", velocity::LidarVelocityOptions{}.covariance_inflation, run("fusion"));
   ExpectPointErrorFromTheVelocityError(evals_["fusion"].records, "fusion");
   std::ifstream in(run("fusion") / "run.json");
   const auto j = nlohmann::json::parse(in);
