@@ -350,6 +350,51 @@ TEST(TurnModel, TheCamerasSurfaceVelocityMovesTheTurningFiltersYawRate) {
   EXPECT_NEAR(ref.velocity().y(), 0, 1e-9);
 }
 
+TEST(TurnModel, AFragmentsBoxTurnedByItsAxesRestartsTheHeadingAndReadsNoTurn) {
+  // A car driving straight along x at 9 m/s, first boxed as a fragment whose face is taken for its
+  // length: heading 80° (l and w swapped); from the next frame on its true heading 0. Exact boxes
+  // and velocities, the default filter (heading σ 4°): the jump is no turn. Read as one (the
+  // restart off, box_reorient_deg ≥ 90), 80° in 0.1 s drives the turning filter's ω: with ω's
+  // prior σ 0.2 rad/s, the first update alone moves it by over 0.1, significant against its σ.
+  const auto run = [](double reorient_deg) {
+    KalmanOptions o;
+    o.box_reorient_deg = reorient_deg;
+    BoxMeasurement m = Box(0, 0, 80 * std::numbers::pi / 180);
+    std::swap(m.box.l, m.box.w);
+    KalmanBox kf(m, 0.0, o);
+    double max_w = 0;
+    for (int k = 1; k <= 10; ++k) {
+      const double t = 0.1 * k;
+      kf.Predict(t);
+      BoxMeasurement b = Box(9 * t, 0, 0);
+      b.velocity = Vec3(9, 0, 0);
+      b.velocity_covariance = Mat3::Identity() * 0.01;
+      kf.Update(b);
+      max_w = std::max(max_w, std::abs(kf.turn_filter_yaw_rate()));
+    }
+    return std::make_pair(max_w, kf);
+  };
+  const auto [w_restart, restarted] = run(45);
+  EXPECT_LT(w_restart, 1e-9);   // the restart leaves ω untouched: the boxes' headings never change after it
+  EXPECT_FALSE(restarted.turning());
+  EXPECT_NEAR(restarted.x()(3), 0, 1e-9);
+  EXPECT_NEAR(restarted.velocity().y(), 0, 1e-6);
+  const auto [w_read, read] = run(90);
+  EXPECT_GT(w_read, 0.1);
+  // The car established along x, a later fragment boxed across its motion (80°, l and w swapped)
+  // is a bad box: the heading is not restarted (set to 80°), only pulled by the plain update,
+  // whose gain P/(P + R) is below 1 (here ≈ 0.7: the heading's random walk against σ 4°).
+  KalmanBox moving = restarted;
+  moving.Predict(1.1);
+  BoxMeasurement across = Box(9.9, 0, 80 * std::numbers::pi / 180);
+  std::swap(across.box.l, across.box.w);
+  across.velocity = Vec3(9, 0, 0);
+  across.velocity_covariance = Mat3::Identity() * 0.01;
+  moving.Update(across);
+  EXPECT_LT(moving.x()(3), 70 * std::numbers::pi / 180);
+  EXPECT_GT(moving.x()(3), 0.0);
+}
+
 TEST(Kalman, HeadingFlipIsCorrected) {
   KalmanOptions o;
   KalmanBox kf(Box(0, 0, 0.1), 0.0, o);

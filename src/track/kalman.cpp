@@ -107,12 +107,36 @@ void Predict(Model& f, double dt, const KalmanOptions& o) {
   }
 }
 
+// Whether a box `dyaw` from the state's heading restarts it (box_reorient_deg): when the track's
+// motion does not tell its axes (its horizontal speed within 3 σ of 0, χ²₂ 99 %: 9.21), or when
+// the box lies along the motion (within box_reorient_deg of it, either way) — a moving car's
+// fragment boxed across its motion is a bad box, not a new heading.
+bool Reorients(const State& x, const StateCov& P, double dyaw, const KalmanOptions& o) {
+  const double limit = o.box_reorient_deg * std::numbers::pi / 180;
+  if (!(std::abs(dyaw) > limit)) return false;
+  const Eigen::Vector2d v = x.segment<2>(8);
+  const Eigen::LDLT<Eigen::Matrix2d> Pv(P.block<2, 2>(8, 8));
+  if (Pv.info() != Eigen::Success || !(Pv.vectorD().minCoeff() > 0) || v.dot(Pv.solve(v)) < 9.21) return true;
+  double off = WrapAngle(x(3) + dyaw - std::atan2(v.y(), v.x()));
+  if (std::abs(off) > std::numbers::pi / 2) off = WrapAngle(off + std::numbers::pi);
+  return std::abs(off) <= limit;
+}
+
 void Update(Model& f, const BoxMeasurement& m, const KalmanOptions& o) {
   State& x = f.x;
   StateCov& P = f.P;
   // Heading flip: a box reported facing backwards is the same box; keep within ±90° of the state.
   double dyaw = WrapAngle(m.box.yaw - x(3));
   if (std::abs(dyaw) > std::numbers::pi / 2) dyaw = WrapAngle(dyaw + std::numbers::pi);
+  // A box turned this far from the state is another view of the object's axes (a fragment's face
+  // taken for its length), not a turn: the heading restarts from it and tells nothing of ω.
+  const bool reoriented = Reorients(x, P, dyaw, o);
+  if (reoriented) {
+    x(3) = WrapAngle(x(3) + dyaw);
+    P.row(3).setZero();
+    P.col(3).setZero();
+    P(3, 3) = std::pow(o.box_yaw_sigma_deg * std::numbers::pi / 180, 2);
+  }
   // The turning filter takes the centre's velocity with ω when the lidar measured them together.
   const bool joint = f.turn && m.turn_velocity && m.yaw_rate;
   const std::optional<Vec3>& velocity = joint ? m.turn_velocity : m.velocity;
@@ -132,6 +156,11 @@ void Update(Model& f, const BoxMeasurement& m, const KalmanOptions& o) {
   R.topLeftCorner<2, 2>() = CenterCovarianceXY(m, o.box_center_sigma_m);
   R(2, 2) = sc * sc;
   R(3, 3) = std::pow(o.box_yaw_sigma_deg * std::numbers::pi / 180, 2);
+  if (reoriented) {   // the heading row carries nothing: the state took it
+    H(3, 3) = 0;
+    z(3) = 0;
+    R(3, 3) = 1;
+  }
   R.diagonal().segment<3>(4).setConstant(o.box_size_sigma_m * o.box_size_sigma_m);
   R(7, 7) = o.score_sigma * o.score_sigma;
   if (velocity) {

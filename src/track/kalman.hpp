@@ -22,6 +22,12 @@ struct KalmanOptions {
   double size_sigma_mps = 0.05;         // size random walk (m/√s)
   double box_center_sigma_m = 0.15;     // measurement noise of a detected box centre
   double box_yaw_sigma_deg = 4.0;
+  // A box whose heading differs from the track's by more than this (modulo 180°) restarts the
+  // track's heading instead of updating it: a fragment's box swaps length and width as its visible
+  // face changes, and the turning filter would read the jump as a turn rate. Only where the track's
+  // motion does not contradict it: a significantly moving track restarts only to a heading within
+  // this of its velocity's direction. ≥ 90: never.
+  double box_reorient_deg = 45.0;
   double box_size_sigma_m = 0.10;
   double score_sigma = 0.2;
   double init_velocity_sigma_mps = 10.0; // a new track without a velocity measurement
