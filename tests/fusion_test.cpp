@@ -247,6 +247,100 @@ TEST(CameraVelocity, AnUncertainSeedDeepensThePyramidToReachIt) {
   EXPECT_NEAR(deep.v.z(), 0, 0.25);
 }
 
+TEST(CameraVelocity, ASparseObjectsSmallMaskIsTriedOnceMoreWider) {
+  // Nine returns of a far or occluded object, 30 px apart around the principal point at 20 m, on a
+  // texture moved 4 px right: hand-solved, 4/500 rad · 20 m / 0.1 s = 1.6 m/s along x. Nine discs
+  // of radius 3 px (≈ 28 px² each, corners 4 px apart) hold fewer corners than the 15 features
+  // asked for; the second try's discs of 10 px, cut to the returns' outline (a 60 px square), hold
+  // enough.
+  const CameraIntrinsics K{640, 480, 500, 500, 320, 240};
+  const cv::Mat g0 = BlockTexture(5);
+  const cv::Mat g1 = ShiftedRight(g0, 4);
+  const Iso3 T = Iso3::Identity();
+  std::vector<Vec3> pts;
+  for (double u = 290; u <= 350; u += 30)
+    for (double v = 210; v <= 270; v += 30) pts.emplace_back(20 * (u - K.cx) / K.fx, 20 * (v - K.cy) / K.fy, 20);
+  CameraVelocityOptions o;
+  o.min_features = 15;
+  o.sparse_mask_radius_px = 0;   // no second try
+  const CameraVelocity once = EstimateCameraVelocity({&g0, T, pts, {}}, {&g1, T, pts, {}}, K, 0.1, Vec3::Zero(), o);
+  ASSERT_FALSE(once.valid);
+  EXPECT_TRUE(once.reason == "few_corners" || once.reason == "few_features") << once.reason;
+  o.sparse_mask_radius_px = 10;
+  const CameraVelocity wider = EstimateCameraVelocity({&g0, T, pts, {}}, {&g1, T, pts, {}}, K, 0.1, Vec3::Zero(), o);
+  ASSERT_TRUE(wider.valid) << wider.reason;
+  EXPECT_TRUE(wider.wider_mask);
+  EXPECT_GE(wider.features, 15);
+  // The features lie within 0.09 rad of the axis: x reads 1.6 cos²θ ≥ 1.58, and y, z nothing.
+  EXPECT_NEAR(wider.v.x(), 1.6, 0.05);
+  EXPECT_NEAR(wider.v.y(), 0, 0.05);
+  EXPECT_NEAR(wider.v.z(), 0, 0.1);
+  // A dense object's first mask suffices: no second try.
+  o.min_features = CameraVelocityOptions{}.min_features;
+  std::vector<Vec3> dense;
+  for (double u = 270; u <= 370; u += 2.5)
+    for (double v = 190; v <= 290; v += 2.5) dense.emplace_back(20 * (u - K.cx) / K.fx, 20 * (v - K.cy) / K.fy, 20);
+  const CameraVelocity first = EstimateCameraVelocity({&g0, T, dense, {}}, {&g1, T, dense, {}}, K, 0.1, Vec3::Zero(), o);
+  ASSERT_TRUE(first.valid) << first.reason;
+  EXPECT_FALSE(first.wider_mask);
+}
+
+TEST(CameraVelocity, TheNearestReturnOnAPixelIsKeptWithItsObject) {
+  // Hand-solved projections (f 500, centre (320, 240)): (0, 0, 10) and (0, 0, 20) fall on pixel
+  // (320, 240), the nearer kept with its label; (2, 0, 10) on (420, 240); one behind the camera
+  // and one beyond the image's edge are not drawn.
+  const CameraIntrinsics K{640, 480, 500, 500, 320, 240};
+  const NearestReturns n = ProjectNearestReturns({Vec3(0, 0, 20), Vec3(0, 0, 10), Vec3(2, 0, 10), Vec3(0, 0, -5), Vec3(20, 0, 10)},
+                                                 {7, 8, 9, 10, 11}, Iso3::Identity(), K);
+  EXPECT_FLOAT_EQ(n.depth.at<float>(240, 320), 10.0f);
+  EXPECT_EQ(n.label.at<int>(240, 320), 8);
+  EXPECT_FLOAT_EQ(n.depth.at<float>(240, 420), 10.0f);
+  EXPECT_EQ(n.label.at<int>(240, 420), 9);
+  EXPECT_EQ(cv::countNonZero(n.label >= 0), 2);
+  EXPECT_TRUE(std::isinf(n.depth.at<float>(0, 0)));
+}
+
+TEST(CameraVelocity, AnOccludersFeaturesAreNotTheObjects) {
+  // A textureless object at 20 m (its image a flat grey: nothing of its own to track) behind a
+  // textured occluder at 10 m, a band 30 px wide across it (u 330–359), which moves 4 px right
+  // between the images. The object's returns lie in columns 5 px left and right of the band, every
+  // 10 px down it: the first mask's discs (3 px) stay on the grey and find no corners; the second
+  // try's (6 px) reach 2 px into the band. Without the occlusion test, the occluder's corners there
+  // are taken for the object's, which is given the occluder's motion (4 px at 20 m: 1.6 m/s); with
+  // it, the band's footprint is cut from the mask and nothing is left to track.
+  const CameraIntrinsics K{640, 480, 500, 500, 320, 240};
+  const cv::Mat texture = BlockTexture(9);
+  cv::Mat g0(480, 640, CV_8U, cv::Scalar(128)), g1 = g0.clone();
+  texture(cv::Rect(330, 190, 30, 101)).copyTo(g0(cv::Rect(330, 190, 30, 101)));
+  texture(cv::Rect(330, 190, 30, 101)).copyTo(g1(cv::Rect(334, 190, 30, 101)));
+  const Iso3 T = Iso3::Identity();
+  std::vector<Vec3> object, all;
+  std::vector<int> label;
+  const auto add = [&](double u, double v, double z, int l) {
+    all.emplace_back(z * (u - K.cx) / K.fx, z * (v - K.cy) / K.fy, z);
+    label.push_back(l);
+    if (l == 0) object.push_back(all.back());
+  };
+  for (double v = 190; v <= 290; v += 10) {
+    add(325, v, 20, 0);
+    add(364, v, 20, 0);
+    for (double u = 330; u < 360; u += 2.5) add(u, v, 10, 1);
+  }
+  const NearestReturns n = ProjectNearestReturns(all, label, T, K);
+  CameraVelocityOptions o;
+  o.sparse_mask_radius_px = 6;
+  o.occluder_margin_m = 0;   // no test
+  CameraView prev{&g0, T, object, {}, &n, 0}, cur{&g1, T, object, {}};
+  const CameraVelocity fooled = EstimateCameraVelocity(prev, cur, K, 0.1, Vec3::Zero(), o);
+  ASSERT_TRUE(fooled.valid) << fooled.reason;
+  EXPECT_TRUE(fooled.wider_mask);
+  EXPECT_NEAR(fooled.v.x(), 1.6, 0.2);   // the occluder's motion, at the object's depth
+  o.occluder_margin_m = 1.0;
+  const CameraVelocity tested = EstimateCameraVelocity(prev, cur, K, 0.1, Vec3::Zero(), o);
+  EXPECT_FALSE(tested.valid);
+  EXPECT_EQ(tested.reason, "few_corners");
+}
+
 TEST(CameraStage, ANewTracksSeedTakesThePredictionWhereTheLidarIsBlind) {
   // The lidar sees a flank (x constrained, σ 0.1; y nearly free, σ 10) and reads +5 m/s along it;
   // the prediction says −7 ± 1. Hand-solved per axis (diagonal): y = (5/100 − 7/1) / (1/100 + 1)

@@ -60,6 +60,35 @@ TEST(Undistort, MovesARigidObjectBackToItsReferencePose) {
   EXPECT_DOUBLE_EQ(undistort::ReferenceTime(o, 5.0, 5.1), 5.1);
 }
 
+TEST(Undistort, AGhostCopyLiesInsideTheBoxWhereItWasAtItsTime) {
+  // A car (4 × 2 × 1.5 m) at 10 m/s along x, its box at the origin at t_ref = t0 = 5 s but fitted
+  // 0.3 rad off its motion. Hand-placed returns (x, y, z, time since t0): (5, 0, 0.5) at 0.5 s is
+  // where the box was then (inside); at 0 s it is 5 m ahead of it (outside); (1.9, −0.9, 0.5) at 0 s
+  // is inside the box turned onto the motion (|x| ≤ 2, |y| ≤ 1), outside the one fitted off it (its
+  // local y −1.42: beyond 1 + 0.2); the same at z 0.1 is the road under the car (below ground_clear
+  // 0.25); (0, 1.15, 0.5) is within the 0.2 m margin, (0, 1.3, 0.5) beyond it.
+  PointCloud c;
+  c.push_back(Vec3(5, 0, 0.5), 0, 0.5, 0);
+  c.push_back(Vec3(5, 0, 0.5), 0, 0.0, 0);
+  c.push_back(Vec3(1.9, -0.9, 0.5), 0, 0.0, 0);
+  c.push_back(Vec3(1.9, -0.9, 0.1), 0, 0.0, 0);
+  c.push_back(Vec3(0, 1.15, 0.5), 0, 0.0, 0);
+  c.push_back(Vec3(0, 1.3, 0.5), 0, 0.0, 0);
+  Box3 box;
+  box.bottom_center = Vec3(0, 0, 0);
+  box.yaw = 0.3;
+  box.l = 2;   // length and width swapped as well: the longer side is taken along the motion
+  box.w = 4;
+  box.h = 1.5;
+  const std::vector<int> all{0, 1, 2, 3, 4, 5};
+  EXPECT_EQ(undistort::InsideSweptBox(c, all, 5.0, 5.0, box, Vec3(10, 0, 0), 0.2, 0.25), (std::vector<int>{0, 2, 4}));
+  Box3 fitted = box;
+  std::swap(fitted.l, fitted.w);
+  EXPECT_FALSE(fitted.Contains(c.xyz[2], 0.2));   // the box as fitted misses the corner return
+  // Standing still (v = 0) the box is taken as fitted: only what it holds now.
+  EXPECT_EQ(undistort::InsideSweptBox(c, all, 5.0, 5.0, fitted, Vec3::Zero(), 0.2, 0.25), (std::vector<int>{4}));
+}
+
 TEST(Undistort, RefitSlidesTheBoxOntoTheVisibleFace) {
   Box3 prior;
   prior.l = 4;

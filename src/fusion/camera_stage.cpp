@@ -42,7 +42,7 @@ CameraRequest MakeCameraRequest(const CameraMemory& mem, const cv::Mat& gray, co
                                 double seed_sigma_mps, const CameraEgoMotion* ego, const CameraEgoOptions& eo) {
   std::vector<Vec3> prev_t0(mem.points_world.size());
   for (size_t k = 0; k < prev_t0.size(); ++k) prev_t0[k] = mem.points_world[k] - mem.points_dt[k] * v_seed;
-  CameraView prev{&mem.gray, mem.T_W_C, std::move(prev_t0), mem.roi};
+  CameraView prev{&mem.gray, mem.T_W_C, std::move(prev_t0), mem.roi, mem.nearest.get(), mem.label};
   CameraView cur{&gray, T_W_C, std::move(points_t0), roi};
   if (ego) {
     cur.T_W_C = ego->T_W_Ccur;

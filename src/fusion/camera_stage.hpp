@@ -2,6 +2,7 @@
 // The camera stage around EstimateCameraVelocity: what it remembers of a track's last image, the
 // velocity that seeds the tracking, the request of one object, and the innovation gate that
 // decides whether its measurement is fused.
+#include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
@@ -23,6 +24,9 @@ struct CameraMemory {
   std::vector<Vec3> points_world;
   std::vector<double> points_dt;
   std::optional<cv::Rect2d> roi;   // the 2D detection in that image, when there was one
+  // That frame's returns on the image (shared by its objects) and which are this object's.
+  std::shared_ptr<const NearestReturns> nearest;
+  int label = -1;
 };
 
 // The previous frame's image and static returns, for the camera's own motion (camera_ego).

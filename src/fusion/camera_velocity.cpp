@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -63,8 +64,42 @@ FeatureDepth NearestDepth(const Projected& p, const cv::Point2f& q, double max_p
   return out;
 }
 
+}  // namespace
+
+NearestReturns ProjectNearestReturns(const std::vector<Vec3>& points_world, const std::vector<int>& label, const Iso3& T_W_C,
+                                     const CameraIntrinsics& K) {
+  NearestReturns n{cv::Mat(K.height, K.width, CV_32F, cv::Scalar(std::numeric_limits<float>::infinity())),
+                   cv::Mat(K.height, K.width, CV_32S, cv::Scalar(-1))};
+  const Iso3 T_C_W = T_W_C.inverse();
+  for (size_t i = 0; i < points_world.size(); ++i) {
+    const Vec3 c = T_C_W * points_world[i];
+    if (c.z() < 0.5) continue;
+    const double u = K.fx * c.x() / c.z() + K.cx, v = K.fy * c.y() / c.z() + K.cy;
+    if (!(u >= 0 && v >= 0 && u < K.width && v < K.height)) continue;
+    float& d = n.depth.at<float>(static_cast<int>(v), static_cast<int>(u));
+    if (c.z() >= d) continue;
+    d = static_cast<float>(c.z());
+    n.label.at<int>(static_cast<int>(v), static_cast<int>(u)) = i < label.size() ? label[i] : -1;
+  }
+  return n;
+}
+
+namespace {
+
 Vec3 BackProject(const cv::Point2f& q, double depth, const Iso3& T_W_C, const CameraIntrinsics& K) {
   return T_W_C * Vec3(depth * (q.x - K.cx) / K.fx, depth * (q.y - K.cy) / K.fy, depth);
+}
+
+// The pixels of `roi` within r of a return of something else nearer than the object's nearest
+// return by `margin`: an occluder's (or the road's in front) footprint, as a mask of radius r
+// draws the object's own.
+cv::Mat Occluded(const NearestReturns& n, int label, const cv::Rect& roi, const Projected& pp, int r, double margin) {
+  double nearest = 1e18;
+  for (double d : pp.depth) nearest = std::min(nearest, d);
+  cv::Mat occluder = n.depth(roi) < static_cast<float>(nearest - margin);
+  occluder &= n.label(roi) != label;
+  cv::dilate(occluder, occluder, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+  return occluder;
 }
 
 // The crop around the object in both images (plus the LK search reach) and the corners of image
@@ -76,7 +111,7 @@ struct Corners {
 };
 
 Corners FindCorners(const CameraView& prev, const Projected& pp, const Projected& pc, const CameraIntrinsics& K,
-                    const CameraVelocityOptions& o) {
+                    const CameraVelocityOptions& o, bool wider) {
   Corners c;
   c.roi = cv::boundingRect(pp.px) | cv::boundingRect(pc.px);
   const int pad = o.lk_window_px * (1 << std::max(0, o.lk_levels - 1)) / 2 + 8;
@@ -84,8 +119,21 @@ Corners FindCorners(const CameraView& prev, const Projected& pp, const Projected
   c.off = cv::Point2f(static_cast<float>(c.roi.x), static_cast<float>(c.roi.y));
   const cv::Mat g0 = (*prev.gray)(c.roi);
   cv::Mat mask = cv::Mat::zeros(g0.size(), CV_8U);
-  const int r = std::max(1, static_cast<int>(std::lround(o.mask_radius_px)));
+  const int first_r = std::max(1, static_cast<int>(std::lround(o.mask_radius_px)));
+  const int r = wider ? std::max(1, static_cast<int>(std::lround(o.sparse_mask_radius_px))) : first_r;
   for (const auto& q : pp.px) cv::circle(mask, q - c.off, r, cv::Scalar(255), cv::FILLED);
+  if (wider) {
+    // The second try's wider discs fill the returns' outline but reach beyond it no farther than
+    // the first try's: beyond lies the road or the next car, whose features move otherwise.
+    std::vector<cv::Point> local, hull;
+    for (const auto& q : pp.px) local.emplace_back(cvRound(q.x - c.off.x), cvRound(q.y - c.off.y));
+    cv::convexHull(local, hull);
+    cv::Mat inside = cv::Mat::zeros(mask.size(), CV_8U);
+    cv::fillConvexPoly(inside, hull, cv::Scalar(255));
+    cv::polylines(inside, hull, true, cv::Scalar(255), 2 * first_r + 1);
+    mask &= inside;
+  }
+  if (prev.nearest && o.occluder_margin_m > 0) mask &= ~Occluded(*prev.nearest, prev.label, c.roi, pp, first_r, o.occluder_margin_m);
   if (prev.roi) {
     const double m = o.roi_margin_px;
     const cv::Point2f off = c.off;
@@ -253,13 +301,15 @@ namespace {
 
 // The corners of image k−1 tracked into image k and turned into the velocity.
 CameraVelocity TrackAndMeasure(const CameraView& prev, const CameraView& cur, const Projected& pp, const Projected& pc,
-                               const CameraIntrinsics& K, double dt, const Vec3& v_depth, const CameraVelocityOptions& o) {
-  const Corners corners = FindCorners(prev, pp, pc, K, o);
+                               const CameraIntrinsics& K, double dt, const Vec3& v_depth, const CameraVelocityOptions& o,
+                               bool wider = false) {
+  const Corners corners = FindCorners(prev, pp, pc, K, o, wider);
+  const double r = wider ? o.sparse_mask_radius_px : o.mask_radius_px;
   const std::vector<cv::Point2f>& p0 = corners.p0;
   if (static_cast<int>(p0.size()) < o.min_features) return Invalid("few_corners");
   // Each corner's depth in image k−1 from its nearest lidar return, looked up once.
   std::vector<FeatureDepth> depth0(p0.size());
-  for (size_t i = 0; i < p0.size(); ++i) depth0[i] = NearestDepth(pp, p0[i] + corners.off, 3 * o.mask_radius_px + 2);
+  for (size_t i = 0; i < p0.size(); ++i) depth0[i] = NearestDepth(pp, p0[i] + corners.off, 3 * r + 2);
   const std::vector<cv::Point2f> p1 = SeedTracks(corners, depth0, prev, cur, K, dt, v_depth);
   const cv::Mat g0 = (*prev.gray)(corners.roi), g1 = (*cur.gray)(corners.roi);
   const KltTracks tracks = TrackForwardBackward(g0, g1, p0, p1, o.lk_window_px, o.lk_levels, o.forward_backward_px);
@@ -283,7 +333,9 @@ CameraVelocity TrackAndMeasure(const CameraView& prev, const CameraView& cur, co
   }
   if (static_cast<int>(features.size()) < o.min_features) return Invalid("few_features");
   CameraVelocity out = RobustMean(features, cur, pp, K, dt, o);
-  if (!o.still_cue) return out;   // the scene-relative velocity serves the still cue only
+  // The scene-relative velocity serves the still cue only, which a wider mask's features (some
+  // of them, perhaps, the background's) must not drive.
+  if (!o.still_cue || wider) return out;
   std::vector<SceneFeature> scene;
   for (size_t i = 0; i < a.size(); ++i) {
     const FeatureDepth& fd = depth0[source[i]];
@@ -366,16 +418,26 @@ CameraVelocity EstimateCameraVelocity(const CameraView& prev, const CameraView& 
   const Projected pp = Project(prev.object_points_world, prev.T_W_C, K);
   const Projected pc = Project(cur.object_points_world, cur.T_W_C, K);
   if (pp.px.size() < 5 || pc.px.size() < 5) return Invalid("outside_image");
-  CameraVelocity out = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, o);
-  out.levels = o.lk_levels;
-  if (out.valid || out.reason != "few_features" || seed_sigma_mps <= 0) return out;   // tracks lost, not no corners
-  // Lost: once more with a pyramid that reaches the seed's uncertainty, if that is deeper.
-  CameraVelocityOptions deeper = o;
-  deeper.lk_levels = PyramidLevels(seed_sigma_mps * dt * std::max(K.fx, K.fy) / std::max(MeanDepth(pp), 0.5), o);
-  if (deeper.lk_levels == o.lk_levels) return out;
-  CameraVelocity second = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, deeper);
-  second.levels = deeper.lk_levels;
-  return second;
+  CameraVelocityOptions tried = o;
+  CameraVelocity out = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, tried);
+  out.levels = tried.lk_levels;
+  if (!out.valid && out.reason == "few_features" && seed_sigma_mps > 0) {   // tracks lost, not no corners
+    // Lost: once more with a pyramid that reaches the seed's uncertainty, if that is deeper.
+    const int levels = PyramidLevels(seed_sigma_mps * dt * std::max(K.fx, K.fy) / std::max(MeanDepth(pp), 0.5), o);
+    if (levels != tried.lk_levels) {
+      tried.lk_levels = levels;
+      out = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, tried);
+      out.levels = levels;
+    }
+  }
+  if (out.valid || (out.reason != "few_features" && out.reason != "few_corners") ||
+      !(o.sparse_mask_radius_px > o.mask_radius_px))
+    return out;
+  // Too few corners or tracks on a sparse object's small mask: once more with a wider one.
+  CameraVelocity wider = TrackAndMeasure(prev, cur, pp, pc, K, dt, v_depth, tried, true);
+  wider.levels = tried.lk_levels;
+  wider.wider_mask = true;
+  return wider.valid ? wider : out;
 }
 
 std::vector<CameraVelocity> EstimateCameraVelocities(const std::vector<CameraRequest>& requests, const CameraIntrinsics& K,

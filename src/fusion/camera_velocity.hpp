@@ -39,6 +39,17 @@ struct CameraVelocityOptions {
   double ransac_px = 1.0;               // similarity RANSAC inlier threshold
   int min_features = 8;                 // fewer surviving tracks: no camera measurement
   double mask_radius_px = 3.0;          // features only this close to a projected object point
+  // When that mask gives too few corners or tracks (an object of a few dozen returns, each a
+  // small disc): once more with discs of this radius, cut to the returns' outline grown by
+  // mask_radius_px. Only then, as a second try: a wider mask on every object reaches past a car's
+  // edge onto the one beside it (dense traffic, docs/experiments.md). Its features do not drive
+  // the still cue. ≤ mask_radius_px: no second try.
+  double sparse_mask_radius_px = 6.0;
+  // A mask pixel within mask_radius_px of a return of something else nearer than the object's
+  // nearest return by this much (an occluder, the road in front) is not the object's, in either
+  // try: a car behind another, or behind a wall, keeps its features off them (each frame's returns
+  // projected once, NearestReturns). 0: no test.
+  double occluder_margin_m = 1.0;
   // Floor of a feature's relative depth uncertainty; above it, the depth slope of the returns
   // around the feature times its distance to the nearest one (a feature on a depth edge or an
   // oblique face is that uncertain).
@@ -77,6 +88,14 @@ struct CameraVelocityOptions {
   double still_reject_chi2 = 16.27;
 };
 
+// The nearest lidar return on each pixel of an image: its camera depth (CV_32F, +∞ where none)
+// and the object it belongs to (CV_32S, −1: none). Built once per frame from all its returns.
+struct NearestReturns {
+  cv::Mat depth, label;
+};
+NearestReturns ProjectNearestReturns(const std::vector<Vec3>& points_world, const std::vector<int>& label, const Iso3& T_W_C,
+                                     const CameraIntrinsics& K);
+
 struct CameraView {
   const cv::Mat* gray = nullptr;        // 8-bit single channel
   Iso3 T_W_C = Iso3::Identity();        // camera pose at the image time
@@ -84,6 +103,11 @@ struct CameraView {
   // The object's 2D detection in this image, when there is one: features are taken only inside it
   // (grown by roi_margin_px), which keeps a mask point that leaked onto the background out.
   std::optional<cv::Rect2d> roi;
+  // The frame's returns on this image and which of them are this object's (`label`): where
+  // another one nearer than the object's nearest return by occluder_margin_m lies, its features
+  // are not the object's. Null: not known (no occlusion test).
+  const NearestReturns* nearest = nullptr;
+  int label = -1;
   // The uncertainty of this view's pose relative to the other view's; negative: two independent
   // INS poses (√2 × the options' per-pose σ).
   double relative_rotation_sigma_rad = -1;
@@ -98,6 +122,7 @@ struct CameraVelocity {
   Vec3 depth_jacobian = Vec3::Zero();   // ∂v/∂ε for a relative error ε of the features' depths (see the .cpp)
   int features = 0;
   int levels = 0;                       // the pyramid's top level of the try that made it
+  bool wider_mask = false;              // made by the second try's sparse_mask_radius_px
   // The features' motion against the static scene's flow, from the camera alone: where each
   // feature's point would be seen in image k had it stood still, and the velocity that explains
   // the tracked corners' offsets from there (SceneRelativeVelocity). Along the line of sight it

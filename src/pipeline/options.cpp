@@ -335,6 +335,8 @@ void DeclareCamera(PipelineOptions& o, Declare d) {
   d.Num("camera.seed_reach_sigmas", c.seed_reach_sigmas, In(0, 100));
   d.Int("camera.min_features", c.min_features, In(3, 10000));
   d.Num("camera.mask_radius_px", c.mask_radius_px, In(0, 100));
+  d.Num("camera.sparse_mask_radius_px", c.sparse_mask_radius_px, In(0, 100));
+  d.Num("camera.occluder_margin_m", c.occluder_margin_m, In(0, 100));
   d.Num("camera.depth_sigma_rel", c.depth_sigma_rel, Positive(1));
   d.Num("camera.flow_sigma_px", c.flow_sigma_px, Positive(100));
   d.Num("camera.pose_rotation_sigma_deg", c.pose_rotation_sigma_deg, Positive(10));
@@ -386,6 +388,7 @@ void DeclareKalman(PipelineOptions& o, Declare d) {
   d.Num("tracker.kalman.size_sigma_mps", k.size_sigma_mps, In(0, 10));
   d.Num("tracker.kalman.box_center_sigma_m", k.box_center_sigma_m, Positive(100));
   d.Num("tracker.kalman.box_yaw_sigma_deg", k.box_yaw_sigma_deg, Positive(180));
+  d.Num("tracker.kalman.box_reorient_deg", k.box_reorient_deg, In(0, 180));
   d.Num("tracker.kalman.box_size_sigma_m", k.box_size_sigma_m, Positive(100));
   d.Num("tracker.kalman.score_sigma", k.score_sigma, Positive(10));
   d.Num("tracker.kalman.init_velocity_sigma_mps", k.init_velocity_sigma_mps, Positive(1000));
@@ -404,6 +407,7 @@ void DeclareUndistort(PipelineOptions& o, Declare d) {
   d.Num("undistort.moving_speed_mps", o.undistort.moving_speed_mps, In(0, 100));
   d.Num("undistort.moving_significance_chi2", o.undistort.moving_significance_chi2, In(0, 1e6));
   d.Int("undistort.moving_frames", o.undistort.moving_frames, In(1, 1000));
+  d.Flag("undistort.absorb_fragments", o.undistort.absorb_fragments);
 }
 
 void DeclareStaticMap(PipelineOptions& o, Declare d) {

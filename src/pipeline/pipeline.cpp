@@ -55,6 +55,7 @@ struct Pipeline::FrameState {
   detect::FrameContext ctx;
   Iso3 T_W_C = Iso3::Identity();     // camera pose at the image time
   cv::Mat gray;                      // the image, fusion only
+  std::shared_ptr<const fusion::NearestReturns> nearest;   // the returns on it (camera.occluder_margin_m)
   std::optional<fusion::CameraEgoMotion> ego_motion;
   std::vector<Detection> dets;
   std::vector<int> assoc;            // the track index of each detection, or −1
@@ -497,6 +498,7 @@ void Pipeline::MeasureAndFuseCamera(FrameState& s, FrameResult& r) {
     }
     ++r.counters["camera_used"];
     if (cam.levels > options_.camera.lk_levels) ++r.counters["camera_used_deeper_pyramid"];
+    if (cam.wider_mask) ++r.counters["camera_used_wider_mask"];
     const bool turn_model = options_.tracker.kalman.turn_model;
     if (options_.camera.update_at_image_time && tr.kf_before_predict) {
       // The track updated at the camera velocity's own time, then carried to mid-frame, where the
@@ -555,7 +557,15 @@ void Pipeline::CorrectObjects(FrameState& s, FrameResult& r) {
   };
   std::vector<Occupant> occupants;   // each object's returns for the static map
   std::vector<int> present = s.det_track_id;   // the objects seen this frame, sorted
+  if (camera_ && rig_.camera && !s.gray.empty() && options_.camera.occluder_margin_m > 0) {
+    // The frame's returns on its image, for the occlusion test of the next frame's features.
+    std::vector<int> label(s.world.size(), -1);
+    for (size_t d = 0; d < s.dets.size(); ++d)
+      for (int i : s.object_points[d]) label[static_cast<size_t>(i)] = static_cast<int>(d);
+    s.nearest = std::make_shared<const fusion::NearestReturns>(fusion::ProjectNearestReturns(s.world.xyz, label, s.T_W_C, *rig_.camera));
+  }
   std::sort(present.begin(), present.end());
+  std::vector<bool> corrected(s.dets.size(), false);   // its points undistorted with a moving track
   for (size_t d = 0; d < s.dets.size(); ++d) {
     const track::Track* tr = nullptr;
     for (const auto& t : tracker_.tracks())
@@ -565,13 +575,66 @@ void Pipeline::CorrectObjects(FrameState& s, FrameResult& r) {
     std::vector<Vec3> high = HighPoints(s, d);
     const fusion::Gaussian3* cue = d < s.camera_cue.size() && s.camera_cue[d] ? &*s.camera_cue[d] : nullptr;
     const bool moving = MovingEvidence(*tr, static_map_.StaticShare(high, s.in.t0, tr->id, present), cue);
-    if (tracker_.Reportable(*tr)) r.tracks.push_back(Report(s, d, *tr, moving, r));
+    if (tracker_.Reportable(*tr)) {
+      r.tracks.push_back(Report(s, d, *tr, moving, r));
+      corrected[d] = moving;
+    }
     occupants.push_back({std::move(high), tr->id, moving});
   }
+  if (options_.undistort.absorb_fragments) AbsorbFragments(s, corrected, r);
   // The objects occupy the map from now on, after every one has been judged.
   if (!options_.undistort.static_map.enabled) return;
   static_map_.Prune(s.ctx.sensor_world, s.in.t0);
   for (const Occupant& o : occupants) static_map_.Add(o.points, s.in.t0, o.track_id, o.moving);
+}
+
+// A moving object's smear split off from its cluster (a ghost copy) is corrected with it: a
+// detection not corrected whose returns lie, at least half of them, inside a moving track's box
+// where that box was at each return's time, and each return of no reported object that lies so
+// (above the ground: the box's bottom raised by ground_clear).
+namespace {
+constexpr double kAbsorbMargin = 0.2;        // m around the box: its size from partial views, the returns' noise
+constexpr double kAbsorbGroundClear = 0.25;  // m above the box's bottom: the road under the car is no part of it
+}  // namespace
+
+void Pipeline::AbsorbFragments(const FrameState& s, const std::vector<bool>& corrected, FrameResult& r) const {
+  const auto absorb = [&](const TrackReport& rep, const std::vector<int>& idx) {
+    undistort::UndistortPoints(r.corrected_world, idx, s.in.t0, r.t_ref, rep.velocity, rep.yaw_rate, rep.box.center());
+    for (int i : idx) r.point_track[static_cast<size_t>(i)] = rep.track_id;
+  };
+  for (size_t d = 0; d < s.dets.size(); ++d) {
+    const std::vector<int>& idx = s.corrected_points[d];
+    if (corrected[d] || idx.empty()) continue;
+    const TrackReport* best = nullptr;
+    std::vector<int> best_inside;
+    for (const TrackReport& rep : r.tracks) {
+      if (!rep.corrected) continue;
+      std::vector<int> inside =
+          undistort::InsideSweptBox(s.world, idx, s.in.t0, r.t_ref, rep.box, rep.velocity, kAbsorbMargin, -kAbsorbMargin);
+      if (2 * inside.size() >= idx.size() && inside.size() > best_inside.size()) {
+        best = &rep;
+        best_inside = std::move(inside);
+      }
+    }
+    if (!best) continue;
+    absorb(*best, best_inside);
+    ++r.counters["fragments_absorbed"];
+  }
+  // The returns of no reported object near each moving one: its swept disc holds them all.
+  for (const TrackReport& rep : r.tracks) {
+    if (!rep.corrected) continue;
+    const Vec3 c = rep.box.center();
+    const double span = s.in.t1 - s.in.t0 + std::abs(s.in.t0 - r.t_ref);
+    const double reach = 0.5 * std::hypot(rep.box.l, rep.box.w) + kAbsorbMargin + span * rep.velocity.head<2>().norm();
+    std::vector<int> near;
+    for (size_t k = 0; k < s.world.size(); ++k)
+      if (r.point_track[k] < 0 && (s.world.xyz[k] - c).head<2>().squaredNorm() <= reach * reach) near.push_back(static_cast<int>(k));
+    const std::vector<int> inside =
+        undistort::InsideSweptBox(s.world, near, s.in.t0, r.t_ref, rep.box, rep.velocity, kAbsorbMargin, kAbsorbGroundClear);
+    if (inside.empty()) continue;
+    absorb(rep, inside);
+    r.counters["returns_absorbed"] += static_cast<int>(inside.size());
+  }
 }
 
 // The object's returns well above its box's bottom, world frame: those the static map holds.
@@ -604,7 +667,7 @@ void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
   }
   if (camera_ && !s.gray.empty()) {
     // Each return's time since the image (the next frame carries them to this image's time).
-    fusion::CameraMemory cam{s.gray, s.T_W_C, s.t_image, {}, {}, fusion::RoiRect(s.dets[d].roi)};
+    fusion::CameraMemory cam{s.gray, s.T_W_C, s.t_image, {}, {}, fusion::RoiRect(s.dets[d].roi), s.nearest, static_cast<int>(d)};
     const double since_image = s.t_image - s.in.t0;
     for (int i : idx) {
       cam.points_world.push_back(s.world.xyz[i]);

@@ -84,6 +84,7 @@ class Pipeline {
   void MeasureAndFuseCamera(FrameState& s, FrameResult& r);
   void UpdateTracks(FrameState& s);
   void CorrectObjects(FrameState& s, FrameResult& r);
+  void AbsorbFragments(const FrameState& s, const std::vector<bool>& corrected, FrameResult& r) const;
   void RememberFrame(const FrameState& s);
 
   // Parts of the stages.

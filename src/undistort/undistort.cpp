@@ -53,4 +53,23 @@ Box3 RefitBox(const Box3& prior, const std::vector<Vec3>& points) {
   return out;
 }
 
+std::vector<int> InsideSweptBox(const PointCloud& cloud_world, const std::vector<int>& indices, double t0, double t_ref,
+                                const Box3& box, const Vec3& v, double margin, double ground_clear) {
+  Box3 along = box;
+  if (v.head<2>().norm() > 0) {
+    along.yaw = std::atan2(v.y(), v.x());
+    along.l = std::max(box.l, box.w);
+    along.w = std::min(box.l, box.w);
+  }
+  std::vector<int> inside;
+  for (int i : indices) {
+    const size_t k = static_cast<size_t>(i);
+    Box3 at = along;
+    at.bottom_center += (t0 + cloud_world.t[k] - t_ref) * v;
+    const Vec3& p = cloud_world.xyz[k];
+    if (p.z() >= at.bottom_center.z() + ground_clear && at.Contains(p, margin)) inside.push_back(i);
+  }
+  return inside;
+}
+
 }  // namespace lidvel::undistort

@@ -21,6 +21,9 @@ struct UndistortOptions {
   // A track is reported moving once both tests have held in this many of its frames in a row, and
   // static again once they have failed in as many (1: each frame by itself).
   int moving_frames = 1;
+  // A cluster not corrected whose returns lie, at least half of them, inside a moving track's box
+  // where it was at each return's time (a ghost copy clustered apart) is corrected with that track.
+  bool absorb_fragments = true;
   StaticMapOptions static_map;   // … and not while it stands where the map has long been occupied
 };
 
@@ -29,6 +32,13 @@ double ReferenceTime(const UndistortOptions& o, double t0, double t1);
 // Moves the points `indices` of `cloud_world` (t relative to t0) to the reference time.
 void UndistortPoints(PointCloud& cloud_world, const std::vector<int>& indices, double t0, double t_ref, const Vec3& v,
                      double yaw_rate = 0, const Vec3& centre_at_t_ref = Vec3::Zero());
+
+// The points `indices` of `cloud_world` (t relative to t0) that lie inside a moving object's box
+// where it was at each point's time: `box` is at t_ref and moves with v, turned onto v's heading
+// (a moving road user's length lies along its motion; a box fitted to part of it can be turned
+// off by tens of degrees), grown by `margin` and cut `ground_clear` above its bottom (the road).
+std::vector<int> InsideSweptBox(const PointCloud& cloud_world, const std::vector<int>& indices, double t0, double t_ref,
+                                const Box3& box, const Vec3& v, double margin, double ground_clear);
 
 // The box of `prior` (heading, size) slid so that it holds the corrected points: along each axis,
 // the smallest shift that puts the points' extent inside the box (a visible face stays on its face).
