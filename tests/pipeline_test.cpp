@@ -478,7 +478,8 @@ TEST(CameraWithoutLidar, ACarSeenOverTheRoofOfTheOneInFrontKeepsItsVelocityAcros
       [](const eval::ObjectFrameRecord& r) { return r.tangential_error(); });
   EXPECT_EQ(q.run[0]["camera"].value("camera_asked_without_lidar", 0), 0);
   EXPECT_GT(q.run[1]["camera"].value("camera_asked_without_lidar", 0), 5);
-  // Measured at seeds 4242, 5151, 6262: 0.051 → 0.047, 0.062 → 0.051, 0.083 → 0.063 m/s.
+  // Measured at seeds 4242, 5151, 6262: 0.041 → 0.037, 0.041 → 0.040, 0.092 → 0.070 m/s (0a77094
+  // and on; 0.051 → 0.047, 0.062 → 0.051, 0.083 → 0.063 before).
   EXPECT_LT(q.rms[1], q.rms[0]);
   // One camera velocity at 30 m: 0.2 px of flow floor (0.06 m/s at f = 968 px over 0.1 s) and
   // 0.02° of pose noise per image (0.15 m/s), σ ≈ 0.16 m/s; the filter averages several.

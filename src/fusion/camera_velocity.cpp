@@ -445,7 +445,9 @@ std::vector<CameraVelocity> EstimateCameraVelocities(const std::vector<CameraReq
   std::vector<CameraVelocity> out(requests.size());
   tbb::parallel_for(size_t{0}, requests.size(), [&](size_t i) {
     const CameraRequest& q = requests[i];
-    out[i] = EstimateCameraVelocity(q.prev, q.cur, K, q.dt_s, q.v_depth, o, q.seed_sigma_mps);
+    CameraVelocityOptions oi = o;
+    if (!q.second_try_wider) oi.sparse_mask_radius_px = 0;
+    out[i] = EstimateCameraVelocity(q.prev, q.cur, K, q.dt_s, q.v_depth, oi, q.seed_sigma_mps);
   });
   return out;
 }

@@ -167,6 +167,9 @@ struct CameraRequest {
   double dt_s = 0;
   Vec3 v_depth = Vec3::Zero();
   double seed_sigma_mps = 0;
+  // The wider second try (sparse_mask_radius_px) allowed: not without a lidar velocity, where
+  // only the prediction gates the result and the features must be surely the object's.
+  bool second_try_wider = true;
 };
 
 // The camera stage of a frame: every object's EstimateCameraVelocity, the objects in parallel

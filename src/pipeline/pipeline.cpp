@@ -375,6 +375,7 @@ void Pipeline::QueueCameraWithoutLidar(FrameState& s, size_t d, const std::vecto
   if (!QueueCamera(s, d, std::move(pts_t0), c_now, centre_t0, v_predicted, {v_predicted, tr.kf.velocity_covariance()}, r)) return;
   CameraPending& pend = s.camera_pending.back();
   pend.without_lidar = true;
+  s.camera_requests.back().second_try_wider = false;
   if (options_.tracker.kalman.turn_model) pend.yaw_rate = tr.kf.yaw_rate();
   ++r.counters["camera_asked_without_lidar"];
 }
