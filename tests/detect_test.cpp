@@ -338,16 +338,21 @@ TEST(BestView, APartialViewIsPlacedByTheFaceTheSensorSees) {
   EXPECT_NEAR(aligned.yaw, 0.02, 1e-12);   // turned by −90°: length and width swapped
   EXPECT_DOUBLE_EQ(aligned.l, 0.3);
   EXPECT_DOUBLE_EQ(aligned.w, 1.8);
-  const Box3 placed = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(0, 0, 1.8)).box;
+  const detect::Placement placement = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(0, 0, 1.8));
+  const Box3 placed = placement.box;
   EXPECT_DOUBLE_EQ(placed.l, 4.5);
   EXPECT_DOUBLE_EQ(placed.w, 1.8);
+  // The face kept is the rear, towards the sensor: −x along the length; the width was not grown.
+  EXPECT_NEAR((placement.kept_face_length - Vec3(-std::cos(0.02), -std::sin(0.02), 0)).norm(), 0, 1e-12);
+  EXPECT_EQ(placement.kept_face_width, Vec3::Zero());
   // The rear face stays at 17.9 − 0.15 along the heading; the centre moves 2.1 m away from the sensor.
   const Vec3 axis(std::cos(0.02), std::sin(0.02), 0);
   EXPECT_NEAR((placed.bottom_center - rear.bottom_center).dot(axis), 2.1, 1e-12);
   EXPECT_NEAR((placed.bottom_center - rear.bottom_center).norm(), 2.1, 1e-12);
   // Seen from ahead (the sensor beyond the car) the same box grows the other way.
-  const Box3 from_ahead = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(40, 0, 1.8)).box;
-  EXPECT_NEAR((from_ahead.bottom_center - rear.bottom_center).dot(axis), -2.1, 1e-12);
+  const detect::Placement ahead = detect::PlaceByVisibleFaces(aligned, 4.5, 1.8, Vec3(40, 0, 1.8));
+  EXPECT_NEAR((ahead.box.bottom_center - rear.bottom_center).dot(axis), -2.1, 1e-12);
+  EXPECT_NEAR((ahead.kept_face_length - axis).norm(), 0, 1e-12);
   // A box already the size is not moved.
   EXPECT_EQ(detect::PlaceByVisibleFaces(placed, 4.5, 1.8, Vec3::Zero()).box.bottom_center, placed.bottom_center);
 }
@@ -377,6 +382,7 @@ TEST(BestView, AHiddenNearFaceLeavesThePlacementToTheFarOne) {
   EXPECT_NEAR(neither.box.bottom_center.x(), 40, 1e-12);   // neither end seen: grown both ways alike
   EXPECT_NEAR(neither.box.l, 4.5, 1e-12);
   EXPECT_FALSE(neither.anchored);
+  EXPECT_EQ(neither.kept_face_length, Vec3::Zero());   // no face kept: the centre is measured
   // Not anchored: the detection keeps its centre's uncertainty along.
   Detection d;
   d.box = roof;

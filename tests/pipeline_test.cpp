@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
@@ -14,9 +15,11 @@
 #include "io/eval_run.hpp"
 #include "io/pcd.hpp"
 #include "io/run_dataset.hpp"
+#include "io/run_output.hpp"
 #include "io/scenario_yaml.hpp"
 #include "io/generate.hpp"
 #include "test_util.hpp"
+#include "undistort/undistort.hpp"
 
 using namespace lidvel;
 namespace fs = std::filesystem;
@@ -501,4 +504,77 @@ TEST(LidarWindow, ACarSeenOverTheRoofOfTheOneInFrontGetsItsRadialVelocityFromTwo
   // One two-frame estimate: 0.02 m of range noise on a face seen 0.1 s apart, 0.28 m/s a pair of
   // returns, ≈ 0.06 m/s on a patch's 20 or more; the filter averages several.
   EXPECT_LT(q.rms[1], 0.15);
+}
+
+// The oncoming car's box is left out of the detections in two frames in a row (a detector that
+// lost it): its confirmed, moving track coasts through them, and its predicted box, where it was
+// at each return's time, still carries the car's returns, corrected with the track
+// (undistort.absorb_coasting_frames 2); with 0 they stay smeared. The car goes straight at 8 m/s,
+// so each return's correction is v (t_ref − t_i); the coasting track's velocity is off by its
+// error (≲ 0.3 m/s after 13 frames), so the correction is off by at most 0.1 s × that. Every
+// return clear of the road is carried (the box's margin, 0.2 m, holds the prediction's error).
+TEST_F(EndToEnd, ACoastingMovingTrackStillCorrectsItsReturns) {
+  const fs::path ds_dir = tmp_->path() / "lost_detections";
+  fs::copy(dataset(), ds_dir, fs::copy_options::recursive);
+  const io::Dataset ds = io::Dataset::Open(ds_dir);
+  const Trajectories truth(ds.gt_objects());
+  const std::set<int> lost = {13, 14};
+  fs::create_directories(ds_dir / "detections");
+  for (const auto& f : ds.frames()) {
+    const double t_mid = 0.5 * (f.t0 + f.t1);
+    const Iso3 T_L_W = (ds.poses().At(t_mid) * ds.info().T_B_L).inverse();
+    std::vector<detect::CornerBox> boxes;
+    for (int id : truth.ids()) {
+      if (id == 1 && lost.count(f.frame)) continue;
+      const auto s = truth.At(id, t_mid);
+      detect::CornerBox cb;
+      cb.cls = s->cls;
+      const auto c = s->box.Corners();
+      for (int i = 0; i < 8; ++i) cb.corners[i] = T_L_W * c[i];
+      boxes.push_back(cb);
+    }
+    test::WriteText(ds_dir / "detections" / (io::FrameName(f.frame) + ".yaml"), io::Detection3dYaml(boxes));
+  }
+  pipeline::PipelineOptions o;
+  o.detector = "file";
+  std::map<int, fs::path> runs;
+  for (int frames : {0, 2}) {
+    o.undistort.absorb_coasting_frames = frames;
+    runs[frames] = tmp_->path() / ("coasting_" + std::to_string(frames));
+    io::RunSettings rs;
+    rs.progress = false;
+    io::RunDataset(ds_dir, runs[frames], o, rs);
+  }
+  for (int k : lost) {
+    const auto& f = ds.frames()[static_cast<size_t>(k)];
+    const PointCloud raw = ds.LoadCloud(static_cast<size_t>(k));
+    const std::vector<int32_t> labels = ds.LoadLabels(static_cast<size_t>(k));
+    const std::string name = io::FrameName(f.frame) + ".pcd";
+    const io::CorrectedCloud off = io::ReadCorrectedCloud((runs[0] / "clouds" / name).string());
+    const io::CorrectedCloud on = io::ReadCorrectedCloud((runs[2] / "clouds" / name).string());
+    ASSERT_EQ(off.xyz.size(), raw.size());
+    ASSERT_EQ(on.xyz.size(), raw.size());
+    const double t_ref = undistort::ReferenceTime(o.undistort, f.t0, f.t1);
+    // The returns clear of the road: the predicted box's bottom raised by the absorption's 0.25 m,
+    // and 2.5 σ of the range noise (0.02 m) more.
+    const double floor = truth.At(1, f.t0)->box.bottom_center.z() + 0.25 + 0.05;
+    int car = 0, high = 0, carried = 0, carried_high = 0, carried_before = 0;
+    double off_by = 0;
+    for (size_t i = 0; i < raw.size(); ++i) {
+      if (labels[i] != 1) continue;
+      ++car;
+      carried_before += off.track[i] >= 0;
+      high += off.xyz[i].z() >= floor;
+      if (on.track[i] < 0) continue;
+      carried_high += off.xyz[i].z() >= floor;
+      ++carried;
+      const Vec3 v = truth.At(1, f.t0 + raw.t[i])->velocity;
+      off_by += (on.xyz[i] - off.xyz[i] - v * (t_ref - f.t0 - raw.t[i])).norm();
+    }
+    ASSERT_GT(car, 30) << "frame " << k;
+    EXPECT_EQ(carried_before, 0) << "frame " << k << ": without coasting, no track holds the lost car's returns";
+    EXPECT_GT(high, car / 2) << "frame " << k;
+    EXPECT_EQ(carried_high, high) << "frame " << k;
+    EXPECT_LT(off_by / std::max(carried, 1), 0.1 * 0.3) << "frame " << k;
+  }
 }

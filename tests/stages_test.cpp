@@ -201,6 +201,30 @@ TEST(StaticMap, VoxelsAcrossZeroSpansOfWholeFramesAndOthersPresent) {
   EXPECT_EQ(street.StaticShare({Vec3(8.2, 2.2, 1.2)}, 0.8, 5, {5, 9}), 1.0);
 }
 
+TEST(MovingClaim, ASpeedIsFastEnoughWhenItsLowerBoundIsAndItIsSignificant) {
+  undistort::UndistortOptions o;   // 0.5 m/s, 1 σ below, χ²₂ 9.21
+  ASSERT_EQ(o.moving_speed_mps, 0.5);
+  ASSERT_EQ(o.moving_speed_margin_sigma, 1.0);
+  // Along x with σ_x 0.1: 0.61 − 0.1 ≥ 0.5, 0.59 − 0.1 < 0.5; significance 0.6² / 0.01 = 36.
+  const Eigen::Matrix2d P = Eigen::Vector2d(0.01, 0.04).asDiagonal();
+  EXPECT_TRUE(undistort::FastEnough({0.61, 0}, P, o));
+  EXPECT_FALSE(undistort::FastEnough({0.59, 0}, P, o));
+  // Along y the speed's σ is 0.2: 0.71 passes, 0.69 does not (σ across the motion does not count).
+  EXPECT_TRUE(undistort::FastEnough({0, 0.71}, P, o));
+  EXPECT_FALSE(undistort::FastEnough({0, 0.69}, P, o));
+  // At 45° σ² = (0.01 + 0.04) / 2: |v| = 0.7 needs 0.5 + 0.158.
+  const double d = std::sqrt(0.5);
+  EXPECT_TRUE(undistort::FastEnough({0.66 * d, 0.66 * d}, P, o));
+  EXPECT_FALSE(undistort::FastEnough({0.65 * d, 0.65 * d}, P, o));
+  // Fast but not significant: 3 m/s at σ 1, 9 < 9.21.
+  EXPECT_FALSE(undistort::FastEnough({3, 0}, Eigen::Matrix2d::Identity(), o));
+  EXPECT_TRUE(undistort::FastEnough({3.04, 0}, Eigen::Matrix2d::Identity(), o));
+  // Without the margin the point estimate alone is compared.
+  o.moving_speed_margin_sigma = 0;
+  EXPECT_TRUE(undistort::FastEnough({0.51, 0}, P, o));
+  EXPECT_FALSE(undistort::FastEnough({0, 0}, P, o));
+}
+
 TEST(StaticMap, AClaimIsStaticBeyondTheShareItsOwnMotionLeaves) {
   undistort::StaticMapOptions o;   // margin 0.2, at most 0.95
   o.min_span_s = 1.0;

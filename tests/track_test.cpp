@@ -395,6 +395,48 @@ TEST(TurnModel, AFragmentsBoxTurnedByItsAxesRestartsTheHeadingAndReadsNoTurn) {
   EXPECT_GT(moving.x()(3), 0.0);
 }
 
+TEST(Kalman, ABoxGrownFromItsKeptFaceTellsTheSizeNotAMotion) {
+  // A car along x at 10 m/s seen first by its front face: 1 m long boxes whose front is the car's
+  // (x = 10 t + 2.25). Then its box is grown to 4.5 m from that face (best_view.hpp), which stays
+  // where the track predicts its own front: every row's innovation is nil once the length
+  // restarts (4.5 against the state's ~1 m, far beyond 3 σ), so the velocity is the prediction's
+  // to rounding. Read as a centre instead (anchor_grown_boxes off), the centre jumps 1.75 m back
+  // and the velocity drops.
+  const auto run = [](bool anchor) {
+    KalmanOptions o;
+    o.anchor_grown_boxes = anchor;
+    o.turn_model = false;
+    const auto partial = [](double t) {
+      BoxMeasurement m = Box(10 * t + 2.25 - 0.5, 0);
+      m.box.l = 1.0;
+      return m;
+    };
+    KalmanBox kf(partial(0), 0.0, o);
+    for (int k = 1; k <= 10; ++k) {
+      kf.Predict(0.1 * k);
+      kf.Update(partial(0.1 * k));
+    }
+    kf.Predict(1.1);
+    const Box3 pred = kf.box();
+    BoxMeasurement grown;
+    grown.box = pred;
+    grown.box.l = 4.5;
+    grown.box.bottom_center.x() = pred.bottom_center.x() + 0.5 * pred.l - 0.5 * grown.box.l;
+    grown.score = kf.x()(7);
+    grown.kept_face_length = Vec3(1, 0, 0);
+    const Vec3 v_pred = kf.velocity();
+    kf.Update(grown);
+    return std::make_tuple(v_pred, kf.velocity(), kf.box());
+  };
+  const auto [v_pred, v_anchored, box_anchored] = run(true);
+  EXPECT_GT(v_pred.x(), 9.5);   // the partial boxes' face moves at the car's speed
+  EXPECT_NEAR(v_anchored.x(), v_pred.x(), 1e-9);
+  EXPECT_NEAR(box_anchored.l, 4.5, 1e-9);
+  const auto [v_pred_off, v_off, box_off] = run(false);
+  EXPECT_LT(v_off.x(), v_pred_off.x() - 1.0);   // part of a 1.75 m jump read as motion, over 0.1 s
+  EXPECT_LT(box_off.l, 4.0);                      // and the length follows its small σ slowly
+}
+
 TEST(Kalman, HeadingFlipIsCorrected) {
   KalmanOptions o;
   KalmanBox kf(Box(0, 0, 0.1), 0.0, o);

@@ -57,7 +57,7 @@ Placement PlaceByVisibleFaces(const Box3& box, double length, double width, cons
                               const HiddenFaces& hidden) {
   Placement out{box, true};
   const Vec3 to_sensor = sensor - box.bottom_center;
-  auto grow = [&](const Vec3& axis, double have, double want, double& extent) {
+  auto grow = [&](const Vec3& axis, double have, double want, double& extent, Vec3& kept) {
     if (want <= have) return;
     double side = axis.dot(to_sensor) >= 0 ? 1.0 : -1.0;   // the face towards the sensor
     const bool near_hidden = hidden.Hidden(std::atan2(side * axis.y(), side * axis.x()));
@@ -66,15 +66,18 @@ Placement PlaceByVisibleFaces(const Box3& box, double length, double width, cons
     out.anchored = out.anchored && side != 0;
     out.box.bottom_center -= side * 0.5 * (want - have) * axis;
     extent = want;
+    kept = side * axis;
   };
-  grow(box.LengthAxis(), box.l, length, out.box.l);
-  grow(box.WidthAxis(), box.w, width, out.box.w);
+  grow(box.LengthAxis(), box.l, length, out.box.l, out.kept_face_length);
+  grow(box.WidthAxis(), box.w, width, out.box.w, out.kept_face_width);
   return out;
 }
 
 void PlaceDetection(Detection& d, const Extents& e, const Vec3& sensor, const BestViewOptions& o) {
   const Placement p = PlaceByVisibleFaces(d.box, e.length, e.width, sensor, d.hidden_faces);
   d.box = p.box;
+  d.kept_face_length = p.kept_face_length;
+  d.kept_face_width = p.kept_face_width;
   if (o.trust_placed_centre && p.anchored) d.center_sigma_along_m = -1;
 }
 

@@ -62,6 +62,8 @@ Box3 AlignedToHeading(const Box3& box, double track_yaw);
 struct Placement {
   Box3 box;
   bool anchored = true;
+  Vec3 kept_face_length = Vec3::Zero();   // see Detection::kept_face_length
+  Vec3 kept_face_width = Vec3::Zero();
 };
 Placement PlaceByVisibleFaces(const Box3& box, double length, double width, const Vec3& sensor,
                               const HiddenFaces& hidden = {});

@@ -43,6 +43,11 @@ struct Detection {
   bool fitted_to_points = false;     // the box is already the extent of this frame's returns (no centre refinement)
   bool occluded = false;             // something nearer hides part of it: its outline is partly a shadow's
   HiddenFaces hidden_faces;          // ... and which of its box's faces (none when not tested)
+  // A box grown to its track's size (best_view.hpp) kept one face of each grown axis where it was:
+  // the unit horizontal vector from the box's centre towards that face, along its length and its
+  // width; zero for an axis not grown, or grown both ways alike.
+  Vec3 kept_face_length = Vec3::Zero();
+  Vec3 kept_face_width = Vec3::Zero();
   std::optional<Box2D> roi;  // the object's 2D detection in this frame's image, when associated
 };
 

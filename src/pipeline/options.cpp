@@ -393,6 +393,7 @@ void DeclareKalman(PipelineOptions& o, Declare d) {
   d.Num("tracker.kalman.score_sigma", k.score_sigma, Positive(10));
   d.Num("tracker.kalman.init_velocity_sigma_mps", k.init_velocity_sigma_mps, Positive(1000));
   d.Num("tracker.kalman.velocity_gate_chi2", k.velocity_gate_chi2, In(0, 1e6));
+  d.Flag("tracker.kalman.anchor_grown_boxes", k.anchor_grown_boxes);
   d.Flag("tracker.kalman.turn_model", k.turn_model);
   d.Num("tracker.kalman.turn_rate_sigma_radps2", k.turn_rate_sigma_radps2, In(0, 100));
   d.Num("tracker.kalman.init_turn_rate_sigma_radps", k.init_turn_rate_sigma_radps, Positive(100));
@@ -406,8 +407,10 @@ void DeclareUndistort(PipelineOptions& o, Declare d) {
   d.Num("undistort.camera_time_offset_s", o.undistort.camera_time_offset_s, In(-1, 1));
   d.Num("undistort.moving_speed_mps", o.undistort.moving_speed_mps, In(0, 100));
   d.Num("undistort.moving_significance_chi2", o.undistort.moving_significance_chi2, In(0, 1e6));
+  d.Num("undistort.moving_speed_margin_sigma", o.undistort.moving_speed_margin_sigma, In(0, 100));
   d.Int("undistort.moving_frames", o.undistort.moving_frames, In(1, 1000));
   d.Flag("undistort.absorb_fragments", o.undistort.absorb_fragments);
+  d.Int("undistort.absorb_coasting_frames", o.undistort.absorb_coasting_frames, In(0, 1000));
 }
 
 void DeclareStaticMap(PipelineOptions& o, Declare d) {

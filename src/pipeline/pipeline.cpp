@@ -236,6 +236,8 @@ void Pipeline::MeasureVelocities(FrameState& s, FrameResult& r) {
     m.score = s.dets[d].score;
     m.center_sigma_m = s.dets[d].center_sigma_m;
     m.center_sigma_along_m = s.dets[d].center_sigma_along_m;
+    m.kept_face_length = s.dets[d].kept_face_length;
+    m.kept_face_width = s.dets[d].kept_face_width;
     const auto& idx = s.object_points[d];
     for (int i : idx) s.centroids[d] += s.world.xyz[i];
     if (!idx.empty()) {
@@ -592,24 +594,48 @@ void Pipeline::CorrectObjects(FrameState& s, FrameResult& r) {
 // A moving object's smear split off from its cluster (a ghost copy) is corrected with it: a
 // detection not corrected whose returns lie, at least half of them, inside a moving track's box
 // where that box was at each return's time, and each return of no reported object that lies so
-// (above the ground: the box's bottom raised by ground_clear).
+// (above the ground: the box's bottom raised by ground_clear). The moving tracks are the reported
+// ones and the confirmed tracks claimed moving that have missed their detection for at most
+// undistort.absorb_coasting_frames (a fragment's track took it, or the object's returns fell apart
+// below the detector's sizes): their predicted boxes hold their returns (the points then name a
+// track that this frame does not report).
 namespace {
 constexpr double kAbsorbMargin = 0.2;        // m around the box: its size from partial views, the returns' noise
 constexpr double kAbsorbGroundClear = 0.25;  // m above the box's bottom: the road under the car is no part of it
 }  // namespace
+
+std::vector<TrackReport> Pipeline::MovingTracks(const FrameState& s, const FrameResult& r) const {
+  std::vector<TrackReport> movers;
+  for (const TrackReport& rep : r.tracks)
+    if (rep.corrected) movers.push_back(rep);
+  if (method_ == Method::kNone) return movers;
+  for (const track::Track& tr : tracker_.tracks()) {
+    const auto mem = memory_.find(tr.id);
+    if (tr.updated || tr.misses > options_.undistort.absorb_coasting_frames || !tracker_.Reportable(tr) || mem == memory_.end() || !mem->second.motion.claimed) continue;
+    TrackReport rep;
+    rep.track_id = tr.id;
+    rep.velocity = tr.kf.velocity();
+    rep.yaw_rate = tr.kf.yaw_rate();
+    rep.box = tr.kf.box();
+    rep.box.bottom_center -= (s.t_meas - r.t_ref) * rep.velocity;
+    rep.corrected = true;
+    movers.push_back(rep);
+  }
+  return movers;
+}
 
 void Pipeline::AbsorbFragments(const FrameState& s, const std::vector<bool>& corrected, FrameResult& r) const {
   const auto absorb = [&](const TrackReport& rep, const std::vector<int>& idx) {
     undistort::UndistortPoints(r.corrected_world, idx, s.in.t0, r.t_ref, rep.velocity, rep.yaw_rate, rep.box.center());
     for (int i : idx) r.point_track[static_cast<size_t>(i)] = rep.track_id;
   };
+  const std::vector<TrackReport> movers = MovingTracks(s, r);
   for (size_t d = 0; d < s.dets.size(); ++d) {
     const std::vector<int>& idx = s.corrected_points[d];
     if (corrected[d] || idx.empty()) continue;
     const TrackReport* best = nullptr;
     std::vector<int> best_inside;
-    for (const TrackReport& rep : r.tracks) {
-      if (!rep.corrected) continue;
+    for (const TrackReport& rep : movers) {
       std::vector<int> inside =
           undistort::InsideSweptBox(s.world, idx, s.in.t0, r.t_ref, rep.box, rep.velocity, kAbsorbMargin, -kAbsorbMargin);
       if (2 * inside.size() >= idx.size() && inside.size() > best_inside.size()) {
@@ -622,8 +648,7 @@ void Pipeline::AbsorbFragments(const FrameState& s, const std::vector<bool>& cor
     ++r.counters["fragments_absorbed"];
   }
   // The returns of no reported object near each moving one: its swept disc holds them all.
-  for (const TrackReport& rep : r.tracks) {
-    if (!rep.corrected) continue;
+  for (const TrackReport& rep : movers) {
     const Vec3 c = rep.box.center();
     const double span = s.in.t1 - s.in.t0 + std::abs(s.in.t0 - r.t_ref);
     const double reach = 0.5 * std::hypot(rep.box.l, rep.box.w) + kAbsorbMargin + span * rep.velocity.head<2>().norm();
@@ -637,6 +662,7 @@ void Pipeline::AbsorbFragments(const FrameState& s, const std::vector<bool>& cor
     r.counters["returns_absorbed"] += static_cast<int>(inside.size());
   }
 }
+
 
 // The object's returns well above its box's bottom, world frame: those the static map holds.
 std::vector<Vec3> Pipeline::HighPoints(const FrameState& s, size_t d) const {
@@ -678,8 +704,7 @@ void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
   }
 }
 
-// This frame's test: fast enough, and significantly so (the horizontal speed beyond its own
-// uncertainty), and not standing where the map has long been occupied; the claim follows the
+// This frame's test: surely fast enough, and significant (undistort::FastEnough), and not standing where the map has long been occupied; the claim follows the
 // tests of the last moving_frames frames.
 bool Pipeline::MovingEvidence(const track::Track& tr, double static_share, const fusion::Gaussian3* scene) {
   if (method_ == Method::kNone) return false;
@@ -687,7 +712,6 @@ bool Pipeline::MovingEvidence(const track::Track& tr, double static_share, const
   const Vec3 v = tr.kf.velocity();
   const Eigen::Vector2d vh = v.head<2>();
   const double speed = vh.norm();
-  const double significance = vh.dot(tr.kf.velocity_covariance().topLeftCorner<2, 2>().ldlt().solve(vh));
   const bool still = scene && options_.camera.still_cue &&
                      fusion::JudgeMotion(*scene, {v, tr.kf.velocity_covariance()}, options_.camera.still_chi2,
                                          options_.camera.still_reject_chi2) == fusion::CameraVerdict::kStill;
@@ -697,7 +721,7 @@ bool Pipeline::MovingEvidence(const track::Track& tr, double static_share, const
   const double length_along = std::abs(box.l * std::cos(heading)) + std::abs(box.w * std::sin(heading));
   const bool standing = undistort::StandsStill(static_share, length_along, speed, u.static_map);
   // The speed's test feeds the claim's hysteresis; a veto holds for its own frame.
-  const bool now = speed >= u.moving_speed_mps && significance >= u.moving_significance_chi2;
+  const bool now = undistort::FastEnough(vh, tr.kf.velocity_covariance().topLeftCorner<2, 2>(), u);
   const bool vetoed = standing || still;
   const auto it = memory_.find(tr.id);
   if (it == memory_.end()) return now && !vetoed;

@@ -85,6 +85,7 @@ class Pipeline {
   void UpdateTracks(FrameState& s);
   void CorrectObjects(FrameState& s, FrameResult& r);
   void AbsorbFragments(const FrameState& s, const std::vector<bool>& corrected, FrameResult& r) const;
+  std::vector<TrackReport> MovingTracks(const FrameState& s, const FrameResult& r) const;
   void RememberFrame(const FrameState& s);
 
   // Parts of the stages.

@@ -122,6 +122,24 @@ bool Reorients(const State& x, const StateCov& P, double dyaw, const KalmanOptio
   return std::abs(off) <= limit;
 }
 
+// A box grown from a kept face to more than the state's extent by 3 σ of their difference: the
+// state's extent came from partial views. It restarts at the measured one, the state's centre
+// moved with it so that its own face at the kept side stays where it was (the growth is no motion).
+void RestartGrownExtents(Model& f, const BoxMeasurement& m, const KalmanOptions& o) {
+  const double r = o.box_size_sigma_m * o.box_size_sigma_m;
+  const std::pair<int, const Vec3*> axes[2] = {{4, &m.kept_face_length}, {5, &m.kept_face_width}};
+  for (const auto& [k, face] : axes) {
+    if (face->head<2>().squaredNorm() == 0) continue;
+    const double want = k == 4 ? m.box.l : m.box.w, grow = want - f.x(k);
+    if (!(grow > 3 * std::sqrt(f.P(k, k) + r))) continue;
+    f.x.head<2>() -= 0.5 * grow * face->head<2>();
+    f.x(k) = want;
+    f.P.row(k).setZero();
+    f.P.col(k).setZero();
+    f.P(k, k) = r;
+  }
+}
+
 void Update(Model& f, const BoxMeasurement& m, const KalmanOptions& o) {
   State& x = f.x;
   StateCov& P = f.P;
@@ -137,6 +155,7 @@ void Update(Model& f, const BoxMeasurement& m, const KalmanOptions& o) {
     P.col(3).setZero();
     P(3, 3) = std::pow(o.box_yaw_sigma_deg * std::numbers::pi / 180, 2);
   }
+  if (o.anchor_grown_boxes) RestartGrownExtents(f, m, o);
   // The turning filter takes the centre's velocity with ω when the lidar measured them together.
   const bool joint = f.turn && m.turn_velocity && m.yaw_rate;
   const std::optional<Vec3>& velocity = joint ? m.turn_velocity : m.velocity;
@@ -147,6 +166,12 @@ void Update(Model& f, const BoxMeasurement& m, const KalmanOptions& o) {
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, State::RowsAtCompileTime), R = Eigen::MatrixXd::Zero(dim, dim);
   for (int k = 0; k < 8; ++k) H(k, k) = 1;
   z.head<3>() = m.box.bottom_center;
+  if (o.anchor_grown_boxes) {
+    // The kept faces: z = c + (l/2) a_l + (w/2) a_w, h = x + (x_l/2) a_l + (x_w/2) a_w.
+    z.head<2>() += 0.5 * m.box.l * m.kept_face_length.head<2>() + 0.5 * m.box.w * m.kept_face_width.head<2>();
+    H.block<2, 1>(0, 4) = 0.5 * m.kept_face_length.head<2>();
+    H.block<2, 1>(0, 5) = 0.5 * m.kept_face_width.head<2>();
+  }
   z(3) = x(3) + dyaw;
   z(4) = m.box.l;
   z(5) = m.box.w;

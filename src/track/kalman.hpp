@@ -32,6 +32,7 @@ struct KalmanOptions {
   double score_sigma = 0.2;
   double init_velocity_sigma_mps = 10.0; // a new track without a velocity measurement
   double velocity_gate_chi2 = 11.34;    // Huber velocity update beyond this d² (χ²₃ 99 %); 0: plain KF
+  bool anchor_grown_boxes = true;       // see BoxMeasurement::kept_face_length
   // The turning motion model (beyond AB3DMOT): a second filter with the turn rate ω in its state
   // (the 12th entry), a random walk; its prediction follows the arc — the heading turns by ω dt,
   // the velocity rotates with it, the centre moves along the chord — linearised about the estimate
@@ -54,6 +55,12 @@ struct BoxMeasurement {
   double center_sigma_along_m = -1;     // > 0: larger noise along the box's length (partial views)
   double refined_sigma_along_m = -1;    // > 0: the centre along the length was refined from the returns (this σ)
   double refined_sigma_across_m = -1;   // > 0: ... across the length
+  // A box grown to the track's size from one face per axis (Detection::kept_face_*): that face is
+  // what was seen, so the position measured is the face's — the centre plus half the measured
+  // extent towards it — against the state's centre plus half the state's extent (with
+  // KalmanOptions::anchor_grown_boxes): a box that grows tells its size, not a motion.
+  Vec3 kept_face_length = Vec3::Zero();
+  Vec3 kept_face_width = Vec3::Zero();
   std::optional<Vec3> velocity;         // world frame
   Mat3 velocity_covariance = Mat3::Identity();
   // The turning filter's measurement (turn_model): (v, ω) together, v of the centre, when the

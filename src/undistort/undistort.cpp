@@ -7,6 +7,15 @@
 
 namespace lidvel::undistort {
 
+bool FastEnough(const Eigen::Vector2d& v, const Eigen::Matrix2d& P, const UndistortOptions& o) {
+  const double speed = v.norm();
+  if (!(speed > 0)) return false;
+  const double sigma = std::sqrt(std::max(0.0, v.dot(P * v))) / speed;
+  const Eigen::LDLT<Eigen::Matrix2d> ldlt(P);
+  const double significance = ldlt.info() == Eigen::Success ? v.dot(ldlt.solve(v)) : 0.0;
+  return speed - o.moving_speed_margin_sigma * sigma >= o.moving_speed_mps && significance >= o.moving_significance_chi2;
+}
+
 double ReferenceTime(const UndistortOptions& o, double t0, double t1) {
   switch (o.reference) {
     case UndistortOptions::Reference::kFrameStart: return t0;

@@ -18,16 +18,28 @@ struct UndistortOptions {
   double moving_speed_mps = 0.5;   // slower tracks are treated as static: no correction
   // ... and so are tracks whose speed is not significant: vᵀΣ⁻¹v below this χ²(2) value (99 %: 9.21).
   double moving_significance_chi2 = 9.21;
+  // ... and so are tracks not surely faster than moving_speed_mps: the speed's lower bound, this
+  // many σ of the speed (along the velocity) below it, is under moving_speed_mps (0: off). 1,
+  // fitted on the calibration drives against 1.64 (which left slow objects smeared).
+  double moving_speed_margin_sigma = 1.0;
   // A track is reported moving once both tests have held in this many of its frames in a row, and
   // static again once they have failed in as many (1: each frame by itself).
   int moving_frames = 1;
   // A cluster not corrected whose returns lie, at least half of them, inside a moving track's box
   // where it was at each return's time (a ghost copy clustered apart) is corrected with that track.
   bool absorb_fragments = true;
+  // ... and so are the returns of no object inside the predicted box of a confirmed track claimed
+  // moving that has missed its detection in at most this many frames in a row, this one included
+  // (0: only the reported tracks').
+  int absorb_coasting_frames = 2;
   StaticMapOptions static_map;   // … and not while it stands where the map has long been occupied
 };
 
 double ReferenceTime(const UndistortOptions& o, double t0, double t1);
+// The speed's test of a moving claim: the horizontal velocity v (covariance P) surely faster than
+// o.moving_speed_mps — |v| − moving_speed_margin_sigma × σ_|v| at least that, σ_|v|² = v̂ᵀ P v̂ — and
+// significant, vᵀ P⁻¹ v ≥ o.moving_significance_chi2.
+bool FastEnough(const Eigen::Vector2d& v, const Eigen::Matrix2d& P, const UndistortOptions& o);
 
 // Moves the points `indices` of `cloud_world` (t relative to t0) to the reference time.
 void UndistortPoints(PointCloud& cloud_world, const std::vector<int>& indices, double t0, double t_ref, const Vec3& v,
