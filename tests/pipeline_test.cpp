@@ -299,11 +299,11 @@ TEST(FileDetector, YamlRoundTripAndErrors) {
   }
 }
 
-TEST_F(EndToEnd, FileDetectorFromBoxesOnDisk) {
-  // Write each frame's true mid-frame boxes as detection_3d YAML in the lidar frame, as an
-  // external detector would, and run on them.
-  const fs::path ds_dir = tmp_->path() / "with_detections";
-  fs::copy(dataset(), ds_dir, fs::copy_options::recursive);
+namespace {
+
+// Each frame's true mid-frame boxes as detection_3d YAML in the lidar frame (DATASET/detections/),
+// as an external detector would write them; object `lost_id`'s left out in the frames `lost`.
+void WriteTruthDetections(const fs::path& ds_dir, int lost_id = 0, const std::set<int>& lost = {}) {
   const io::Dataset ds = io::Dataset::Open(ds_dir);
   const Trajectories truth(ds.gt_objects());
   fs::create_directories(ds_dir / "detections");
@@ -312,6 +312,7 @@ TEST_F(EndToEnd, FileDetectorFromBoxesOnDisk) {
     const Iso3 T_L_W = (ds.poses().At(t_mid) * ds.info().T_B_L).inverse();
     std::vector<detect::CornerBox> boxes;
     for (int id : truth.ids()) {
+      if (id == lost_id && lost.count(f.frame)) continue;
       const auto s = truth.At(id, t_mid);
       detect::CornerBox cb;
       cb.cls = s->cls;
@@ -321,6 +322,15 @@ TEST_F(EndToEnd, FileDetectorFromBoxesOnDisk) {
     }
     test::WriteText(ds_dir / "detections" / (io::FrameName(f.frame) + ".yaml"), io::Detection3dYaml(boxes));
   }
+}
+
+}  // namespace
+
+TEST_F(EndToEnd, FileDetectorFromBoxesOnDisk) {
+  // Each frame's true mid-frame boxes written as an external detector would, and run on them.
+  const fs::path ds_dir = tmp_->path() / "with_detections";
+  fs::copy(dataset(), ds_dir, fs::copy_options::recursive);
+  WriteTruthDetections(ds_dir);
   pipeline::PipelineOptions o;
   o.detector = "file";
   const auto e = RunAndEvaluate(ds_dir, tmp_->path() / "file_run", o);
@@ -516,25 +526,10 @@ TEST(LidarWindow, ACarSeenOverTheRoofOfTheOneInFrontGetsItsRadialVelocityFromTwo
 TEST_F(EndToEnd, ACoastingMovingTrackStillCorrectsItsReturns) {
   const fs::path ds_dir = tmp_->path() / "lost_detections";
   fs::copy(dataset(), ds_dir, fs::copy_options::recursive);
+  const std::set<int> lost = {13, 14};
+  WriteTruthDetections(ds_dir, 1, lost);
   const io::Dataset ds = io::Dataset::Open(ds_dir);
   const Trajectories truth(ds.gt_objects());
-  const std::set<int> lost = {13, 14};
-  fs::create_directories(ds_dir / "detections");
-  for (const auto& f : ds.frames()) {
-    const double t_mid = 0.5 * (f.t0 + f.t1);
-    const Iso3 T_L_W = (ds.poses().At(t_mid) * ds.info().T_B_L).inverse();
-    std::vector<detect::CornerBox> boxes;
-    for (int id : truth.ids()) {
-      if (id == 1 && lost.count(f.frame)) continue;
-      const auto s = truth.At(id, t_mid);
-      detect::CornerBox cb;
-      cb.cls = s->cls;
-      const auto c = s->box.Corners();
-      for (int i = 0; i < 8; ++i) cb.corners[i] = T_L_W * c[i];
-      boxes.push_back(cb);
-    }
-    test::WriteText(ds_dir / "detections" / (io::FrameName(f.frame) + ".yaml"), io::Detection3dYaml(boxes));
-  }
   pipeline::PipelineOptions o;
   o.detector = "file";
   std::map<int, fs::path> runs;
