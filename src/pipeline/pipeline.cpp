@@ -611,7 +611,8 @@ std::vector<TrackReport> Pipeline::MovingTracks(const FrameState& s, const Frame
   if (method_ == Method::kNone) return movers;
   for (const track::Track& tr : tracker_.tracks()) {
     const auto mem = memory_.find(tr.id);
-    if (tr.updated || tr.misses > options_.undistort.absorb_coasting_frames || !tracker_.Reportable(tr) || mem == memory_.end() || !mem->second.motion.claimed) continue;
+    const bool coasting = !tr.updated && tr.misses <= options_.undistort.absorb_coasting_frames && tracker_.Reportable(tr);
+    if (!coasting || mem == memory_.end() || !mem->second.motion.claimed) continue;
     TrackReport rep;
     rep.track_id = tr.id;
     rep.velocity = tr.kf.velocity();
@@ -663,7 +664,6 @@ void Pipeline::AbsorbFragments(const FrameState& s, const std::vector<bool>& cor
   }
 }
 
-
 // The object's returns well above its box's bottom, world frame: those the static map holds.
 std::vector<Vec3> Pipeline::HighPoints(const FrameState& s, size_t d) const {
   std::vector<Vec3> high;
@@ -704,8 +704,8 @@ void Pipeline::RememberTrack(const FrameState& s, size_t d, int track_id) {
   }
 }
 
-// This frame's test: surely fast enough, and significant (undistort::FastEnough), and not standing where the map has long been occupied; the claim follows the
-// tests of the last moving_frames frames.
+// This frame's test: surely fast enough, and significant (undistort::FastEnough), and not standing
+// where the map has long been occupied; the claim follows the tests of the last moving_frames frames.
 bool Pipeline::MovingEvidence(const track::Track& tr, double static_share, const fusion::Gaussian3* scene) {
   if (method_ == Method::kNone) return false;
   const undistort::UndistortOptions& u = options_.undistort;
