@@ -613,12 +613,7 @@ std::vector<TrackReport> Pipeline::MovingTracks(const FrameState& s, const Frame
     const auto mem = memory_.find(tr.id);
     const bool coasting = !tr.updated && tr.misses <= options_.undistort.absorb_coasting_frames && tracker_.Reportable(tr);
     if (!coasting || mem == memory_.end() || !mem->second.motion.claimed) continue;
-    TrackReport rep;
-    rep.track_id = tr.id;
-    rep.velocity = tr.kf.velocity();
-    rep.yaw_rate = tr.kf.yaw_rate();
-    rep.box = tr.kf.box();
-    rep.box.bottom_center -= (s.t_meas - r.t_ref) * rep.velocity;
+    TrackReport rep = StateAtReference(s, tr, r.t_ref);
     rep.corrected = true;
     movers.push_back(rep);
   }
@@ -733,7 +728,9 @@ bool Pipeline::MovingEvidence(const track::Track& tr, double static_share, const
   return m.claimed && !vetoed;
 }
 
-TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& tr, bool moving, FrameResult& r) const {
+// The track's state as reported: its filter's velocity and turn rate (none for method none) and
+// its box moved from mid-frame to the reference time.
+TrackReport Pipeline::StateAtReference(const FrameState& s, const track::Track& tr, double t_ref) const {
   TrackReport rep;
   rep.track_id = tr.id;
   rep.cls = tr.cls;
@@ -742,7 +739,12 @@ TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& 
   rep.yaw_rate = method_ == Method::kNone ? 0.0 : tr.kf.yaw_rate();
   rep.yaw_rate_variance = tr.kf.yaw_rate_variance();
   rep.box = tr.kf.box();
-  rep.box.bottom_center -= (s.t_meas - r.t_ref) * rep.velocity;
+  rep.box.bottom_center -= (s.t_meas - t_ref) * rep.velocity;
+  return rep;
+}
+
+TrackReport Pipeline::Report(const FrameState& s, size_t d, const track::Track& tr, bool moving, FrameResult& r) const {
+  TrackReport rep = StateAtReference(s, tr, r.t_ref);
   const std::vector<int>& points = s.corrected_points[d];
   rep.points = static_cast<int>(points.size());
   rep.corrected = moving;

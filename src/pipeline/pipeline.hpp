@@ -109,6 +109,7 @@ class Pipeline {
   // With `scene`, its features' motion against the static scene (camera.still_cue).
   bool MovingEvidence(const track::Track& tr, double static_share, const fusion::Gaussian3* scene);
   std::vector<Vec3> HighPoints(const FrameState& s, size_t d) const;
+  TrackReport StateAtReference(const FrameState& s, const track::Track& tr, double t_ref) const;
   TrackReport Report(const FrameState& s, size_t d, const track::Track& tr, bool moving, FrameResult& r) const;
 
   PipelineOptions options_;

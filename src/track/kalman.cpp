@@ -127,12 +127,16 @@ bool Reorients(const State& x, const StateCov& P, double dyaw, const KalmanOptio
 // moved with it so that its own face at the kept side stays where it was (the growth is no motion).
 void RestartGrownExtents(Model& f, const BoxMeasurement& m, const KalmanOptions& o) {
   const double r = o.box_size_sigma_m * o.box_size_sigma_m;
-  const std::pair<int, const Vec3*> axes[2] = {{4, &m.kept_face_length}, {5, &m.kept_face_width}};
-  for (const auto& [k, face] : axes) {
-    if (face->head<2>().squaredNorm() == 0) continue;
-    const double want = k == 4 ? m.box.l : m.box.w, grow = want - f.x(k);
+  const struct {
+    int k;   // the state's row: l, w
+    double want;
+    Eigen::Vector2d face;
+  } axes[2] = {{4, m.box.l, m.kept_face_length.head<2>()}, {5, m.box.w, m.kept_face_width.head<2>()}};
+  for (const auto& [k, want, face] : axes) {
+    if (face.squaredNorm() == 0) continue;
+    const double grow = want - f.x(k);
     if (!(grow > 3 * std::sqrt(f.P(k, k) + r))) continue;
-    f.x.head<2>() -= 0.5 * grow * face->head<2>();
+    f.x.head<2>() -= 0.5 * grow * face;
     f.x(k) = want;
     f.P.row(k).setZero();
     f.P.col(k).setZero();
